@@ -1,0 +1,1 @@
+//! The arterial-tree generator. SKELETON: the arterial helper replaces this.

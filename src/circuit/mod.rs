@@ -1,0 +1,153 @@
+//! The elaborated circuit: flat, evaluated, ready to simulate.
+//!
+//! Elaboration (`elaborate`) turns a parsed [`Deck`](crate::parse::ast::Deck) into a
+//! [`Circuit`]: parameters evaluated, subcircuits flattened (internal nodes `x1.node`,
+//! elements `x1.r1`, as ngspice names them), names lowercased, models resolved with their
+//! defaults, and the deck checked (duplicates, unknown models, floating nodes, source loops).
+//! Nodes are numbered 0.. in order of first appearance; ground (`0`, `gnd`) is `None`.
+
+pub mod elaborate;
+
+use crate::device::diode::DiodeModel;
+use crate::device::sidiode::SidiodeModel;
+use crate::device::source::Waveform;
+
+/// A circuit node: `None` is ground, `Some(i)` indexes [`Circuit::nodes`].
+pub type Node = Option<usize>;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resistor {
+    pub name: String,
+    pub nodes: [Node; 2],
+    /// Ohms, > 0.
+    pub resistance: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Capacitor {
+    pub name: String,
+    pub nodes: [Node; 2],
+    /// Farads, > 0.
+    pub capacitance: f64,
+    /// Initial voltage v(n+) − v(n−), used with UIC.
+    pub ic: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Inductor {
+    pub name: String,
+    pub nodes: [Node; 2],
+    /// Henries, > 0.
+    pub inductance: f64,
+    /// Initial current n+ → n−, used with UIC.
+    pub ic: Option<f64>,
+}
+
+/// Independent V or I source. Current is positive flowing from n+ through the source to n−.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Source {
+    pub name: String,
+    pub nodes: [Node; 2],
+    /// Value for `.op` (the `DC` value; 0 when absent).
+    pub dc: f64,
+    /// Transient waveform; `None` means constant `dc`. The transient operating point uses
+    /// the waveform's value at t = 0.
+    pub waveform: Option<Waveform>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diode {
+    pub name: String,
+    /// [anode, cathode]
+    pub nodes: [Node; 2],
+    /// Index into [`Circuit::diode_models`].
+    pub model: usize,
+    pub area: f64,
+    pub off: bool,
+    pub ic: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct IdealDiode {
+    pub name: String,
+    /// [anode, cathode]
+    pub nodes: [Node; 2],
+    /// Index into [`Circuit::sidiode_models`].
+    pub model: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    Trapezoidal,
+    Gear,
+}
+
+/// `.options` values, ngspice 39.3 defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimOptions {
+    pub reltol: f64,
+    pub abstol: f64,
+    pub vntol: f64,
+    pub chgtol: f64,
+    pub trtol: f64,
+    pub gmin: f64,
+    /// DC iteration limit.
+    pub itl1: usize,
+    /// Transient per-timepoint iteration limit.
+    pub itl4: usize,
+    pub method: Method,
+    pub maxord: usize,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions {
+            reltol: 1e-3,
+            abstol: 1e-12,
+            vntol: 1e-6,
+            chgtol: 1e-14,
+            trtol: 7.0,
+            gmin: 1e-12,
+            itl1: 100,
+            itl4: 10,
+            method: Method::Trapezoidal,
+            maxord: 2,
+        }
+    }
+}
+
+/// `.tran TSTEP TSTOP [TSTART [TMAX]] [UIC]`, evaluated. `tmax` is resolved by the engine
+/// (default min(TSTEP, (TSTOP−TSTART)/50)) when `None`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TranSpec {
+    pub tstep: f64,
+    pub tstop: f64,
+    pub tstart: f64,
+    pub tmax: Option<f64>,
+    pub uic: bool,
+}
+
+/// A flat, evaluated circuit.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Circuit {
+    pub title: String,
+    /// Node names, lowercase, index = node number.
+    pub nodes: Vec<String>,
+    pub resistors: Vec<Resistor>,
+    pub capacitors: Vec<Capacitor>,
+    pub inductors: Vec<Inductor>,
+    pub vsources: Vec<Source>,
+    pub isources: Vec<Source>,
+    pub diodes: Vec<Diode>,
+    pub diode_models: Vec<(String, DiodeModel)>,
+    pub ideal_diodes: Vec<IdealDiode>,
+    pub sidiode_models: Vec<(String, SidiodeModel)>,
+    pub options: SimOptions,
+    pub tran: Option<TranSpec>,
+    /// `.op` present.
+    pub op: bool,
+    /// `.ic v(node)=value`
+    pub initial_conditions: Vec<(usize, f64)>,
+    /// Vectors to keep (`.save`/`.print`), lowercase like `v(n1)`, `i(v1)`; empty = all.
+    pub saves: Vec<String>,
+}

@@ -1,0 +1,1 @@
+//! Hemodynamic metrics of periodic waveforms. SKELETON: the output helper replaces this.

@@ -1,0 +1,1 @@
+//! Modified nodal analysis matrices. SKELETON: the engine lands here.

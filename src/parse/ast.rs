@@ -1,0 +1,226 @@
+//! The netlist AST: plain data, one node per card, each carrying the [`Span`] it was read from.
+//!
+//! The parser (`crate::parse`) produces it from text; the arterial generator builds it directly
+//! and prints it with `Display` (`crate::parse::emit`). Nothing here is evaluated: values stay
+//! as written ([`Value`]), names keep their case (SPICE is case-insensitive; elaboration folds
+//! case), and `.include` has already been spliced in (spans say which file each card came from).
+//!
+//! Equality ignores spans and the file table, so `parse(emit(ast)) == ast` is meaningful.
+
+/// Where a card (or a field of it) starts: file index into [`Deck::files`], 1-based line/column.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Span {
+    pub file: u32,
+    pub line: u32,
+    pub col: u32,
+}
+
+impl PartialEq for Span {
+    /// Spans never take part in AST equality (a re-emitted deck has other positions).
+    fn eq(&self, _other: &Self) -> bool {
+        true
+    }
+}
+
+/// A whole deck: title line, cards in order, and the files they came from.
+#[derive(Debug, Clone, Default)]
+pub struct Deck {
+    pub title: String,
+    pub items: Vec<Item>,
+    /// Paths of the files read, index = `Span::file` (0 = the deck itself).
+    pub files: Vec<String>,
+}
+
+impl PartialEq for Deck {
+    fn eq(&self, other: &Self) -> bool {
+        self.title == other.title && self.items == other.items
+    }
+}
+
+/// A numeric field as written: a literal (suffix already applied) or a `{…}` / `'…'` expression.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    Number(f64),
+    Expr(Expr),
+}
+
+/// Parameter expressions: `+ - * /`, unary minus, parentheses, parameter references.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Expr {
+    Number(f64),
+    Param(String),
+    Neg(Box<Expr>),
+    Binary(BinOp, Box<Expr>, Box<Expr>),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+}
+
+/// One card of the deck.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Item {
+    /// A full-line `*` comment (text after the `*`, untrimmed). Kept so emitted decks stay readable.
+    Comment(String),
+    Element(Element),
+    Model(ModelDef),
+    Subckt(SubcktDef),
+    /// `.param a=1 b={a*2}`
+    Param(Vec<ParamAssign>, Span),
+    Tran(TranCard),
+    /// `.ic v(n1)=1 v(n2)=0`
+    Ic(Vec<IcEntry>, Span),
+    /// `.options reltol=1e-4 method=gear`
+    Options(Vec<OptionEntry>, Span),
+    /// `.op`
+    Op(Span),
+    /// `.save v(a) i(v1)` (vector names as written)
+    Save(Vec<String>, Span),
+    /// `.print tran v(a) …`: analysis name and vectors as written
+    Print {
+        analysis: String,
+        vectors: Vec<String>,
+        span: Span,
+    },
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamAssign {
+    pub name: String,
+    pub value: Value,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct IcEntry {
+    pub node: String,
+    pub value: Value,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptionEntry {
+    pub name: String,
+    pub value: OptionValue,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum OptionValue {
+    /// `.options noacct` (no `=`)
+    Flag,
+    Number(Value),
+    /// `method=gear`
+    Word(String),
+}
+
+/// `.tran TSTEP TSTOP [TSTART [TMAX]] [UIC]`
+#[derive(Debug, Clone, PartialEq)]
+pub struct TranCard {
+    pub tstep: Value,
+    pub tstop: Value,
+    pub tstart: Option<Value>,
+    pub tmax: Option<Value>,
+    pub uic: bool,
+    pub span: Span,
+}
+
+/// `.model NAME TYPE(p=v …)`; `kind` as written (`D`, `sidiode`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelDef {
+    pub name: String,
+    pub kind: String,
+    pub params: Vec<ParamAssign>,
+    pub span: Span,
+}
+
+/// `.subckt NAME ports… [p=v …]` … `.ends`
+#[derive(Debug, Clone, PartialEq)]
+pub struct SubcktDef {
+    pub name: String,
+    pub ports: Vec<String>,
+    pub params: Vec<ParamAssign>,
+    pub items: Vec<Item>,
+    pub span: Span,
+}
+
+/// An element card: its name as written (`R1`, `Vlv`, `a1`, `X3`) and what it is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Element {
+    pub name: String,
+    pub kind: ElementKind,
+    pub span: Span,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum ElementKind {
+    /// `R n+ n- value`
+    Resistor { nodes: [String; 2], value: Value },
+    /// `C n+ n- value [ic=v]`
+    Capacitor {
+        nodes: [String; 2],
+        value: Value,
+        ic: Option<Value>,
+    },
+    /// `L n+ n- value [ic=i]`
+    Inductor {
+        nodes: [String; 2],
+        value: Value,
+        ic: Option<Value>,
+    },
+    /// `D n+ n- MODEL [area] [off] [ic=vd]`
+    Diode {
+        nodes: [String; 2],
+        model: String,
+        area: Option<Value>,
+        off: bool,
+        ic: Option<Value>,
+    },
+    /// XSPICE code-model instance `A… n+ n- MODEL` (only `sidiode` models are supported).
+    CodeModel { nodes: Vec<String>, model: String },
+    /// `V n+ n- [[DC] v] [PULSE(…)|SIN(…)|PWL(…) [r=] [td=]]`
+    VSource { nodes: [String; 2], source: SourceSpec },
+    /// `I n+ n- …` (same forms as V)
+    ISource { nodes: [String; 2], source: SourceSpec },
+    /// `X… nodes… SUBCKT [p=v …]`
+    SubcktCall {
+        nodes: Vec<String>,
+        subckt: String,
+        params: Vec<ParamAssign>,
+    },
+}
+
+/// The value part of an independent source.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SourceSpec {
+    /// `DC v` or a bare leading value.
+    pub dc: Option<Value>,
+    pub transient: Option<TranFunction>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum TranFunction {
+    /// `PULSE(V1 V2 TD TR TF PW PER [NP])`: the values as written (trailing ones may be missing).
+    Pulse(Vec<Value>),
+    /// `SIN(VO VA FREQ TD THETA PHASE)`: as written, trailing ones may be missing.
+    Sin(Vec<Value>),
+    /// `PWL(t1 v1 t2 v2 …) [r=t] [td=t]`
+    Pwl {
+        points: Vec<(Value, Value)>,
+        repeat: Option<Value>,
+        delay: Option<Value>,
+    },
+}
+
+impl Deck {
+    /// `file:line:col` of a span, for diagnostics.
+    pub fn location(&self, span: Span) -> String {
+        let file = self
+            .files
+            .get(span.file as usize)
+            .map(String::as_str)
+            .unwrap_or("<deck>");
+        format!("{file}:{}:{}", span.line, span.col)
+    }
+}

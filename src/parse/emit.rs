@@ -1,0 +1,1 @@
+//! AST → netlist text (`Display`). SKELETON: the arterial helper replaces this.

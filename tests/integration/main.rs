@@ -1,0 +1,10 @@
+//! All integration tests, one binary made of modules (one per area).
+
+mod arterial;
+mod cli;
+mod devices;
+mod elaborate;
+mod engine;
+mod golden;
+mod output;
+mod parse;
