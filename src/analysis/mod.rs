@@ -1,8 +1,23 @@
-//! Analyses: operating point and transient. SKELETON: the engine lands here.
+//! Analyses over an elaborated [`Circuit`]: the DC operating point and the transient.
+//!
+//! - [`system`]: MNA unknowns, stamp slots and assembly;
+//! - [`newton`]: Newton–Raphson with SPICE's convergence test and junction limiting;
+//! - [`op`]: operating point with gmin and source stepping fallbacks;
+//! - [`integrate`]: backward Euler, trapezoidal and gear-2 companions, truncation error;
+//! - [`tran`]: the time loop (breakpoints, step control, output);
+//! - [`output`]: which vectors are written.
+
+pub mod integrate;
+pub mod newton;
+pub mod op;
+pub mod output;
+pub mod system;
+pub mod tran;
 
 use crate::circuit::Circuit;
 use crate::error::SimError;
 use crate::output::OutputSink;
+use std::sync::atomic::AtomicBool;
 
 /// Counters of a finished transient run.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -15,11 +30,15 @@ pub struct TranStats {
 /// Run the circuit's `.tran`, streaming every accepted point (from TSTART on) into `sink`.
 /// On failure the points computed so far have been pushed and `sink.finish()` called.
 pub fn transient(circuit: &Circuit, sink: &mut dyn OutputSink) -> Result<TranStats, SimError> {
-    let _ = (circuit, sink);
-    Err(SimError {
-        message: "transient analysis not implemented yet".into(),
-        time: None,
-        step: None,
-        element: None,
-    })
+    tran::run(circuit, sink, &AtomicBool::new(false))
+}
+
+/// As [`transient`], stopping cleanly (error "interrupted", output finished) at the next
+/// time step once `stop` is set — e.g. by a Ctrl-C handler.
+pub fn transient_until(
+    circuit: &Circuit,
+    sink: &mut dyn OutputSink,
+    stop: &AtomicBool,
+) -> Result<TranStats, SimError> {
+    tran::run(circuit, sink, stop)
 }

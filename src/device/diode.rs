@@ -58,3 +58,49 @@ impl DiodeModel {
         Ok(())
     }
 }
+
+/// SKELETON (replaced by the device helper): thermal voltage at 27 °C.
+pub fn thermal_voltage() -> f64 {
+    1.380_649e-23 * 300.15 / 1.602_176_634e-19
+}
+
+/// SKELETON: vcrit = nVt·ln(nVt/(√2·IS·area)).
+pub fn critical_voltage(model: &DiodeModel, area: f64) -> f64 {
+    let nvt = model.n * thermal_voltage();
+    nvt * (nvt / (std::f64::consts::SQRT_2 * model.is * area)).ln()
+}
+
+/// SKELETON: series resistance of an instance.
+pub fn series_resistance(model: &DiodeModel, area: f64) -> f64 {
+    model.rs / area
+}
+
+/// SKELETON: plain Shockley junction with GMIN, no charge.
+pub fn evaluate(model: &DiodeModel, area: f64, vd: f64, gmin: f64) -> DiodeOperatingPoint {
+    let nvt = model.n * thermal_voltage();
+    let e = (vd / nvt).min(80.0).exp();
+    DiodeOperatingPoint {
+        current: model.is * area * (e - 1.0) + gmin * vd,
+        conductance: model.is * area * e / nvt + gmin,
+        charge: 0.0,
+        capacitance: 0.0,
+    }
+}
+
+/// SKELETON: junction limiting.
+pub fn limit_junction_voltage(vnew: f64, vold: f64, vt_n: f64, vcrit: f64) -> f64 {
+    if vnew > vcrit && (vnew - vold).abs() > 2.0 * vt_n {
+        if vold > 0.0 {
+            let arg = 1.0 + (vnew - vold) / vt_n;
+            if arg > 0.0 {
+                vold + vt_n * arg.ln()
+            } else {
+                vcrit
+            }
+        } else {
+            vt_n * (vnew / vt_n).ln()
+        }
+    } else {
+        vnew
+    }
+}

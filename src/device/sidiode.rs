@@ -42,3 +42,15 @@ impl Default for SidiodeModel {
         }
     }
 }
+
+/// SKELETON: piecewise-linear without smoothing.
+pub fn evaluate(model: &SidiodeModel, vd: f64) -> (f64, f64) {
+    if vd >= model.vfwd {
+        (
+            model.vfwd / model.roff + (vd - model.vfwd) / model.ron,
+            1.0 / model.ron,
+        )
+    } else {
+        (vd / model.roff, 1.0 / model.roff)
+    }
+}

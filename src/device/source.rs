@@ -39,6 +39,11 @@ impl Waveform {
         }
     }
 
+    /// Value at t = 0 (the transient operating point).
+    pub fn dc_value(&self) -> f64 {
+        self.value(0.0)
+    }
+
     /// First breakpoint (waveform corner) strictly after `t`, if any.
     pub fn next_breakpoint(&self, t: f64) -> Option<f64> {
         let _ = t;

@@ -1,1 +1,316 @@
-//! Modified nodal analysis matrices. SKELETON: the engine lands here.
+//! Modified nodal analysis storage: a sparsity pattern fixed once, values restamped in place,
+//! and a sparse LU that factors symbolically once and numerically per Newton iteration.
+//!
+//! Unknowns are numbered `0..size`: node voltages, then device-internal nodes, then branch
+//! currents. Ground is the extra index `size`: every stamp aimed at a ground row or column
+//! lands in one spare "sink" slot (the last entry of the value array, and the last entry of
+//! the right-hand side), so device stamps need no branches for grounded terminals.
+//!
+//! The LU is faer's simplicial sparse LU with a COLAMD column ordering chosen once from the
+//! pattern; each numeric factorisation pivots rows partially, which MNA's zero diagonals
+//! (voltage-source branch rows) need.
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::sparse::linalg::lu::{LuRef, LuSymbolicParams, NumericLu, SymbolicLu};
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par};
+
+/// Collects the (row, column) positions devices will stamp, then fixes the pattern.
+#[derive(Debug)]
+pub struct PatternBuilder {
+    size: usize,
+    requests: Vec<(usize, usize)>,
+}
+
+/// A request made to [`PatternBuilder::entry`]; resolved to a value slot by [`Pattern::slot`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EntryId(usize);
+
+impl PatternBuilder {
+    /// A builder for a `size`×`size` system (ground is index `size`).
+    pub fn new(size: usize) -> Self {
+        PatternBuilder {
+            size,
+            requests: Vec::new(),
+        }
+    }
+
+    /// Reserve position (row, col); either index may be `size` (ground), which maps to the sink.
+    pub fn entry(&mut self, row: usize, col: usize) -> EntryId {
+        self.requests.push((row, col));
+        EntryId(self.requests.len() - 1)
+    }
+
+    /// Fix the pattern: compressed columns, with every diagonal present (so gmin can be added
+    /// anywhere) and every request resolved to its value slot.
+    pub fn build(self) -> Pattern {
+        let n = self.size;
+        let mut positions: Vec<(usize, usize)> = self
+            .requests
+            .iter()
+            .copied()
+            .filter(|&(r, c)| r < n && c < n)
+            .map(|(r, c)| (c, r))
+            .chain((0..n).map(|i| (i, i)))
+            .collect();
+        positions.sort_unstable();
+        positions.dedup();
+        let mut col_ptr = vec![0usize; n + 1];
+        for &(c, _) in &positions {
+            col_ptr[c + 1] += 1;
+        }
+        for c in 0..n {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        let row_idx: Vec<usize> = positions.iter().map(|&(_, r)| r).collect();
+        let nnz = row_idx.len();
+        let slots = self
+            .requests
+            .iter()
+            .map(|&(r, c)| {
+                if r >= n || c >= n {
+                    return nnz;
+                }
+                let column = &row_idx[col_ptr[c]..col_ptr[c + 1]];
+                // Present by construction: every request was inserted above.
+                col_ptr[c] + column.binary_search(&r).unwrap_or(0)
+            })
+            .collect();
+        let diagonal = (0..n)
+            .map(|i| {
+                let column = &row_idx[col_ptr[i]..col_ptr[i + 1]];
+                col_ptr[i] + column.binary_search(&i).unwrap_or(0)
+            })
+            .collect();
+        Pattern {
+            size: n,
+            col_ptr,
+            row_idx,
+            slots,
+            diagonal,
+        }
+    }
+}
+
+/// A fixed sparsity pattern in compressed-column form.
+#[derive(Debug, Clone)]
+pub struct Pattern {
+    size: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    slots: Vec<usize>,
+    diagonal: Vec<usize>,
+}
+
+impl Pattern {
+    /// Number of unknowns.
+    pub fn size(&self) -> usize {
+        self.size
+    }
+
+    /// Structural non-zeros (excluding the sink slot).
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// Length of a value array: `nnz + 1`, the last slot being the ground sink.
+    pub fn values_len(&self) -> usize {
+        self.nnz() + 1
+    }
+
+    /// Value slot of a reserved entry (the sink slot when it touches ground).
+    pub fn slot(&self, id: EntryId) -> usize {
+        self.slots[id.0]
+    }
+
+    /// Value slot of diagonal entry `i`.
+    pub fn diagonal_slot(&self, i: usize) -> usize {
+        self.diagonal[i]
+    }
+}
+
+/// The LU factorisation failed: the matrix is singular at (permuted) pivot `unknown`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Singular {
+    /// Unknown (column) at which no usable pivot was found, when known.
+    pub unknown: Option<usize>,
+}
+
+/// Sparse LU bound to one pattern: symbolic analysis at construction, numeric per `factor`.
+pub struct SparseLu {
+    pattern: Pattern,
+    symbolic: SymbolicLu<usize>,
+    numeric: NumericLu<usize, f64>,
+    memory: MemBuffer,
+    factored: bool,
+}
+
+impl std::fmt::Debug for SparseLu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SparseLu")
+            .field("size", &self.pattern.size)
+            .field("nnz", &self.pattern.nnz())
+            .finish()
+    }
+}
+
+impl SparseLu {
+    /// Symbolic factorisation of `pattern` (column ordering, elimination structure).
+    pub fn new(pattern: Pattern) -> Result<Self, Singular> {
+        let symbolic = {
+            let structure = SymbolicSparseColMatRef::new_checked(
+                pattern.size,
+                pattern.size,
+                &pattern.col_ptr,
+                None,
+                &pattern.row_idx,
+            );
+            let params = LuSymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+                ..Default::default()
+            };
+            faer::sparse::linalg::lu::factorize_symbolic_lu(structure, params)
+                .map_err(|_| Singular { unknown: None })?
+        };
+        let scratch = StackReq::any_of(&[
+            symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]);
+        let memory = MemBuffer::try_new(scratch).map_err(|_| Singular { unknown: None })?;
+        Ok(SparseLu {
+            pattern,
+            symbolic,
+            numeric: NumericLu::new(),
+            memory,
+            factored: false,
+        })
+    }
+
+    pub fn pattern(&self) -> &Pattern {
+        &self.pattern
+    }
+
+    /// Numeric factorisation of the matrix whose values (pattern order, sink slot last) are given.
+    pub fn factor(&mut self, values: &[f64]) -> Result<(), Singular> {
+        self.factored = false;
+        let nnz = self.pattern.nnz();
+        let structure = SymbolicSparseColMatRef::new_checked(
+            self.pattern.size,
+            self.pattern.size,
+            &self.pattern.col_ptr,
+            None,
+            &self.pattern.row_idx,
+        );
+        let matrix = SparseColMatRef::new(structure, &values[..nnz]);
+        let stack = MemStack::new(&mut self.memory);
+        match self.symbolic.factorize_numeric_lu(
+            &mut self.numeric,
+            matrix,
+            Par::Seq,
+            stack,
+            Default::default(),
+        ) {
+            Ok(_) => {
+                self.factored = true;
+                Ok(())
+            }
+            Err(faer::sparse::linalg::LuError::SymbolicSingular { index }) => {
+                let unknown = self.symbolic.col_perm().arrays().0.get(index).copied();
+                Err(Singular { unknown })
+            }
+            Err(_) => Err(Singular { unknown: None }),
+        }
+    }
+
+    /// Solve A·x = rhs in place using the last factorisation. `rhs` has the pattern's size
+    /// plus the ground sink at the end (left untouched apart from being zeroed).
+    pub fn solve(&mut self, rhs: &mut [f64]) -> Result<(), Singular> {
+        if !self.factored {
+            return Err(Singular { unknown: None });
+        }
+        let n = self.pattern.size;
+        let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
+        let stack = MemStack::new(&mut self.memory);
+        let column = MatMut::from_column_major_slice_mut(&mut rhs[..n], n, 1);
+        lu.solve_in_place_with_conj(Conj::No, column, Par::Seq, stack);
+        if let Some(sink) = rhs.get_mut(n) {
+            *sink = 0.0;
+        }
+        match rhs[..n].iter().position(|v| !v.is_finite()) {
+            Some(i) => Err(Singular { unknown: Some(i) }),
+            None => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Dense reference: Gaussian elimination with partial pivoting (nalgebra).
+    fn dense_solve(n: usize, entries: &[(usize, usize, f64)], b: &[f64]) -> Vec<f64> {
+        let mut a = nalgebra::DMatrix::<f64>::zeros(n, n);
+        for &(r, c, v) in entries {
+            a[(r, c)] += v;
+        }
+        let x = a
+            .lu()
+            .solve(&nalgebra::DVector::from_column_slice(b))
+            .unwrap();
+        x.iter().copied().collect()
+    }
+
+    #[test]
+    fn sparse_lu_matches_dense_on_mna_with_zero_diagonal() {
+        // 1 V source (branch 2) into R1 (n0-n1) and R2 (n1-gnd): zero diagonal at the branch row.
+        let n = 3;
+        let ground = n;
+        let mut b = PatternBuilder::new(n);
+        let stamps = [
+            (0, 0, 1e-3),
+            (0, 1, -1e-3),
+            (1, 0, -1e-3),
+            (1, 1, 1e-3 + 5e-4),
+            (1, ground, 0.0),
+            (0, 2, 1.0),
+            (2, 0, 1.0),
+        ];
+        let ids: Vec<_> = stamps.iter().map(|&(r, c, _)| b.entry(r, c)).collect();
+        let pattern = b.build();
+        let mut values = vec![0.0; pattern.values_len()];
+        for (id, &(_, _, v)) in ids.iter().zip(&stamps) {
+            values[pattern.slot(*id)] += v;
+        }
+        let mut lu = SparseLu::new(pattern).unwrap();
+        lu.factor(&values).unwrap();
+        let mut rhs = vec![0.0, 0.0, 1.0, 0.0];
+        lu.solve(&mut rhs).unwrap();
+        let dense: Vec<_> = stamps
+            .iter()
+            .filter(|s| s.0 < n && s.1 < n)
+            .copied()
+            .collect();
+        let expect = dense_solve(n, &dense, &[0.0, 0.0, 1.0]);
+        for (x, e) in rhs.iter().zip(&expect) {
+            assert!((x - e).abs() < 1e-12, "{x} vs {e}");
+        }
+        // v(n1) = 1 V · 2k/(1k+2k)
+        assert!((rhs[1] - 2.0 / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn singular_matrix_is_reported_not_panicked() {
+        let mut b = PatternBuilder::new(2);
+        let e = b.entry(0, 1);
+        let pattern = b.build();
+        let mut values = vec![0.0; pattern.values_len()];
+        values[pattern.slot(e)] = 1.0;
+        let mut lu = SparseLu::new(pattern).unwrap();
+        let result = lu.factor(&values).and_then(|_| {
+            let mut rhs = vec![1.0, 1.0, 0.0];
+            lu.solve(&mut rhs)
+        });
+        assert!(result.is_err());
+    }
+}

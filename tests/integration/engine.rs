@@ -1,1 +1,243 @@
-//! Integration tests: engine.
+//! Integration tests: the engine against closed-form solutions, on circuits built directly
+//! (no parser), so each test isolates the analysis.
+
+use hemospice::analysis::transient;
+use hemospice::circuit::{
+    Capacitor, Circuit, Diode, Inductor, Method, Node, Resistor, SimOptions, Source, TranSpec,
+};
+use hemospice::device::diode::{self, DiodeModel};
+use hemospice::output::Waveforms;
+
+fn resistor(name: &str, a: Node, b: Node, r: f64) -> Resistor {
+    Resistor {
+        name: name.into(),
+        nodes: [a, b],
+        resistance: r,
+    }
+}
+
+fn dc_source(name: &str, a: Node, b: Node, v: f64) -> Source {
+    Source {
+        name: name.into(),
+        nodes: [a, b],
+        dc: v,
+        waveform: None,
+    }
+}
+
+fn tran(tstep: f64, tstop: f64, tmax: Option<f64>, uic: bool) -> Option<TranSpec> {
+    Some(TranSpec {
+        tstep,
+        tstop,
+        tstart: 0.0,
+        tmax,
+        uic,
+    })
+}
+
+fn run(c: &Circuit) -> Waveforms {
+    let mut w = Waveforms::default();
+    transient(c, &mut w).expect("transient runs");
+    w
+}
+
+fn column<'a>(w: &'a Waveforms, name: &str) -> &'a [f64] {
+    let i = w.find(name).unwrap_or_else(|| panic!("no vector {name}"));
+    &w.data[i]
+}
+
+/// Largest |simulated − exact| over the output points.
+/// The t = 0 point is left out: with UIC it holds the node voltages before any capacitor
+/// `ic=` takes effect (as in ngspice).
+fn max_error(w: &Waveforms, name: &str, exact: impl Fn(f64) -> f64) -> f64 {
+    let t = &w.data[0];
+    column(w, name)
+        .iter()
+        .zip(t)
+        .skip(1)
+        .map(|(v, &t)| (v - exact(t)).abs())
+        .fold(0.0, f64::max)
+}
+
+/// V1 (1 V, applied at t = 0 by UIC) → R 1k → C 1µ: v(out) = 1 − e^(−t/RC).
+fn rc_step(reltol: f64) -> Circuit {
+    Circuit {
+        title: "rc step".into(),
+        nodes: vec!["in".into(), "out".into()],
+        vsources: vec![dc_source("v1", Some(0), None, 1.0)],
+        resistors: vec![resistor("r1", Some(0), Some(1), 1e3)],
+        capacitors: vec![Capacitor {
+            name: "c1".into(),
+            nodes: [Some(1), None],
+            capacitance: 1e-6,
+            ic: Some(0.0),
+        }],
+        options: SimOptions {
+            reltol,
+            ..SimOptions::default()
+        },
+        tran: tran(1e-5, 5e-3, None, true),
+        ..Circuit::default()
+    }
+}
+
+#[test]
+fn rc_step_matches_exponential() {
+    let w = run(&rc_step(1e-3));
+    let err = max_error(&w, "v(out)", |t| 1.0 - (-t / 1e-3).exp());
+    assert!(err < 2e-3, "max error {err}");
+    let last = *column(&w, "v(out)").last().unwrap();
+    assert!((last - (1.0 - (-5.0f64).exp())).abs() < 1e-3);
+    assert!(
+        (w.data[0].last().unwrap() - 5e-3).abs() < 1e-15,
+        "ends at TSTOP"
+    );
+}
+
+#[test]
+fn rc_step_error_falls_with_reltol() {
+    let exact = |t: f64| 1.0 - (-t / 1e-3).exp();
+    // TMAX out of the way, so truncation-error control alone sets the step.
+    let free = |reltol| {
+        let mut c = rc_step(reltol);
+        c.tran = tran(1e-5, 5e-3, Some(1e-3), true);
+        max_error(&run(&c), "v(out)", exact)
+    };
+    let (loose, tight) = (free(1e-3), free(1e-6));
+    assert!(tight < loose / 10.0, "loose {loose}, tight {tight}");
+}
+
+/// V1 1 V → R 10 Ω → L 1 mH to ground: i(l1) = (1/R)(1 − e^(−tR/L)).
+#[test]
+fn rl_current_rise() {
+    let c = Circuit {
+        title: "rl".into(),
+        nodes: vec!["in".into(), "mid".into()],
+        vsources: vec![dc_source("v1", Some(0), None, 1.0)],
+        resistors: vec![resistor("r1", Some(0), Some(1), 10.0)],
+        inductors: vec![Inductor {
+            name: "l1".into(),
+            nodes: [Some(1), None],
+            inductance: 1e-3,
+            ic: Some(0.0),
+        }],
+        tran: tran(1e-6, 5e-4, None, true),
+        ..Circuit::default()
+    };
+    let w = run(&c);
+    let tau = 1e-3 / 10.0;
+    let err = max_error(&w, "i(l1)", |t| 0.1 * (1.0 - (-t / tau).exp()));
+    assert!(err < 0.1 * 2e-3, "max error {err}");
+}
+
+/// Series RLC discharging from v(c) = 1 V: underdamped ringing
+/// v(t) = e^(−αt)(cos ωd t + (α/ωd) sin ωd t), α = R/2L, ωd = √(1/LC − α²).
+fn ringing(method: Method) -> f64 {
+    let (r, l, cap) = (1.0, 1e-3, 1e-6);
+    let c = Circuit {
+        title: "rlc".into(),
+        nodes: vec!["top".into(), "mid".into()],
+        resistors: vec![resistor("r1", Some(0), Some(1), r)],
+        inductors: vec![Inductor {
+            name: "l1".into(),
+            nodes: [Some(1), None],
+            inductance: l,
+            ic: Some(0.0),
+        }],
+        capacitors: vec![Capacitor {
+            name: "c1".into(),
+            nodes: [Some(0), None],
+            capacitance: cap,
+            ic: Some(1.0),
+        }],
+        options: SimOptions {
+            method,
+            reltol: 1e-4,
+            ..SimOptions::default()
+        },
+        tran: tran(1e-6, 1e-3, None, true),
+        ..Circuit::default()
+    };
+    let w = run(&c);
+    let alpha = r / (2.0 * l);
+    let wd = (1.0 / (l * cap) - alpha * alpha).sqrt();
+    max_error(&w, "v(top)", |t| {
+        (-alpha * t).exp() * ((wd * t).cos() + alpha / wd * (wd * t).sin())
+    })
+}
+
+#[test]
+fn rlc_ringing_trapezoidal() {
+    let err = ringing(Method::Trapezoidal);
+    assert!(err < 1e-2, "max error {err}");
+}
+
+#[test]
+fn rlc_ringing_gear() {
+    let err = ringing(Method::Gear);
+    assert!(err < 2e-2, "max error {err}");
+}
+
+/// With a fixed step (TMAX forcing it), halving the step divides the trapezoidal error by
+/// about four: second-order convergence.
+#[test]
+fn trapezoidal_converges_at_second_order() {
+    let err = |h: f64| {
+        let mut c = rc_step(1.0);
+        c.options.trtol = 1e9;
+        c.tran = tran(h, 2e-3, Some(h), true);
+        max_error(&run(&c), "v(out)", |t| 1.0 - (-t / 1e-3).exp())
+    };
+    // Skip the first (order-1) step's influence by comparing two small steps.
+    let (e1, e2) = (err(2e-5), err(1e-5));
+    let ratio = e1 / e2;
+    assert!((3.0..5.0).contains(&ratio), "ratio {ratio} ({e1} vs {e2})");
+}
+
+/// 5 V → 1 kΩ → diode: the operating point solves 5 = R·Id + Vd with
+/// Id = IS(e^(Vd/Vt) − 1) + GMIN·Vd; compare with a bisection solve.
+#[test]
+fn diode_operating_point_matches_bisection() {
+    let model = DiodeModel::default();
+    let c = Circuit {
+        title: "diode op".into(),
+        nodes: vec!["in".into(), "a".into()],
+        vsources: vec![dc_source("v1", Some(0), None, 5.0)],
+        resistors: vec![resistor("r1", Some(0), Some(1), 1e3)],
+        diodes: vec![Diode {
+            name: "d1".into(),
+            nodes: [Some(1), None],
+            model: 0,
+            area: 1.0,
+            off: false,
+            ic: None,
+        }],
+        diode_models: vec![("dmod".into(), model.clone())],
+        tran: tran(1e-6, 1e-5, None, false),
+        ..Circuit::default()
+    };
+    let w = run(&c);
+    let f = |vd: f64| 5.0 - 1e3 * diode::evaluate(&model, 1.0, vd, 1e-12).current - vd;
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let vd = column(&w, "v(a)")[0];
+    assert!((vd - lo).abs() < 1e-6, "engine {vd}, bisection {lo}");
+}
+
+/// A run stopped by its flag still delivers the points computed so far.
+#[test]
+fn stop_flag_ends_the_run_and_keeps_points() {
+    let c = rc_step(1e-3);
+    let stop = std::sync::atomic::AtomicBool::new(true);
+    let mut w = Waveforms::default();
+    let result = hemospice::analysis::transient_until(&c, &mut w, &stop);
+    assert!(result.is_err());
+    assert_eq!(w.len(), 1, "the t = 0 point was written before the stop");
+}

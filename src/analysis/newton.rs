@@ -1,0 +1,142 @@
+//! Newton–Raphson on the MNA system, with SPICE's convergence test.
+//!
+//! Each iteration loads the system linearised at the current iterate (junction voltages
+//! limited by `pnjlim`), solves for the next iterate, and declares convergence when — from
+//! the second iteration on, with no junction limited in the load —
+//! `|xₖ₊₁ − xₖ| ≤ RELTOL·max(|xₖ₊₁|, |xₖ|) + VNTOL` for voltages (`ABSTOL` for branch
+//! currents) and every junction's current predicted by its linearisation,
+//! `îd = id + gd·Δvd`, is within `RELTOL·max(|îd|, |id|) + ABSTOL` of `id`.
+//! Linear circuits are solved exactly by one iteration.
+
+use super::system::{JunctionState, LoadContext, System};
+use crate::circuit::SimOptions;
+
+/// Why Newton stopped without converging.
+#[derive(Debug, Clone, PartialEq)]
+pub enum NewtonFailure {
+    /// The iteration limit was reached; the unknown or element that last failed the test.
+    NoConvergence { culprit: Option<String> },
+    /// The matrix could not be factored; the unknown where the pivot failed, when known.
+    Singular { culprit: Option<String> },
+}
+
+impl NewtonFailure {
+    pub fn culprit(&self) -> Option<&str> {
+        match self {
+            NewtonFailure::NoConvergence { culprit } | NewtonFailure::Singular { culprit } => {
+                culprit.as_deref()
+            }
+        }
+    }
+}
+
+/// Working vectors of the iteration, allocated once per analysis.
+#[derive(Debug, Clone)]
+pub struct NewtonState {
+    /// Current iterate (size + 1: the last entry is ground, always 0).
+    pub x: Vec<f64>,
+    rhs: Vec<f64>,
+    pub junctions: JunctionState,
+    /// Integration history per state (see [`System::load`]).
+    pub history: Vec<f64>,
+}
+
+impl NewtonState {
+    pub fn new(sys: &System) -> Self {
+        let nonlinear = sys.diodes.len() + sys.ideal_diodes.len();
+        NewtonState {
+            x: vec![0.0; sys.size + 1],
+            rhs: vec![0.0; sys.size + 1],
+            junctions: JunctionState {
+                vd: vec![0.0; nonlinear],
+                current: vec![0.0; nonlinear],
+                conductance: vec![0.0; nonlinear],
+            },
+            history: vec![0.0; sys.state_count()],
+        }
+    }
+}
+
+/// Iterate to convergence from `state.x`; returns the iteration count.
+pub fn solve(
+    sys: &mut System,
+    state: &mut NewtonState,
+    ctx: &LoadContext,
+    options: &SimOptions,
+    max_iterations: usize,
+) -> Result<usize, NewtonFailure> {
+    let mut ctx = *ctx;
+    let linear = sys.is_linear() && !sys.ic_hold_active;
+    let mut culprit = None;
+    for iteration in 0..max_iterations.max(1) {
+        let limited = sys.load(
+            &state.x,
+            &ctx,
+            &state.history,
+            &mut state.junctions,
+            &mut state.rhs,
+        );
+        if let Err(unknown) = sys.solve(&mut state.rhs, &ctx) {
+            return Err(NewtonFailure::Singular {
+                culprit: unknown.map(|i| sys.unknown_name(i)),
+            });
+        }
+        if linear {
+            std::mem::swap(&mut state.x, &mut state.rhs);
+            return Ok(1);
+        }
+        let failing = if iteration == 0 || limited {
+            Some(None)
+        } else {
+            first_unconverged(sys, &state.rhs, &state.x, &state.junctions, options)
+        };
+        std::mem::swap(&mut state.x, &mut state.rhs);
+        ctx.init_junctions = false;
+        match failing {
+            None => return Ok(iteration + 1),
+            Some(name) => culprit = name.or(culprit),
+        }
+    }
+    Err(NewtonFailure::NoConvergence { culprit })
+}
+
+/// `None` when converged; otherwise `Some(name of the first unknown/element that is not)`.
+fn first_unconverged(
+    sys: &System,
+    new: &[f64],
+    old: &[f64],
+    junctions: &JunctionState,
+    options: &SimOptions,
+) -> Option<Option<String>> {
+    for i in 0..sys.size {
+        let (n, o) = (new[i], old[i]);
+        let floor = if i < sys.branch_base {
+            options.vntol
+        } else {
+            options.abstol
+        };
+        if (n - o).abs() > options.reltol * n.abs().max(o.abs()) + floor {
+            return Some(Some(sys.unknown_name(i)));
+        }
+    }
+    let terminals = sys
+        .diodes
+        .iter()
+        .map(|d| d.terminals)
+        .chain(sys.ideal_diodes.iter().map(|d| d.terminals));
+    for (k, t) in terminals.enumerate() {
+        let vd = new[t.a] - new[t.b];
+        let id = junctions.current[k];
+        let predicted = id + junctions.conductance[k] * (vd - junctions.vd[k]);
+        let tol = options.reltol * predicted.abs().max(id.abs()) + options.abstol;
+        if (predicted - id).abs() > tol {
+            let name = if k < sys.diodes.len() {
+                sys.circuit.diodes[k].name.clone()
+            } else {
+                sys.circuit.ideal_diodes[k - sys.diodes.len()].name.clone()
+            };
+            return Some(Some(name));
+        }
+    }
+    None
+}

@@ -1,0 +1,391 @@
+//! Transient analysis: the time loop with breakpoints, truncation-error step control and
+//! step rejection, in the manner of SPICE.
+//!
+//! - Start: the operating point (or, with UIC, `.ic`/`ic=` values), first step
+//!   min(TSTEP, TSTOP/100)/10, order 1.
+//! - Each step: companion coefficients for the method and order, Newton (ITL4 iterations at
+//!   most). Non-convergence cuts the step ×1/8 and drops to order 1.
+//! - Accepted Newton: the truncation-error step `h'` over every charge/flux state
+//!   (`integrate`); the step is rejected when `h' < 0.9·h` and retried with `h'`. Accepted
+//!   steps grow at most 2× and never exceed TMAX.
+//! - Breakpoints (every source corner, repeated PWL periods included, and TSTOP) are hit
+//!   exactly; after one the order drops to 1 and the next step is at most a tenth of the
+//!   smaller of the previous step and the gap to the following breakpoint.
+//! - "Timestep too small" below 10⁻¹¹·TMAX, naming the trouble element.
+//! - Every accepted point from TSTART on is streamed to the sink.
+
+use super::integrate::{truncation_step, Coefficients, TruncationTolerances};
+use super::newton::{self, NewtonFailure, NewtonState};
+use super::op::operating_point;
+use super::output::OutputPlan;
+use super::system::{LoadContext, System};
+use super::TranStats;
+use crate::circuit::{Circuit, Method};
+use crate::error::SimError;
+use crate::output::OutputSink;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Accepted history of every state: values at the last 4 accepted points (newest first) and
+/// the derivative at the newest.
+struct StateHistory {
+    s: [Vec<f64>; 4],
+    derivative: Vec<f64>,
+    times: [f64; 4],
+    /// How many of the 4 slots hold real accepted points.
+    depth: usize,
+}
+
+impl StateHistory {
+    fn new(initial: &[f64], t0: f64) -> Self {
+        StateHistory {
+            s: std::array::from_fn(|_| initial.to_vec()),
+            derivative: vec![0.0; initial.len()],
+            times: [t0, t0, t0, t0],
+            depth: 1,
+        }
+    }
+
+    fn accept(&mut self, s_new: &mut Vec<f64>, d_new: &mut Vec<f64>, t: f64) {
+        self.s.rotate_right(1);
+        std::mem::swap(&mut self.s[0], s_new);
+        std::mem::swap(&mut self.derivative, d_new);
+        self.times.rotate_right(1);
+        self.times[0] = t;
+        self.depth = (self.depth + 1).min(4);
+    }
+}
+
+fn sim_error(
+    message: impl Into<String>,
+    time: f64,
+    step: f64,
+    element: Option<String>,
+) -> SimError {
+    SimError {
+        message: message.into(),
+        time: Some(time),
+        step: Some(step),
+        element,
+    }
+}
+
+/// Tracks the next breakpoint over all sources and TSTOP.
+struct Breakpoints<'c> {
+    circuit: &'c Circuit,
+    tstop: f64,
+    min_gap: f64,
+}
+
+impl Breakpoints<'_> {
+    /// First breakpoint more than `min_gap` after `t` (TSTOP at the latest).
+    fn next_after(&self, t: f64) -> f64 {
+        let mut next = self.tstop;
+        let waveforms = self
+            .circuit
+            .vsources
+            .iter()
+            .chain(&self.circuit.isources)
+            .filter_map(|s| s.waveform.as_ref());
+        for w in waveforms {
+            let mut probe = t;
+            while let Some(bp) = w.next_breakpoint(probe) {
+                if bp > t + self.min_gap {
+                    next = next.min(bp);
+                    break;
+                }
+                if bp <= probe {
+                    break;
+                }
+                probe = bp;
+            }
+        }
+        next
+    }
+}
+
+/// Run the transient analysis (see the module docs).
+pub fn run(
+    circuit: &Circuit,
+    sink: &mut dyn OutputSink,
+    stop: &AtomicBool,
+) -> Result<TranStats, SimError> {
+    let spec = circuit.tran.clone().ok_or_else(|| SimError {
+        message: "the deck has no .tran card".into(),
+        time: None,
+        step: None,
+        element: None,
+    })?;
+    let options = circuit.options.clone();
+    let mut sys = System::new(circuit).map_err(|m| SimError {
+        message: m,
+        time: None,
+        step: None,
+        element: None,
+    })?;
+    let plan = OutputPlan::new(&sys);
+    sink.begin(&circuit.title, "Transient Analysis", plan.variables())
+        .map_err(|e| io_error(&e))?;
+    let result = integrate(&mut sys, &spec, &options, &plan, sink, stop);
+    let finished = sink.finish().map_err(|e| io_error(&e));
+    let stats = result?;
+    finished?;
+    Ok(stats)
+}
+
+fn io_error(e: &std::io::Error) -> SimError {
+    SimError {
+        message: format!("cannot write output: {e}"),
+        time: None,
+        step: None,
+        element: None,
+    }
+}
+
+fn integrate(
+    sys: &mut System,
+    spec: &crate::circuit::TranSpec,
+    options: &crate::circuit::SimOptions,
+    plan: &OutputPlan,
+    sink: &mut dyn OutputSink,
+    stop: &AtomicBool,
+) -> Result<TranStats, SimError> {
+    let circuit = sys.circuit;
+    let tstop = spec.tstop;
+    let tmax = spec
+        .tmax
+        .filter(|&m| m > 0.0)
+        .unwrap_or_else(|| spec.tstep.min((tstop - spec.tstart) / 50.0));
+    let delmin = 1e-11 * tmax;
+    let breakpoints = Breakpoints {
+        circuit,
+        tstop,
+        min_gap: 5e-5 * tmax,
+    };
+    let tolerances = TruncationTolerances {
+        reltol: options.reltol,
+        abstol: options.abstol,
+        chgtol: options.chgtol,
+        trtol: options.trtol,
+    };
+    let max_order = if options.maxord >= 2 { 2 } else { 1 };
+    let mut stats = TranStats::default();
+    let mut state = NewtonState::new(sys);
+    let mut row = vec![0.0; plan.variables().len()];
+
+    if spec.uic {
+        apply_uic(sys, &mut state);
+    } else {
+        stats.newton_iterations += operating_point(sys, &mut state, options).map_err(|f| {
+            let what = match &f {
+                NewtonFailure::Singular { .. } => "singular matrix in the operating point",
+                NewtonFailure::NoConvergence { .. } => {
+                    "the operating point did not converge (gmin and source stepping failed)"
+                }
+            };
+            sim_error(what, 0.0, 0.0, f.culprit().map(str::to_string))
+        })?;
+    }
+    let n_states = sys.state_count();
+    let mut s_new = vec![0.0; n_states];
+    sys.states(&state.x, &state.junctions, &mut s_new);
+    if spec.uic {
+        seed_uic_states(sys, &mut s_new);
+    }
+    let mut history = StateHistory::new(&s_new, 0.0);
+    let mut d_new = vec![0.0; n_states];
+    let mut accepted_x = state.x.clone();
+    let mut accepted_vd = state.junctions.vd.clone();
+
+    let mut t = 0.0;
+    if spec.tstart <= 0.0 {
+        plan.fill(0.0, &state.x, &mut row);
+        sink.push(&row).map_err(|e| io_error(&e))?;
+    }
+    let mut next_bp = breakpoints.next_after(t);
+    let mut h = (tstop / 100.0).min(spec.tstep) / 10.0;
+    h = h.min(0.1 * next_bp).min(tmax);
+    let mut h_prev = h;
+    let mut order = 1;
+    let mut last_culprit: Option<String> = None;
+
+    while t < tstop * (1.0 - 1e-15) {
+        if stop.load(Ordering::Relaxed) {
+            return Err(sim_error("interrupted", t, h, None));
+        }
+        h = h.min(tmax);
+        let mut at_breakpoint = false;
+        if t + h >= next_bp - delmin {
+            h = next_bp - t;
+            at_breakpoint = true;
+        }
+        let coefficients = Coefficients::new(options.method, order, h, h_prev);
+        for (k, hist) in state.history.iter_mut().enumerate() {
+            *hist = coefficients.history(history.s[0][k], history.s[1][k], history.derivative[k]);
+        }
+        let ctx = LoadContext {
+            time: t + h,
+            coefficients,
+            source_scale: 1.0,
+            gshunt: 0.0,
+            init_junctions: false,
+        };
+        let newton_result = newton::solve(sys, &mut state, &ctx, options, options.itl4);
+        match newton_result {
+            Ok(n) => stats.newton_iterations += n,
+            Err(failure) => {
+                stats.newton_iterations += options.itl4;
+                stats.rejected_steps += 1;
+                last_culprit = failure.culprit().map(str::to_string).or(last_culprit);
+                state.x.copy_from_slice(&accepted_x);
+                state.junctions.vd.copy_from_slice(&accepted_vd);
+                h /= 8.0;
+                order = 1;
+                if h < delmin {
+                    return Err(sim_error("timestep too small", t, h, last_culprit));
+                }
+                continue;
+            }
+        }
+        sys.states(&state.x, &state.junctions, &mut s_new);
+        for k in 0..n_states {
+            d_new[k] = coefficients.a0 * s_new[k] + state.history[k];
+        }
+        let h_lte = truncation_limit(
+            &history,
+            &s_new,
+            &d_new,
+            t + h,
+            h,
+            order,
+            options.method,
+            &tolerances,
+        );
+        let h_next = h_lte.min(2.0 * h);
+        if h_next < 0.9 * h && h > delmin {
+            stats.rejected_steps += 1;
+            state.x.copy_from_slice(&accepted_x);
+            state.junctions.vd.copy_from_slice(&accepted_vd);
+            h = h_next.max(delmin);
+            continue;
+        }
+        // Accept.
+        t = if at_breakpoint { next_bp } else { t + h };
+        stats.accepted_steps += 1;
+        history.accept(&mut s_new, &mut d_new, t);
+        accepted_x.copy_from_slice(&state.x);
+        accepted_vd.copy_from_slice(&state.junctions.vd);
+        if t >= spec.tstart * (1.0 - 1e-12) {
+            plan.fill(t, &state.x, &mut row);
+            sink.push(&row).map_err(|e| io_error(&e))?;
+        }
+        h_prev = h;
+        if at_breakpoint {
+            next_bp = breakpoints.next_after(t);
+            order = 1;
+            h = h_next.min(0.1 * h.min(next_bp - t));
+        } else {
+            h = h_next;
+            if order == 1 && max_order == 2 && history.depth >= 3 {
+                // Raise the order when order 2 would allow a longer step.
+                let h2 = truncation_order2(&history, options.method, &tolerances, h_prev);
+                if h2 >= 1.05 * h_prev {
+                    order = 2;
+                    h = h2.min(2.0 * h_prev);
+                }
+            }
+        }
+    }
+    Ok(stats)
+}
+
+/// Smallest truncation-error step over all states at the new point.
+#[allow(clippy::too_many_arguments)]
+fn truncation_limit(
+    history: &StateHistory,
+    s_new: &[f64],
+    d_new: &[f64],
+    t_new: f64,
+    h: f64,
+    order: usize,
+    method: Method,
+    tol: &TruncationTolerances,
+) -> f64 {
+    if history.depth < order + 1 {
+        return f64::INFINITY;
+    }
+    let times = [t_new, history.times[0], history.times[1], history.times[2]];
+    let mut limit = f64::INFINITY;
+    for k in 0..s_new.len() {
+        let s = [s_new[k], history.s[0][k], history.s[1][k], history.s[2][k]];
+        let step = truncation_step(
+            method,
+            order,
+            &s,
+            &times,
+            d_new[k],
+            history.derivative[k],
+            h,
+            tol,
+        );
+        limit = limit.min(step);
+    }
+    limit
+}
+
+/// Order-2 truncation step judged on accepted history alone (for raising the order).
+fn truncation_order2(
+    history: &StateHistory,
+    method: Method,
+    tol: &TruncationTolerances,
+    h: f64,
+) -> f64 {
+    let mut limit = f64::INFINITY;
+    for k in 0..history.derivative.len() {
+        let s = [
+            history.s[0][k],
+            history.s[1][k],
+            history.s[2][k],
+            history.s[3][k],
+        ];
+        let step = truncation_step(
+            method,
+            2,
+            &s,
+            &history.times,
+            history.derivative[k],
+            history.derivative[k],
+            h,
+            tol,
+        );
+        limit = limit.min(step);
+    }
+    limit
+}
+
+/// UIC: node voltages from `.ic` (others 0), inductor currents from `ic=`.
+fn apply_uic(sys: &System, state: &mut NewtonState) {
+    state.x.iter_mut().for_each(|v| *v = 0.0);
+    for &(node, value) in &sys.circuit.initial_conditions {
+        if let Some(x) = state.x.get_mut(node) {
+            *x = value;
+        }
+    }
+    for (l, stamp) in sys.circuit.inductors.iter().zip(&sys.inductors) {
+        if let Some(i) = l.ic {
+            state.x[stamp.branch] = i;
+        }
+    }
+    for (k, d) in sys.diodes.iter().enumerate() {
+        let ic = sys.circuit.diodes[k].ic;
+        state.junctions.vd[k] = ic.unwrap_or(state.x[d.terminals.a] - state.x[d.terminals.b]);
+    }
+}
+
+/// UIC: capacitor charges from their `ic=` where given.
+fn seed_uic_states(sys: &System, states: &mut [f64]) {
+    for (k, c) in sys.circuit.capacitors.iter().enumerate() {
+        if let Some(v) = c.ic {
+            states[k] = c.capacitance * v;
+        }
+    }
+}
