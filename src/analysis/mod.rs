@@ -2,6 +2,7 @@
 //!
 //! - [`system`]: MNA unknowns, stamp slots and assembly;
 //! - [`newton`]: Newton–Raphson with SPICE's convergence test and junction limiting;
+//! - [`reduced`]: the same Newton on the junction voltages only, for nearly linear circuits;
 //! - [`op`]: operating point with gmin and source stepping fallbacks;
 //! - [`integrate`]: backward Euler, trapezoidal and gear-2 companions, truncation error;
 //! - [`tran`]: the time loop (breakpoints, step control, output);
@@ -11,6 +12,7 @@ pub mod integrate;
 pub mod newton;
 pub mod op;
 pub mod output;
+pub mod reduced;
 pub mod system;
 pub mod tran;
 
@@ -25,6 +27,8 @@ pub struct TranStats {
     pub accepted_steps: usize,
     pub rejected_steps: usize,
     pub newton_iterations: usize,
+    /// Time points solved by junction-space Newton (`reduced`) rather than full Newton.
+    pub reduced_solves: usize,
 }
 
 /// Run the circuit's `.tran`, streaming every accepted point (from TSTART on) into `sink`.

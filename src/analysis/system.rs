@@ -129,6 +129,9 @@ pub struct System<'c> {
     internal_owner: Vec<usize>,
 }
 
+/// Conductance (S) that holds an `.ic` node at its value during the operating point.
+const IC_HOLD_CONDUCTANCE: f64 = 1e10;
+
 /// A node's unknown index (ground → `size`).
 fn unknown(node: Node, size: usize) -> usize {
     node.unwrap_or(size)
@@ -355,6 +358,134 @@ impl<'c> System<'c> {
         v * ctx.source_scale
     }
 
+    /// Number of nonlinear two-terminal devices (diodes, then ideal diodes).
+    pub fn junction_count(&self) -> usize {
+        self.diodes.len() + self.ideal_diodes.len()
+    }
+
+    /// Terminals of junction `k` (diodes first, then ideal diodes).
+    pub fn junction_terminals(&self, k: usize) -> Terminals {
+        match self.diodes.get(k) {
+            Some(d) => d.terminals,
+            None => self.ideal_diodes[k - self.diodes.len()].terminals,
+        }
+    }
+
+    /// Name of junction `k`'s element.
+    pub fn junction_name(&self, k: usize) -> &str {
+        match self.circuit.diodes.get(k) {
+            Some(d) => &d.name,
+            None => &self.circuit.ideal_diodes[k - self.diodes.len()].name,
+        }
+    }
+
+    /// Junction `k`'s trial voltage for a Newton load: vcrit (0 if `off`) on the first
+    /// operating-point iteration, otherwise `raw` limited against the previous load's `old`.
+    /// Returns the voltage and whether limiting changed it.
+    pub fn limit_junction(&self, k: usize, raw: f64, old: f64, init: bool) -> (f64, bool) {
+        let Some(d) = self.diodes.get(k) else {
+            return (raw, false);
+        };
+        if init {
+            let v = if self.circuit.diodes[k].off {
+                0.0
+            } else {
+                d.vcrit
+            };
+            return (v, true);
+        }
+        let v = diode::limit_junction_voltage(raw, old, d.nvt, d.vcrit);
+        (v, v != raw)
+    }
+
+    /// Junction `k` at voltage `vd`: (static current, static conductance, total current,
+    /// total conductance), the totals including the charge's companion `a0·q + hist`.
+    pub fn junction_current(&self, k: usize, vd: f64, a0: f64, history: &[f64]) -> [f64; 4] {
+        match self.diodes.get(k) {
+            Some(d) => {
+                let model = &self.circuit.diode_models[d.model].1;
+                let op = diode::evaluate(model, d.area, vd, self.circuit.options.gmin);
+                let (mut i, mut g) = (op.current, op.conductance);
+                if a0 != 0.0 {
+                    let states = self.capacitors.len() + self.inductors.len();
+                    i += a0 * op.charge + history[states + k];
+                    g += a0 * op.capacitance;
+                }
+                [op.current, op.conductance, i, g]
+            }
+            None => {
+                let d = &self.ideal_diodes[k - self.diodes.len()];
+                let model = &self.circuit.sidiode_models[d.model].1;
+                let (i, g) = sidiode::evaluate(model, vd);
+                [i, g, i, g]
+            }
+        }
+    }
+
+    fn junction_slots(&self, k: usize) -> &ConductanceSlots {
+        match self.diodes.get(k) {
+            Some(d) => &d.slots,
+            None => &self.ideal_diodes[k - self.diodes.len()].slots,
+        }
+    }
+
+    /// Matrix values of the linear part: constant + a0·reactive (+ gshunt on node diagonals,
+    /// + the `.ic` hold).
+    fn assemble_linear_matrix(&mut self, ctx: &LoadContext) {
+        let a0 = ctx.coefficients.a0;
+        for ((v, &c), &r) in self
+            .values
+            .iter_mut()
+            .zip(&self.constant)
+            .zip(&self.reactive)
+        {
+            *v = c + a0 * r;
+        }
+        if ctx.gshunt > 0.0 {
+            for &s in &self.node_diagonals {
+                self.values[s] += ctx.gshunt;
+            }
+        }
+        if self.ic_hold_active {
+            for &(node, _) in &self.ic_hold {
+                if let Some(&s) = self.node_diagonals.get(node) {
+                    self.values[s] += IC_HOLD_CONDUCTANCE;
+                }
+            }
+        }
+    }
+
+    /// Right-hand side of the linear part: sources, integration history, `.ic` hold.
+    pub fn linear_rhs(&self, ctx: &LoadContext, history: &[f64], rhs: &mut [f64]) {
+        rhs.iter_mut().for_each(|v| *v = 0.0);
+        for (source, &j) in self.circuit.vsources.iter().zip(&self.vsource_branch) {
+            rhs[j] = Self::source_value(source, ctx);
+        }
+        for (source, t) in self.circuit.isources.iter().zip(&self.isource_terms) {
+            let i = Self::source_value(source, ctx);
+            rhs[t.a] -= i;
+            rhs[t.b] += i;
+        }
+        if ctx.coefficients.a0 != 0.0 {
+            for (c, &h) in self.capacitors.iter().zip(history) {
+                rhs[c.terminals.a] -= h;
+                rhs[c.terminals.b] += h;
+            }
+            let offset = self.capacitors.len();
+            for (l, &h) in self.inductors.iter().zip(&history[offset..]) {
+                rhs[l.branch] = h;
+            }
+        }
+        if self.ic_hold_active {
+            for &(node, value) in &self.ic_hold {
+                if node < self.node_count {
+                    rhs[node] += IC_HOLD_CONDUCTANCE * value;
+                }
+            }
+        }
+        rhs[self.size] = 0.0;
+    }
+
     /// Assemble matrix and right-hand side linearised at `x`; junction voltages are limited
     /// against `junctions.vd` (the previous load) and recorded there. `history[s]` is the
     /// integration history of state `s` (capacitors, inductors, then diodes). Returns true
@@ -367,117 +498,65 @@ impl<'c> System<'c> {
         junctions: &mut JunctionState,
         rhs: &mut [f64],
     ) -> bool {
-        let a0 = ctx.coefficients.a0;
-        let linear_key = (a0, ctx.gshunt);
-        let reuse =
-            self.is_linear() && !self.ic_hold_active && self.factored_linear == Some(linear_key);
-        if !reuse {
-            for ((v, &c), &r) in self
-                .values
-                .iter_mut()
-                .zip(&self.constant)
-                .zip(&self.reactive)
-            {
-                *v = c + a0 * r;
-            }
-            if ctx.gshunt > 0.0 {
-                for &s in &self.node_diagonals {
-                    self.values[s] += ctx.gshunt;
-                }
-            }
+        if !self.linear_factor_matches(ctx) {
+            self.assemble_linear_matrix(ctx);
         }
-        rhs.iter_mut().for_each(|v| *v = 0.0);
-        for (source, &j) in self.circuit.vsources.iter().zip(&self.vsource_branch) {
-            rhs[j] = Self::source_value(source, ctx);
-        }
-        for (source, t) in self.circuit.isources.iter().zip(&self.isource_terms) {
-            let i = Self::source_value(source, ctx);
-            rhs[t.a] -= i;
-            rhs[t.b] += i;
-        }
-        if a0 != 0.0 {
-            for (c, &h) in self.capacitors.iter().zip(history) {
-                rhs[c.terminals.a] -= h;
-                rhs[c.terminals.b] += h;
-            }
-            let offset = self.capacitors.len();
-            for (l, &h) in self.inductors.iter().zip(&history[offset..]) {
-                rhs[l.branch] = h;
-            }
-        }
-        if self.ic_hold_active {
-            const HOLD: f64 = 1e10;
-            for &(node, value) in &self.ic_hold {
-                if let Some(&s) = self.node_diagonals.get(node) {
-                    self.values[s] += HOLD;
-                    rhs[node] += HOLD * value;
-                }
-            }
-        }
+        self.linear_rhs(ctx, history, rhs);
         let mut limited = false;
-        let gmin = self.circuit.options.gmin;
-        let diode_history = &history[self.capacitors.len() + self.inductors.len()..];
-        for (k, d) in self.diodes.iter().enumerate() {
-            let model = &self.circuit.diode_models[d.model].1;
-            let raw = x[d.terminals.a] - x[d.terminals.b];
-            let vd = if ctx.init_junctions {
-                if self.circuit.diodes[k].off {
-                    0.0
-                } else {
-                    d.vcrit
-                }
-            } else {
-                let v = diode::limit_junction_voltage(raw, junctions.vd[k], d.nvt, d.vcrit);
-                if v != raw {
-                    limited = true;
-                }
-                v
-            };
-            let op = diode::evaluate(model, d.area, vd, gmin);
+        for k in 0..self.junction_count() {
+            let t = self.junction_terminals(k);
+            let raw = x[t.a] - x[t.b];
+            let (vd, was_limited) =
+                self.limit_junction(k, raw, junctions.vd[k], ctx.init_junctions);
+            limited |= was_limited;
+            let [id, gd, i, g] = self.junction_current(k, vd, ctx.coefficients.a0, history);
             junctions.vd[k] = vd;
-            junctions.current[k] = op.current;
-            junctions.conductance[k] = op.conductance;
-            let (mut i, mut g) = (op.current, op.conductance);
-            if a0 != 0.0 {
-                i += a0 * op.charge + diode_history[k];
-                g += a0 * op.capacitance;
-            }
-            stamp_conductance(&mut self.values, &d.slots, g);
+            junctions.current[k] = id;
+            junctions.conductance[k] = gd;
+            let slots = *self.junction_slots(k);
+            stamp_conductance(&mut self.values, &slots, g);
             let ieq = i - g * vd;
-            rhs[d.terminals.a] -= ieq;
-            rhs[d.terminals.b] += ieq;
+            rhs[t.a] -= ieq;
+            rhs[t.b] += ieq;
         }
-        let base = self.diodes.len();
-        for (k, d) in self.ideal_diodes.iter().enumerate() {
-            let model = &self.circuit.sidiode_models[d.model].1;
-            let vd = x[d.terminals.a] - x[d.terminals.b];
-            let (i, g) = sidiode::evaluate(model, vd);
-            junctions.vd[base + k] = vd;
-            junctions.current[base + k] = i;
-            junctions.conductance[base + k] = g;
-            stamp_conductance(&mut self.values, &d.slots, g);
-            let ieq = i - g * vd;
-            rhs[d.terminals.a] -= ieq;
-            rhs[d.terminals.b] += ieq;
-        }
-        let sink = self.size;
-        rhs[sink] = 0.0;
-        if !reuse {
-            self.factored_linear = None;
-        }
+        rhs[self.size] = 0.0;
         limited
     }
 
-    /// Factor the assembled matrix (skipped when a linear circuit's matrix is unchanged) and
-    /// solve in place: `rhs` becomes the new iterate.
+    /// True when the LU holds exactly the linear part for this context (no junction stamps).
+    fn linear_factor_matches(&self, ctx: &LoadContext) -> bool {
+        !self.ic_hold_active && self.factored_linear == Some((ctx.coefficients.a0, ctx.gshunt))
+    }
+
+    /// Factor the matrix assembled by [`load`](Self::load) (skipped when a linear circuit's
+    /// matrix is unchanged) and solve in place: `rhs` becomes the new iterate.
     pub fn solve(&mut self, rhs: &mut [f64], ctx: &LoadContext) -> Result<(), Option<usize>> {
-        let key = (ctx.coefficients.a0, ctx.gshunt);
-        if self.factored_linear != Some(key) || !self.is_linear() || self.ic_hold_active {
+        let linear_only = self.is_linear() && !self.ic_hold_active;
+        if !(linear_only && self.linear_factor_matches(ctx)) {
+            self.factored_linear = None;
             self.lu.factor(&self.values).map_err(|e| e.unknown)?;
-            if self.is_linear() && !self.ic_hold_active {
-                self.factored_linear = Some(key);
+            if linear_only {
+                self.factored_linear = Some((ctx.coefficients.a0, ctx.gshunt));
             }
         }
+        self.lu.solve(rhs).map_err(|e| e.unknown)
+    }
+
+    /// Make the LU hold the linear part only (junctions left out) for this context;
+    /// returns true when it had to refactor.
+    pub fn factor_linear_part(&mut self, ctx: &LoadContext) -> Result<bool, Option<usize>> {
+        if self.linear_factor_matches(ctx) {
+            return Ok(false);
+        }
+        self.factored_linear = None;
+        self.assemble_linear_matrix(ctx);
+        self.lu.factor(&self.values).map_err(|e| e.unknown)?;
+        self.factored_linear = Some((ctx.coefficients.a0, ctx.gshunt));
+        Ok(true)
+    }
+
+    /// Solve with the current factorisation, in place.
+    pub fn solve_factored(&mut self, rhs: &mut [f64]) -> Result<(), Option<usize>> {
         self.lu.solve(rhs).map_err(|e| e.unknown)
     }
 

@@ -18,6 +18,7 @@ use super::integrate::{truncation_step, Coefficients, TruncationTolerances};
 use super::newton::{self, NewtonFailure, NewtonState};
 use super::op::operating_point;
 use super::output::OutputPlan;
+use super::reduced::{ReducedFailure, ReducedNewton};
 use super::system::{LoadContext, System};
 use super::TranStats;
 use crate::circuit::{Circuit, Method};
@@ -171,6 +172,7 @@ fn integrate(
     let mut stats = TranStats::default();
     let mut state = NewtonState::new(sys);
     let mut row = vec![0.0; plan.variables().len()];
+    let mut reduced = ReducedNewton::new(sys).filter(|_| options.reduced_newton);
 
     if spec.uic {
         apply_uic(sys, &mut state);
@@ -229,7 +231,19 @@ fn integrate(
             gshunt: 0.0,
             init_junctions: false,
         };
-        let newton_result = newton::solve(sys, &mut state, &ctx, options, options.itl4);
+        let newton_result = match reduced
+            .as_mut()
+            .map(|r| r.solve(sys, &mut state, &ctx, options))
+        {
+            Some(Ok(n)) => {
+                stats.reduced_solves += 1;
+                Ok(n)
+            }
+            Some(Err(ReducedFailure::Newton(f))) => Err(f),
+            Some(Err(ReducedFailure::Fallback)) | None => {
+                newton::solve(sys, &mut state, &ctx, options, options.itl4)
+            }
+        };
         match newton_result {
             Ok(n) => stats.newton_iterations += n,
             Err(failure) => {

@@ -241,3 +241,54 @@ fn stop_flag_ends_the_run_and_keeps_points() {
     assert!(result.is_err());
     assert_eq!(w.len(), 1, "the t = 0 point was written before the stop");
 }
+
+/// 5 V step → 100 Ω → diode → 10 µF ‖ 1 kΩ: the junction-space Newton gives the same
+/// waveform as full Newton.
+#[test]
+fn reduced_newton_matches_full_newton() {
+    let circuit = |reduced: bool| Circuit {
+        title: "diode charger".into(),
+        nodes: vec!["in".into(), "a".into(), "out".into()],
+        vsources: vec![dc_source("v1", Some(0), None, 5.0)],
+        resistors: vec![
+            resistor("r1", Some(0), Some(1), 100.0),
+            resistor("rload", Some(2), None, 1e3),
+        ],
+        capacitors: vec![Capacitor {
+            name: "c1".into(),
+            nodes: [Some(2), None],
+            capacitance: 1e-5,
+            ic: Some(0.0),
+        }],
+        diodes: vec![Diode {
+            name: "d1".into(),
+            nodes: [Some(1), Some(2)],
+            model: 0,
+            area: 1.0,
+            off: false,
+            ic: None,
+        }],
+        diode_models: vec![("dmod".into(), DiodeModel::default())],
+        options: SimOptions {
+            reduced_newton: reduced,
+            ..SimOptions::default()
+        },
+        tran: tran(1e-5, 5e-3, None, true),
+        ..Circuit::default()
+    };
+    let (mut fast, mut full) = (Waveforms::default(), Waveforms::default());
+    let fast_stats = transient(&circuit(true), &mut fast).unwrap();
+    let full_stats = transient(&circuit(false), &mut full).unwrap();
+    assert!(fast_stats.reduced_solves > 0 && full_stats.reduced_solves == 0);
+    let (vf, vs) = (column(&fast, "v(out)"), column(&full, "v(out)"));
+    assert_eq!(fast.len(), full.len());
+    let worst = vf
+        .iter()
+        .zip(vs)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-6, "worst difference {worst}");
+    // Charged to 5 V·1k/1.1k minus a diode drop, so between 3 and 4.5 V.
+    let end = *vf.last().unwrap();
+    assert!((3.0..4.5).contains(&end), "{end}");
+}

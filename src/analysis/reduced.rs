@@ -1,0 +1,262 @@
+//! Newton on the junction voltages alone, for circuits that are linear apart from a few
+//! two-terminal junctions (diodes, ideal diodes) — the arterial deck's four valves among
+//! ~600 unknowns.
+//!
+//! With the linear part `A` (resistors, sources, companion conductances) factored once per
+//! step size, and `U` the m incidence columns of the junctions (`e_a − e_b`), MNA reads
+//! `A·x = b − U·i(vd)` with `vd = Uᵀx`. Writing `y = A⁻¹b`, `Z = A⁻¹U`, `S = UᵀZ` (m×m) and
+//! `w = Uᵀy`, the junction voltages solve the small system
+//!
+//! ```text
+//! F(vd) = vd + S·i(vd) − w = 0,     J = I + S·diag(g(vd))
+//! ```
+//!
+//! (dense, nalgebra), after which `x = y − Z·î` with î the junction currents linearised at the
+//! last load point — exactly the iterate full Newton would produce, at the cost of one sparse
+//! solve per time step instead of one factorisation per iteration. Limiting and the
+//! convergence test are those of [`newton`](super::newton). When `A` alone is too
+//! ill-conditioned (a node held only by junctions and GMIN, visible as `|y| ≫ |x|`) the
+//! caller falls back to full Newton.
+
+use super::newton::{NewtonFailure, NewtonState};
+use super::system::{LoadContext, System};
+use crate::circuit::SimOptions;
+use nalgebra::{DMatrix, DVector};
+
+/// More junctions than this and the dense m×m work stops paying off.
+pub const MAX_JUNCTIONS: usize = 24;
+
+/// Iteration limit in the reduced space (each iteration costs microseconds).
+const REDUCED_ITERATIONS: usize = 50;
+
+/// Why the reduced solve gave up.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ReducedFailure {
+    /// Use full Newton for this step (conditioning or a singular linear part).
+    Fallback,
+    Newton(NewtonFailure),
+}
+
+/// Workspace of the reduced Newton, sized once.
+#[derive(Debug, Clone)]
+pub struct ReducedNewton {
+    m: usize,
+    /// Column-major (size + 1) × m: A⁻¹·u_k, ground entry 0.
+    z: Vec<f64>,
+    s: DMatrix<f64>,
+    z_valid: bool,
+    y: Vec<f64>,
+    w: DVector<f64>,
+    jacobian: DMatrix<f64>,
+    residual: DVector<f64>,
+    current: Vec<f64>,
+    conductance: Vec<f64>,
+    candidate: Vec<f64>,
+}
+
+impl ReducedNewton {
+    /// A workspace for `sys`, or `None` when the circuit has no junctions or too many.
+    pub fn new(sys: &System) -> Option<Self> {
+        let m = sys.junction_count();
+        if m == 0 || m > MAX_JUNCTIONS {
+            return None;
+        }
+        let n = sys.size + 1;
+        Some(ReducedNewton {
+            m,
+            z: vec![0.0; n * m],
+            s: DMatrix::zeros(m, m),
+            z_valid: false,
+            y: vec![0.0; n],
+            w: DVector::zeros(m),
+            jacobian: DMatrix::zeros(m, m),
+            residual: DVector::zeros(m),
+            current: vec![0.0; m],
+            conductance: vec![0.0; m],
+            candidate: Vec::with_capacity(m),
+        })
+    }
+
+    /// Refresh Z and S after the linear part was refactored.
+    fn update_influence(&mut self, sys: &mut System) -> Result<(), ReducedFailure> {
+        let n = sys.size + 1;
+        for k in 0..self.m {
+            let t = sys.junction_terminals(k);
+            let column = &mut self.z[k * n..(k + 1) * n];
+            column.iter_mut().for_each(|v| *v = 0.0);
+            column[t.a] += 1.0;
+            column[t.b] -= 1.0;
+            column[sys.size] = 0.0;
+            sys.solve_factored(column)
+                .map_err(|_| ReducedFailure::Fallback)?;
+        }
+        for j in 0..self.m {
+            let t = sys.junction_terminals(j);
+            for k in 0..self.m {
+                let column = &self.z[k * n..(k + 1) * n];
+                self.s[(j, k)] = column[t.a] - column[t.b];
+            }
+        }
+        self.z_valid = true;
+        Ok(())
+    }
+
+    /// Solve one time point into `state.x`; returns the iterations spent.
+    pub fn solve(
+        &mut self,
+        sys: &mut System,
+        state: &mut NewtonState,
+        ctx: &LoadContext,
+        options: &SimOptions,
+    ) -> Result<usize, ReducedFailure> {
+        let refactored = sys
+            .factor_linear_part(ctx)
+            .map_err(|_| ReducedFailure::Fallback)?;
+        if refactored || !self.z_valid {
+            self.update_influence(sys)?;
+        }
+        sys.linear_rhs(ctx, &state.history, &mut self.y);
+        sys.solve_factored(&mut self.y)
+            .map_err(|_| ReducedFailure::Fallback)?;
+        for k in 0..self.m {
+            let t = sys.junction_terminals(k);
+            self.w[k] = self.y[t.a] - self.y[t.b];
+        }
+        let a0 = ctx.coefficients.a0;
+        let mut candidate = std::mem::take(&mut self.candidate);
+        candidate.clear();
+        candidate.extend_from_slice(&state.junctions.vd);
+        let mut culprit = None;
+        for iteration in 0..REDUCED_ITERATIONS {
+            let mut limited = false;
+            for k in 0..self.m {
+                let (vd, was_limited) =
+                    sys.limit_junction(k, candidate[k], state.junctions.vd[k], false);
+                limited |= was_limited && iteration > 0;
+                let [id, gd, i, g] = sys.junction_current(k, vd, a0, &state.history);
+                state.junctions.vd[k] = vd;
+                state.junctions.current[k] = id;
+                state.junctions.conductance[k] = gd;
+                self.current[k] = i;
+                self.conductance[k] = g;
+            }
+            // F = vd + S·i − w ; J = I + S·diag(g)
+            for j in 0..self.m {
+                let mut f = state.junctions.vd[j] - self.w[j];
+                for k in 0..self.m {
+                    f += self.s[(j, k)] * self.current[k];
+                    self.jacobian[(j, k)] = self.s[(j, k)] * self.conductance[k];
+                }
+                self.jacobian[(j, j)] += 1.0;
+                self.residual[j] = -f;
+            }
+            if !solve_dense_in_place(&mut self.jacobian, &mut self.residual) {
+                return Err(ReducedFailure::Fallback);
+            }
+            let step = &self.residual;
+            let mut converged = iteration > 0 && !limited;
+            for k in 0..self.m {
+                let old = state.junctions.vd[k];
+                let new = old + step[k];
+                candidate[k] = new;
+                if converged {
+                    let id = state.junctions.current[k];
+                    let predicted = id + state.junctions.conductance[k] * step[k];
+                    let v_ok =
+                        step[k].abs() <= options.reltol * new.abs().max(old.abs()) + options.vntol;
+                    let i_ok = (predicted - id).abs()
+                        <= options.reltol * predicted.abs().max(id.abs()) + options.abstol;
+                    if !(v_ok && i_ok) {
+                        converged = false;
+                        culprit = Some(sys.junction_name(k).to_string());
+                    }
+                }
+            }
+            if converged {
+                let result = self.reconstruct(sys, state, &candidate);
+                self.candidate = candidate;
+                return result.map(|_| iteration + 1);
+            }
+        }
+        self.candidate = candidate;
+        Err(ReducedFailure::Newton(NewtonFailure::NoConvergence {
+            culprit,
+        }))
+    }
+
+    /// x = y − Z·î, î linearised at the last load point and evaluated at the final `vd`.
+    fn reconstruct(
+        &mut self,
+        sys: &System,
+        state: &mut NewtonState,
+        vd_final: &[f64],
+    ) -> Result<(), ReducedFailure> {
+        let n = sys.size + 1;
+        state.x.copy_from_slice(&self.y);
+        for k in 0..self.m {
+            let i = self.current[k] + self.conductance[k] * (vd_final[k] - state.junctions.vd[k]);
+            let column = &self.z[k * n..(k + 1) * n];
+            for (x, z) in state.x.iter_mut().zip(column) {
+                *x -= z * i;
+            }
+        }
+        state.x[sys.size] = 0.0;
+        let scale_y = self.y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let scale_x = state.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        if !scale_x.is_finite() || scale_y > 1e9 * (scale_x + 1.0) {
+            return Err(ReducedFailure::Fallback);
+        }
+        Ok(())
+    }
+}
+
+/// Gaussian elimination with partial pivoting, in place: `b` becomes the solution of
+/// `a·x = b`. False when singular or not finite.
+fn solve_dense_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
+    let m = b.len();
+    for col in 0..m {
+        let pivot = (col..m)
+            .max_by(|&i, &j| a[(i, col)].abs().total_cmp(&a[(j, col)].abs()))
+            .unwrap_or(col);
+        let p = a[(pivot, col)];
+        if p == 0.0 || !p.is_finite() {
+            return false;
+        }
+        if pivot != col {
+            a.swap_rows(pivot, col);
+            b.swap_rows(pivot, col);
+        }
+        for row in col + 1..m {
+            let factor = a[(row, col)] / p;
+            if factor != 0.0 {
+                for k in col..m {
+                    a[(row, k)] -= factor * a[(col, k)];
+                }
+                b[row] -= factor * b[col];
+            }
+        }
+    }
+    for col in (0..m).rev() {
+        let mut v = b[col];
+        for k in col + 1..m {
+            v -= a[(col, k)] * b[k];
+        }
+        b[col] = v / a[(col, col)];
+    }
+    b.iter().all(|v| v.is_finite())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dense_solver_matches_nalgebra() {
+        let a = DMatrix::from_row_slice(3, 3, &[0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0]);
+        let b = DVector::from_row_slice(&[1.0, 2.0, 3.0]);
+        let expect = a.clone().lu().solve(&b).unwrap();
+        let (mut a2, mut b2) = (a, b);
+        assert!(solve_dense_in_place(&mut a2, &mut b2));
+        assert!((b2 - expect).norm() < 1e-12);
+    }
+}
