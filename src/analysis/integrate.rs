@@ -92,43 +92,69 @@ pub struct TruncationTolerances {
     pub trtol: f64,
 }
 
-/// Largest step the truncation error of one state allows.
+/// The states of a whole circuit at the new point and the accepted points before it.
+#[derive(Debug, Clone, Copy)]
+pub struct StateWindow<'a> {
+    /// `s[0]` at the new point, then the accepted ones, newest first.
+    pub s: [&'a [f64]; 4],
+    /// Times of those points.
+    pub t: [f64; 4],
+    /// Derivatives at the new and at the previous point.
+    pub d_new: &'a [f64],
+    pub d_old: &'a [f64],
+}
+
+/// Largest step the truncation error of every state allows (the minimum over states).
 ///
-/// `s` holds the state at the new point and the accepted ones before it (newest first),
-/// `t` the matching times; `order + 2` entries of each are used. `d_new`/`d_old` are the
-/// derivatives at the new and previous points; `h` is the step just taken.
-pub fn truncation_step(
+/// Uses `order + 2` points of the window. The divided-difference spans are shared by all
+/// states, so they are inverted once; the order-2 root is taken once, at the end.
+pub fn truncation_limit(
     method: Method,
     order: usize,
-    s: &[f64; 4],
-    t: &[f64; 4],
-    d_new: f64,
-    d_old: f64,
+    window: &StateWindow,
     h: f64,
     tol: &TruncationTolerances,
 ) -> f64 {
-    let points = order + 2;
-    let current_tol = tol.abstol + tol.reltol * d_new.abs().max(d_old.abs());
-    let charge_tol = tol.reltol * s[0].abs().max(s[1].abs()).max(tol.chgtol) / h;
-    let allowed = current_tol.max(charge_tol);
-    // Divided differences of order `points - 1`.
-    let mut dd = [0.0; 4];
-    dd[..points].copy_from_slice(&s[..points]);
-    for level in 1..points {
-        for i in 0..points - level {
-            let span = t[i] - t[i + level];
-            if span <= 0.0 {
-                return f64::INFINITY;
-            }
-            dd[i] = (dd[i] - dd[i + 1]) / span;
-        }
-    }
-    let estimate = error_factor(method, order) * dd[0].abs();
-    let ratio = tol.trtol * allowed / estimate.max(tol.abstol);
-    if order == 1 {
-        ratio
+    let t = window.t;
+    let spans = [
+        t[0] - t[1],
+        t[1] - t[2],
+        t[2] - t[3],
+        t[0] - t[2],
+        t[1] - t[3],
+        t[0] - t[3],
+    ];
+    let used: &[usize] = if order == 1 {
+        &[0, 1, 3]
     } else {
-        ratio.sqrt()
+        &[0, 1, 2, 3, 4, 5]
+    };
+    if used.iter().any(|&i| spans[i] <= 0.0) {
+        return f64::INFINITY;
+    }
+    let inv = spans.map(|v| 1.0 / v);
+    let factor = error_factor(method, order);
+    let [s0, s1, s2, s3] = window.s;
+    let mut worst = f64::INFINITY;
+    for k in 0..s0.len() {
+        let d01 = (s0[k] - s1[k]) * inv[0];
+        let d12 = (s1[k] - s2[k]) * inv[1];
+        let dd = if order == 1 {
+            (d01 - d12) * inv[3]
+        } else {
+            let d23 = (s2[k] - s3[k]) * inv[2];
+            ((d01 - d12) * inv[3] - (d12 - d23) * inv[4]) * inv[5]
+        };
+        let current_tol =
+            tol.abstol + tol.reltol * window.d_new[k].abs().max(window.d_old[k].abs());
+        let charge_tol = tol.reltol * s0[k].abs().max(s1[k].abs()).max(tol.chgtol) / h;
+        let ratio = tol.trtol * current_tol.max(charge_tol) / (factor * dd.abs()).max(tol.abstol);
+        worst = worst.min(ratio);
+    }
+    if order == 1 {
+        worst
+    } else {
+        worst.sqrt()
     }
 }
 
@@ -156,7 +182,7 @@ mod tests {
     }
 
     #[test]
-    fn truncation_step_shrinks_as_curvature_grows() {
+    fn truncation_limit_shrinks_as_curvature_grows() {
         let tol = TruncationTolerances {
             reltol: 1e-3,
             abstol: 1e-12,
@@ -165,9 +191,38 @@ mod tests {
         };
         let t = [0.3, 0.2, 0.1, 0.0];
         let step = |k: f64| {
-            let s = t.map(|x: f64| (k * x).sin());
-            truncation_step(Method::Trapezoidal, 2, &s, &t, k, k, 0.1, &tol)
+            let s = t.map(|x: f64| vec![(k * x).sin()]);
+            let d = [k];
+            let window = StateWindow {
+                s: [&s[0], &s[1], &s[2], &s[3]],
+                t,
+                d_new: &d,
+                d_old: &d,
+            };
+            truncation_limit(Method::Trapezoidal, 2, &window, 0.1, &tol)
         };
         assert!(step(10.0) < step(1.0));
+    }
+
+    #[test]
+    fn truncation_limit_follows_the_third_derivative() {
+        // s = t³: third divided difference is 1, so h² = trtol·tol/(1/12).
+        let tol = TruncationTolerances {
+            reltol: 0.0,
+            abstol: 1e-3,
+            chgtol: 0.0,
+            trtol: 1.0,
+        };
+        let t = [0.4, 0.3, 0.1, 0.0];
+        let s = t.map(|x: f64| vec![x * x * x]);
+        let d = [0.0];
+        let window = StateWindow {
+            s: [&s[0], &s[1], &s[2], &s[3]],
+            t,
+            d_new: &d,
+            d_old: &d,
+        };
+        let h = truncation_limit(Method::Trapezoidal, 2, &window, 0.1, &tol);
+        assert!((h - (1e-3f64 * 12.0).sqrt()).abs() < 1e-12, "{h}");
     }
 }

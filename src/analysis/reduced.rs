@@ -21,10 +21,14 @@
 use super::newton::{NewtonFailure, NewtonState};
 use super::system::{LoadContext, System};
 use crate::circuit::SimOptions;
+use crate::mna::FactorKey;
 use nalgebra::{DMatrix, DVector};
 
 /// More junctions than this and the dense m×m work stops paying off.
 pub const MAX_JUNCTIONS: usize = 24;
+
+/// Influence matrices kept, one per cached linear factorisation.
+const INFLUENCE_CACHE: usize = 6;
 
 /// Iteration limit in the reduced space (each iteration costs microseconds).
 const REDUCED_ITERATIONS: usize = 50;
@@ -41,10 +45,9 @@ pub enum ReducedFailure {
 #[derive(Debug, Clone)]
 pub struct ReducedNewton {
     m: usize,
-    /// Column-major (size + 1) × m: A⁻¹·u_k, ground entry 0.
-    z: Vec<f64>,
-    s: DMatrix<f64>,
-    z_valid: bool,
+    /// Z = A⁻¹·U and S = UᵀZ per linear-part factorisation, most recent first (at most
+    /// as many as the LU caches). Z is column-major (size + 1) × m, ground entries 0.
+    influence: Vec<(FactorKey, Vec<f64>, DMatrix<f64>)>,
     y: Vec<f64>,
     w: DVector<f64>,
     jacobian: DMatrix<f64>,
@@ -64,9 +67,7 @@ impl ReducedNewton {
         let n = sys.size + 1;
         Some(ReducedNewton {
             m,
-            z: vec![0.0; n * m],
-            s: DMatrix::zeros(m, m),
-            z_valid: false,
+            influence: Vec::new(),
             y: vec![0.0; n],
             w: DVector::zeros(m),
             jacobian: DMatrix::zeros(m, m),
@@ -77,12 +78,22 @@ impl ReducedNewton {
         })
     }
 
-    /// Refresh Z and S after the linear part was refactored.
-    fn update_influence(&mut self, sys: &mut System) -> Result<(), ReducedFailure> {
+    /// Compute Z and S for the factorisation now active in the LU, keeping them under `key`.
+    fn compute_influence(
+        &mut self,
+        sys: &mut System,
+        key: FactorKey,
+    ) -> Result<(), ReducedFailure> {
         let n = sys.size + 1;
+        let (mut z, mut s) = if self.influence.len() >= INFLUENCE_CACHE {
+            let (_, z, s) = self.influence.pop().ok_or(ReducedFailure::Fallback)?;
+            (z, s)
+        } else {
+            (vec![0.0; n * self.m], DMatrix::zeros(self.m, self.m))
+        };
         for k in 0..self.m {
             let t = sys.junction_terminals(k);
-            let column = &mut self.z[k * n..(k + 1) * n];
+            let column = &mut z[k * n..(k + 1) * n];
             column.iter_mut().for_each(|v| *v = 0.0);
             column[t.a] += 1.0;
             column[t.b] -= 1.0;
@@ -93,15 +104,38 @@ impl ReducedNewton {
         for j in 0..self.m {
             let t = sys.junction_terminals(j);
             for k in 0..self.m {
-                let column = &self.z[k * n..(k + 1) * n];
-                self.s[(j, k)] = column[t.a] - column[t.b];
+                let column = &z[k * n..(k + 1) * n];
+                s[(j, k)] = column[t.a] - column[t.b];
             }
         }
-        self.z_valid = true;
+        self.influence.insert(0, (key, z, s));
         Ok(())
     }
 
+    /// Bring the influence matrices of `key` to the front (computing them if needed).
+    fn select_influence(
+        &mut self,
+        sys: &mut System,
+        key: FactorKey,
+        refactored: bool,
+    ) -> Result<(), ReducedFailure> {
+        if refactored {
+            self.influence.retain(|(k, _, _)| *k != key);
+        }
+        match self.influence.iter().position(|(k, _, _)| *k == key) {
+            Some(0) => Ok(()),
+            Some(i) => {
+                let entry = self.influence.remove(i);
+                self.influence.insert(0, entry);
+                Ok(())
+            }
+            None => self.compute_influence(sys, key),
+        }
+    }
+
     /// Solve one time point into `state.x`; returns the iterations spent.
+    // `k` indexes several parallel per-junction arrays at once.
+    #[allow(clippy::needless_range_loop)]
     pub fn solve(
         &mut self,
         sys: &mut System,
@@ -109,12 +143,10 @@ impl ReducedNewton {
         ctx: &LoadContext,
         options: &SimOptions,
     ) -> Result<usize, ReducedFailure> {
-        let refactored = sys
+        let (key, refactored) = sys
             .factor_linear_part(ctx)
             .map_err(|_| ReducedFailure::Fallback)?;
-        if refactored || !self.z_valid {
-            self.update_influence(sys)?;
-        }
+        self.select_influence(sys, key, refactored)?;
         sys.linear_rhs(ctx, &state.history, &mut self.y);
         sys.solve_factored(&mut self.y)
             .map_err(|_| ReducedFailure::Fallback)?;
@@ -144,8 +176,9 @@ impl ReducedNewton {
             for j in 0..self.m {
                 let mut f = state.junctions.vd[j] - self.w[j];
                 for k in 0..self.m {
-                    f += self.s[(j, k)] * self.current[k];
-                    self.jacobian[(j, k)] = self.s[(j, k)] * self.conductance[k];
+                    let s_jk = self.influence[0].2[(j, k)];
+                    f += s_jk * self.current[k];
+                    self.jacobian[(j, k)] = s_jk * self.conductance[k];
                 }
                 self.jacobian[(j, j)] += 1.0;
                 self.residual[j] = -f;
@@ -185,6 +218,7 @@ impl ReducedNewton {
     }
 
     /// x = y − Z·î, î linearised at the last load point and evaluated at the final `vd`.
+    #[allow(clippy::needless_range_loop)]
     fn reconstruct(
         &mut self,
         sys: &System,
@@ -195,7 +229,7 @@ impl ReducedNewton {
         state.x.copy_from_slice(&self.y);
         for k in 0..self.m {
             let i = self.current[k] + self.conductance[k] * (vd_final[k] - state.junctions.vd[k]);
-            let column = &self.z[k * n..(k + 1) * n];
+            let column = &self.influence[0].1[k * n..(k + 1) * n];
             for (x, z) in state.x.iter_mut().zip(column) {
                 *x -= z * i;
             }

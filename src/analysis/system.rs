@@ -19,7 +19,7 @@
 use super::integrate::Coefficients;
 use crate::circuit::{Circuit, Node};
 use crate::device::{diode, sidiode};
-use crate::mna::{EntryId, PatternBuilder, SparseLu};
+use crate::mna::{EntryId, FactorKey, PatternBuilder, SparseLu};
 
 /// Slots of a two-terminal conductance stamp: [aa, bb, ab, ba].
 type ConductanceSlots = [usize; 4];
@@ -119,9 +119,6 @@ pub struct System<'c> {
     reactive: Vec<f64>,
     pub values: Vec<f64>,
     pub lu: SparseLu,
-    /// Coefficient `a0` and gshunt of the factorisation in `lu`, when it is of the linear
-    /// matrix only (lets linear circuits reuse it across steps).
-    factored_linear: Option<(f64, f64)>,
     /// Conductance holding `.ic` nodes during the operating point, with their targets.
     pub ic_hold: Vec<(usize, f64)>,
     pub ic_hold_active: bool,
@@ -333,7 +330,6 @@ impl<'c> System<'c> {
             reactive,
             values,
             lu,
-            factored_linear: None,
             ic_hold,
             ic_hold_active: false,
             internal_owner: internal
@@ -498,7 +494,8 @@ impl<'c> System<'c> {
         junctions: &mut JunctionState,
         rhs: &mut [f64],
     ) -> bool {
-        if !self.linear_factor_matches(ctx) {
+        // A linear circuit whose factorisation is cached needs no values at all.
+        if !(self.is_linear() && self.linear_factor_matches(ctx)) {
             self.assemble_linear_matrix(ctx);
         }
         self.linear_rhs(ctx, history, rhs);
@@ -523,36 +520,48 @@ impl<'c> System<'c> {
         limited
     }
 
-    /// True when the LU holds exactly the linear part for this context (no junction stamps).
-    fn linear_factor_matches(&self, ctx: &LoadContext) -> bool {
-        !self.ic_hold_active && self.factored_linear == Some((ctx.coefficients.a0, ctx.gshunt))
+    /// Key of the linear part's matrix in this context.
+    fn linear_key(ctx: &LoadContext) -> FactorKey {
+        (ctx.coefficients.a0.to_bits(), ctx.gshunt.to_bits())
+    }
+
+    /// True when the LU holds (or has cached, and now activates) exactly the linear part for
+    /// this context, with no junction stamps.
+    fn linear_factor_matches(&mut self, ctx: &LoadContext) -> bool {
+        !self.ic_hold_active && self.lu.activate(Self::linear_key(ctx))
     }
 
     /// Factor the matrix assembled by [`load`](Self::load) (skipped when a linear circuit's
     /// matrix is unchanged) and solve in place: `rhs` becomes the new iterate.
     pub fn solve(&mut self, rhs: &mut [f64], ctx: &LoadContext) -> Result<(), Option<usize>> {
         let linear_only = self.is_linear() && !self.ic_hold_active;
-        if !(linear_only && self.linear_factor_matches(ctx)) {
-            self.factored_linear = None;
-            self.lu.factor(&self.values).map_err(|e| e.unknown)?;
-            if linear_only {
-                self.factored_linear = Some((ctx.coefficients.a0, ctx.gshunt));
+        if linear_only {
+            if !self.linear_factor_matches(ctx) {
+                self.lu
+                    .factor_keyed(Self::linear_key(ctx), &self.values)
+                    .map_err(|e| e.unknown)?;
             }
+        } else {
+            self.lu.factor(&self.values).map_err(|e| e.unknown)?;
         }
         self.lu.solve(rhs).map_err(|e| e.unknown)
     }
 
-    /// Make the LU hold the linear part only (junctions left out) for this context;
-    /// returns true when it had to refactor.
-    pub fn factor_linear_part(&mut self, ctx: &LoadContext) -> Result<bool, Option<usize>> {
+    /// Make the LU hold the linear part only (junctions left out) for this context, from
+    /// the cache when possible. Returns the key, and whether it had to refactor.
+    pub fn factor_linear_part(
+        &mut self,
+        ctx: &LoadContext,
+    ) -> Result<(FactorKey, bool), Option<usize>> {
+        let key = Self::linear_key(ctx);
         if self.linear_factor_matches(ctx) {
-            return Ok(false);
+            return Ok((key, false));
         }
-        self.factored_linear = None;
         self.assemble_linear_matrix(ctx);
-        self.lu.factor(&self.values).map_err(|e| e.unknown)?;
-        self.factored_linear = Some((ctx.coefficients.a0, ctx.gshunt));
-        Ok(true)
+        self.lu
+            .factor_keyed(key, &self.values)
+            .map_err(|e| e.unknown)?;
+        Ok((key, true))
     }
 
     /// Solve with the current factorisation, in place.

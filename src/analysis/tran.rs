@@ -12,9 +12,10 @@
 //!   exactly; after one the order drops to 1 and the next step is at most a tenth of the
 //!   smaller of the previous step and the gap to the following breakpoint.
 //! - "Timestep too small" below 10⁻¹¹·TMAX, naming the trouble element.
+//! - Step sizes come from the ladder TMAX/2ᵏ (see [`quantize`]), so factorisations recur.
 //! - Every accepted point from TSTART on is streamed to the sink.
 
-use super::integrate::{truncation_step, Coefficients, TruncationTolerances};
+use super::integrate::{self, Coefficients, StateWindow, TruncationTolerances};
 use super::newton::{self, NewtonFailure, NewtonState};
 use super::op::operating_point;
 use super::output::OutputPlan;
@@ -204,8 +205,8 @@ fn integrate(
         sink.push(&row).map_err(|e| io_error(&e))?;
     }
     let mut next_bp = breakpoints.next_after(t);
-    let mut h = (tstop / 100.0).min(spec.tstep) / 10.0;
-    h = h.min(0.1 * next_bp).min(tmax);
+    let mut h = quantize((tstop / 100.0).min(spec.tstep) / 10.0, tmax);
+    h = quantize(h.min(0.1 * next_bp), tmax);
     let mut h_prev = h;
     let mut order = 1;
     let mut last_culprit: Option<String> = None;
@@ -215,6 +216,7 @@ fn integrate(
             return Err(sim_error("interrupted", t, h, None));
         }
         h = h.min(tmax);
+        let h_free = h;
         let mut at_breakpoint = false;
         if t + h >= next_bp - delmin {
             h = next_bp - t;
@@ -279,7 +281,7 @@ fn integrate(
             stats.rejected_steps += 1;
             state.x.copy_from_slice(&accepted_x);
             state.junctions.vd.copy_from_slice(&accepted_vd);
-            h = h_next.max(delmin);
+            h = quantize(h_next, tmax).max(delmin);
             continue;
         }
         // Accept.
@@ -296,20 +298,39 @@ fn integrate(
         if at_breakpoint {
             next_bp = breakpoints.next_after(t);
             order = 1;
-            h = h_next.min(0.1 * h.min(next_bp - t));
+            h = quantize(h_next.min(0.1 * h_free.min(next_bp - t)), tmax);
         } else {
-            h = h_next;
+            h = quantize(h_next, tmax);
             if order == 1 && max_order == 2 && history.depth >= 3 {
                 // Raise the order when order 2 would allow a longer step.
                 let h2 = truncation_order2(&history, options.method, &tolerances, h_prev);
                 if h2 >= 1.05 * h_prev {
                     order = 2;
-                    h = h2.min(2.0 * h_prev);
+                    h = quantize(h2.min(2.0 * h_prev), tmax);
                 }
             }
         }
     }
     Ok(stats)
+}
+
+/// The largest step of the form TMAX/2ᵏ not above `h` (k ≥ 0).
+///
+/// Steps are taken from this ladder (except those that land on a breakpoint) so that step
+/// sizes recur and the factorisations of the linear part, cached per step size, are reused
+/// instead of recomputed on nearly every step. A ladder step is never larger than the
+/// truncation-error bound, so accuracy is at least that of free step sizes.
+fn quantize(h: f64, tmax: f64) -> f64 {
+    if h.is_nan() || h >= tmax {
+        return tmax;
+    }
+    let mut k = (tmax / h).log2().ceil().max(0.0) as i32;
+    let mut q = tmax * (-k as f64).exp2();
+    while q > h && k < 1100 {
+        k += 1;
+        q = tmax * (-k as f64).exp2();
+    }
+    q
 }
 
 /// Smallest truncation-error step over all states at the new point.
@@ -327,23 +348,13 @@ fn truncation_limit(
     if history.depth < order + 1 {
         return f64::INFINITY;
     }
-    let times = [t_new, history.times[0], history.times[1], history.times[2]];
-    let mut limit = f64::INFINITY;
-    for k in 0..s_new.len() {
-        let s = [s_new[k], history.s[0][k], history.s[1][k], history.s[2][k]];
-        let step = truncation_step(
-            method,
-            order,
-            &s,
-            &times,
-            d_new[k],
-            history.derivative[k],
-            h,
-            tol,
-        );
-        limit = limit.min(step);
-    }
-    limit
+    let window = StateWindow {
+        s: [s_new, &history.s[0], &history.s[1], &history.s[2]],
+        t: [t_new, history.times[0], history.times[1], history.times[2]],
+        d_new,
+        d_old: &history.derivative,
+    };
+    integrate::truncation_limit(method, order, &window, h, tol)
 }
 
 /// Order-2 truncation step judged on accepted history alone (for raising the order).
@@ -353,27 +364,13 @@ fn truncation_order2(
     tol: &TruncationTolerances,
     h: f64,
 ) -> f64 {
-    let mut limit = f64::INFINITY;
-    for k in 0..history.derivative.len() {
-        let s = [
-            history.s[0][k],
-            history.s[1][k],
-            history.s[2][k],
-            history.s[3][k],
-        ];
-        let step = truncation_step(
-            method,
-            2,
-            &s,
-            &history.times,
-            history.derivative[k],
-            history.derivative[k],
-            h,
-            tol,
-        );
-        limit = limit.min(step);
-    }
-    limit
+    let window = StateWindow {
+        s: [&history.s[0], &history.s[1], &history.s[2], &history.s[3]],
+        t: history.times,
+        d_new: &history.derivative,
+        d_old: &history.derivative,
+    };
+    integrate::truncation_limit(method, 2, &window, h, tol)
 }
 
 /// UIC: node voltages from `.ic` (others 0), inductor currents from `ic=`.

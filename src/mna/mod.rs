@@ -137,13 +137,31 @@ pub struct Singular {
     pub unknown: Option<usize>,
 }
 
+/// Identifies a matrix whose factorisation may be reused (e.g. the linear part at one step
+/// size): callers derive it from everything the values depend on.
+pub type FactorKey = (u64, u64);
+
+/// How many keyed factorisations are kept (least recently used is replaced).
+const CACHED_FACTORS: usize = 6;
+
+/// One numeric factorisation and the key it was made for (`None`: not reusable).
+struct NumericSlot {
+    key: Option<FactorKey>,
+    numeric: NumericLu<usize, f64>,
+    last_used: u64,
+}
+
 /// Sparse LU bound to one pattern: symbolic analysis at construction, numeric per `factor`.
+/// A few keyed factorisations are cached, so a transient that returns to an earlier step
+/// size does not refactor.
 pub struct SparseLu {
     pattern: Pattern,
     symbolic: SymbolicLu<usize>,
-    numeric: NumericLu<usize, f64>,
+    slots: Vec<NumericSlot>,
+    /// Slot used by the next `solve`, when it holds a valid factorisation.
+    active: Option<usize>,
+    clock: u64,
     memory: MemBuffer,
-    factored: bool,
 }
 
 impl std::fmt::Debug for SparseLu {
@@ -181,9 +199,10 @@ impl SparseLu {
         Ok(SparseLu {
             pattern,
             symbolic,
-            numeric: NumericLu::new(),
+            slots: Vec::new(),
+            active: None,
+            clock: 0,
             memory,
-            factored: false,
         })
     }
 
@@ -191,9 +210,62 @@ impl SparseLu {
         &self.pattern
     }
 
-    /// Numeric factorisation of the matrix whose values (pattern order, sink slot last) are given.
+    /// Numeric factorisation of the matrix whose values (pattern order, sink slot last) are
+    /// given, not kept for reuse.
     pub fn factor(&mut self, values: &[f64]) -> Result<(), Singular> {
-        self.factored = false;
+        let slot = self.slot_for(None);
+        self.factor_into(slot, values)
+    }
+
+    /// Make the factorisation made for `key` active again; false when it is not cached.
+    pub fn activate(&mut self, key: FactorKey) -> bool {
+        self.clock += 1;
+        match self.slots.iter().position(|s| s.key == Some(key)) {
+            Some(i) => {
+                self.slots[i].last_used = self.clock;
+                self.active = Some(i);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Factor `values` and keep the result under `key` (replacing the least recently used).
+    pub fn factor_keyed(&mut self, key: FactorKey, values: &[f64]) -> Result<(), Singular> {
+        let slot = self.slot_for(Some(key));
+        self.factor_into(slot, values)
+    }
+
+    /// A slot to factor into: the scratch slot for `None`, else a free or the oldest keyed one.
+    fn slot_for(&mut self, key: Option<FactorKey>) -> usize {
+        self.clock += 1;
+        let wanted = if key.is_none() {
+            self.slots.iter().position(|s| s.key.is_none())
+        } else if self.slots.iter().filter(|s| s.key.is_some()).count() < CACHED_FACTORS {
+            None
+        } else {
+            self.slots
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.key.is_some())
+                .min_by_key(|(_, s)| s.last_used)
+                .map(|(i, _)| i)
+        };
+        let i = wanted.unwrap_or_else(|| {
+            self.slots.push(NumericSlot {
+                key: None,
+                numeric: NumericLu::new(),
+                last_used: 0,
+            });
+            self.slots.len() - 1
+        });
+        self.slots[i].key = key;
+        self.slots[i].last_used = self.clock;
+        i
+    }
+
+    fn factor_into(&mut self, slot: usize, values: &[f64]) -> Result<(), Singular> {
+        self.active = None;
         let nnz = self.pattern.nnz();
         let structure = SymbolicSparseColMatRef::new_checked(
             self.pattern.size,
@@ -204,33 +276,39 @@ impl SparseLu {
         );
         let matrix = SparseColMatRef::new(structure, &values[..nnz]);
         let stack = MemStack::new(&mut self.memory);
-        match self.symbolic.factorize_numeric_lu(
-            &mut self.numeric,
+        let outcome = self.symbolic.factorize_numeric_lu(
+            &mut self.slots[slot].numeric,
             matrix,
             Par::Seq,
             stack,
             Default::default(),
-        ) {
+        );
+        match outcome {
             Ok(_) => {
-                self.factored = true;
+                self.active = Some(slot);
                 Ok(())
             }
-            Err(faer::sparse::linalg::LuError::SymbolicSingular { index }) => {
-                let unknown = self.symbolic.col_perm().arrays().0.get(index).copied();
+            Err(e) => {
+                self.slots[slot].key = None;
+                let unknown = match e {
+                    faer::sparse::linalg::LuError::SymbolicSingular { index } => {
+                        self.symbolic.col_perm().arrays().0.get(index).copied()
+                    }
+                    _ => None,
+                };
                 Err(Singular { unknown })
             }
-            Err(_) => Err(Singular { unknown: None }),
         }
     }
 
     /// Solve A·x = rhs in place using the last factorisation. `rhs` has the pattern's size
     /// plus the ground sink at the end (left untouched apart from being zeroed).
     pub fn solve(&mut self, rhs: &mut [f64]) -> Result<(), Singular> {
-        if !self.factored {
+        let Some(active) = self.active else {
             return Err(Singular { unknown: None });
-        }
+        };
         let n = self.pattern.size;
-        let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
+        let lu = LuRef::new_unchecked(&self.symbolic, &self.slots[active].numeric);
         let stack = MemStack::new(&mut self.memory);
         let column = MatMut::from_column_major_slice_mut(&mut rhs[..n], n, 1);
         lu.solve_in_place_with_conj(Conj::No, column, Par::Seq, stack);
