@@ -1,7 +1,8 @@
 //! Which vectors a run writes and how each is read off the solution.
 //!
-//! Default (as ngspice): `time`, every circuit node voltage `v(node)`, then the branch
-//! currents `i(vsource)` and `i(inductor)`. A `.save`/`.print` list restricts it to those
+//! Default (as ngspice 39.3 orders them): `time`, every circuit node voltage `v(node)` in
+//! order of first appearance (diode-internal nodes are not written), then the branch
+//! currents: inductors `i(l…)`, then voltage sources `i(v…)`, each in reverse deck order. A `.save`/`.print` list restricts it to those
 //! vectors, in their order (time always first).
 
 use super::system::System;
@@ -22,11 +23,11 @@ impl OutputPlan {
         for (i, n) in c.nodes.iter().enumerate() {
             all.push((voltage(n), i));
         }
-        for (v, &j) in c.vsources.iter().zip(&sys.vsource_branch) {
-            all.push((current(&v.name), j));
-        }
-        for (l, stamp) in c.inductors.iter().zip(&sys.inductors) {
+        for (l, stamp) in c.inductors.iter().zip(&sys.inductors).rev() {
             all.push((current(&l.name), stamp.branch));
+        }
+        for (v, &j) in c.vsources.iter().zip(&sys.vsource_branch).rev() {
+            all.push((current(&v.name), j));
         }
         let chosen: Vec<(Variable, usize)> = if c.saves.is_empty() {
             all

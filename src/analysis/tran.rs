@@ -163,11 +163,17 @@ fn integrate(
         tstop,
         min_gap: 5e-5 * tmax,
     };
+    // As ngspice: XSPICE devices (the ideal diode) run with TRTOL reduced to 1.
+    let trtol = if circuit.ideal_diodes.is_empty() {
+        options.trtol
+    } else {
+        options.trtol.min(1.0)
+    };
     let tolerances = TruncationTolerances {
         reltol: options.reltol,
         abstol: options.abstol,
         chgtol: options.chgtol,
-        trtol: options.trtol,
+        trtol,
     };
     let max_order = if options.maxord >= 2 { 2 } else { 1 };
     let mut stats = TranStats::default();
