@@ -1,22 +1,149 @@
-//! Independent-source waveforms. SKELETON: the device helper replaces this.
+//! Independent-source waveforms (value in V or A against time in s) and their breakpoints,
+//! with ngspice's argument defaults.
+//!
+//! - `PULSE(V1 V2 TD TR TF PW PER NP)`: with `τ = (t − TD) mod PER` in pulse number
+//!   `k = ⌊(t − TD)/PER⌋`: `V1` for `t ≤ TD`, then a linear rise to `V2` over `TR`, `V2` for
+//!   `PW`, a linear fall over `TF`, `V1` for the rest of the period; after `NP` pulses (`NP` 0 or
+//!   absent: unlimited) it stays `V1`. Defaults: TD 0, TR and TF = TSTEP, PW and PER = TSTOP;
+//!   like ngspice, a TR, TF, PW or PER written as 0 also takes its default. Without a `.tran`
+//!   (TSTEP/TSTOP not positive) a missing TR/TF is an ideal step and a missing PW/PER infinite.
+//! - `SIN(VO VA FREQ TD THETA PHASE)`: `VO + VA·sin(PHASE)` for `t ≤ TD` (as ngspice computes
+//!   it), then `VO + VA·exp(−(t − TD)·THETA)·sin(2π·FREQ·(t − TD) + PHASE)`, PHASE in degrees.
+//!   FREQ absent or 0 → 1/TSTOP.
+//! - `PWL(t1 v1 t2 v2 …) [r=R] [td=TD]`: with `s = t − TD`: `v1` for `s ≤ t1`, linear between
+//!   points, `vn` after `tn`. Equal consecutive times make a vertical step (the value at the
+//!   step time is the earlier one, as in ngspice). With `r=R` (R one of the `ti`, not `tn`) the
+//!   section `[R, tn]` repeats forever with period `P = tn − R`: for `s` in
+//!   `(tn + (m−1)·P, tn + m·P]` the value is the base value at `s − m·P`, so **the value at the
+//!   end of every period is `vn`**. (ngspice 39.3 gives `v(R)` there, and places breakpoints
+//!   only at the unshifted, unrepeated `ti`; we give `vn` and return every corner of every
+//!   period, shifted by TD.) `r=-1` means no repeat, as in ngspice.
+//!
+//! Breakpoints ([`Waveform::next_breakpoint`]): the corners of the waveform, where its slope
+//! changes. "Strictly after `t`" means more than [`BREAKPOINT_RELTOL`]·max(|t|, |corner|) after
+//! it, so a corner the engine has just reached (up to rounding in `TD + m·P + ti`) is never
+//! returned again. Each call costs O(1) for PULSE/SIN and O(log n) for PWL.
+
+/// Two times closer than this, relative to their magnitude, are the same breakpoint.
+pub const BREAKPOINT_RELTOL: f64 = 1e-12;
+/// Relative tolerance with which `r=` must match one of the PWL time points.
+const REPEAT_MATCH_RELTOL: f64 = 1e-12;
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Waveform {
     Dc(f64),
+    Pulse(Pulse),
+    Sin(Sine),
+    Pwl(Pwl),
+}
+
+/// `PULSE(...)` with every default resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pulse {
+    v1: f64,
+    v2: f64,
+    delay: f64,
+    rise: f64,
+    fall: f64,
+    width: f64,
+    /// `f64::INFINITY` when there is no `.tran` to take it from.
+    period: f64,
+    /// Number of pulses; `None` = unlimited.
+    count: Option<u64>,
+}
+
+/// `SIN(...)` with every default resolved; phase in radians.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sine {
+    offset: f64,
+    amplitude: f64,
+    frequency: f64,
+    delay: f64,
+    damping: f64,
+    phase: f64,
+}
+
+/// `PWL(...)`: non-decreasing times, at least one point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pwl {
+    times: Vec<f64>,
+    values: Vec<f64>,
+    delay: f64,
+    /// Index of the first point of the repeated section `[R, tn]`.
+    repeat_from: Option<usize>,
 }
 
 impl Waveform {
     /// `PULSE(V1 V2 TD TR TF PW PER NP)`; missing trailing args take ngspice defaults from
     /// the `.tran` TSTEP/TSTOP.
     pub fn pulse(args: &[f64], tstep: f64, tstop: f64) -> Result<Waveform, String> {
-        let _ = (args, tstep, tstop);
-        Err("SKELETON".into())
+        check_arguments("PULSE", args, 2, 8)?;
+        let arg = |i: usize| args.get(i).copied();
+        // ngspice: absent or zero takes the default.
+        let or_default = |i: usize, default: f64| match arg(i) {
+            Some(x) if x != 0.0 => x,
+            _ => default,
+        };
+        let step_default = if tstep > 0.0 && tstep.is_finite() {
+            tstep
+        } else {
+            0.0
+        };
+        let stop_default = if tstop > 0.0 && tstop.is_finite() {
+            tstop
+        } else {
+            f64::INFINITY
+        };
+        let pulse = Pulse {
+            v1: args[0],
+            v2: args[1],
+            delay: arg(2).unwrap_or(0.0),
+            rise: or_default(3, step_default),
+            fall: or_default(4, step_default),
+            width: or_default(5, stop_default),
+            period: or_default(6, stop_default),
+            count: match arg(7) {
+                None => None,
+                Some(np) if np == 0.0 => None,
+                Some(np) if np > 0.0 && np.fract() == 0.0 => Some(np as u64),
+                Some(np) => {
+                    return Err(format!(
+                        "PULSE: NP = {np} must be a whole number of pulses (0 = unlimited)"
+                    ))
+                }
+            },
+        };
+        for (name, value) in [
+            ("TR", pulse.rise),
+            ("TF", pulse.fall),
+            ("PW", pulse.width),
+            ("PER", pulse.period),
+        ] {
+            if value < 0.0 {
+                return Err(format!("PULSE: {name} = {value} must not be negative"));
+            }
+        }
+        Ok(Waveform::Pulse(pulse))
     }
 
     /// `SIN(VO VA FREQ TD THETA PHASE)`.
     pub fn sin(args: &[f64], tstep: f64, tstop: f64) -> Result<Waveform, String> {
-        let _ = (args, tstep, tstop);
-        Err("SKELETON".into())
+        let _ = tstep; // SIN has no TSTEP default.
+        check_arguments("SIN", args, 2, 6)?;
+        let arg = |i: usize| args.get(i).copied();
+        let frequency = match arg(2) {
+            Some(f) if f != 0.0 => f,
+            _ if tstop > 0.0 && tstop.is_finite() => 1.0 / tstop,
+            _ => 0.0,
+        };
+        Ok(Waveform::Sin(Sine {
+            offset: args[0],
+            amplitude: args[1],
+            frequency,
+            delay: arg(3).unwrap_or(0.0),
+            damping: arg(4).unwrap_or(0.0),
+            phase: arg(5).unwrap_or(0.0).to_radians(),
+        }))
     }
 
     /// `PWL(t1 v1 …) [r=repeat] [td=delay]`.
@@ -25,23 +152,248 @@ impl Waveform {
         repeat: Option<f64>,
         delay: Option<f64>,
     ) -> Result<Waveform, String> {
-        let _ = (points, repeat, delay);
-        Err("SKELETON".into())
+        if points.is_empty() {
+            return Err("PWL needs at least one (time, value) point".into());
+        }
+        for (i, &(t, v)) in points.iter().enumerate() {
+            if !t.is_finite() || !v.is_finite() {
+                return Err(format!("PWL point {} ({t}, {v}) is not finite", i + 1));
+            }
+        }
+        for (i, pair) in points.windows(2).enumerate() {
+            if pair[1].0 < pair[0].0 {
+                return Err(format!(
+                    "PWL times must not decrease: point {} is at t = {}, after t = {}",
+                    i + 2,
+                    pair[1].0,
+                    pair[0].0
+                ));
+            }
+        }
+        let delay = delay.unwrap_or(0.0);
+        if !delay.is_finite() || delay < 0.0 {
+            return Err(format!("PWL td = {delay} must be a finite time >= 0"));
+        }
+        let times: Vec<f64> = points.iter().map(|p| p.0).collect();
+        let values: Vec<f64> = points.iter().map(|p| p.1).collect();
+        let repeat_from = match repeat {
+            None => None,
+            Some(r) if r == -1.0 => None,
+            Some(r) => Some(repeat_index(&times, r)?),
+        };
+        Ok(Waveform::Pwl(Pwl {
+            times,
+            values,
+            delay,
+            repeat_from,
+        }))
     }
 
     /// Value at time `t` (s).
     pub fn value(&self, t: f64) -> f64 {
         match self {
-            Waveform::Dc(v) => {
-                let _ = t;
-                *v
-            }
+            Waveform::Dc(v) => *v,
+            Waveform::Pulse(p) => p.value(t),
+            Waveform::Sin(s) => s.value(t),
+            Waveform::Pwl(p) => p.value(t),
         }
     }
 
-    /// First breakpoint (waveform corner) strictly after `t`, if any.
+    /// The value the transient operating point uses: the value at t = 0.
+    pub fn dc_value(&self) -> f64 {
+        self.value(0.0)
+    }
+
+    /// First breakpoint (waveform corner) strictly after `t`, if any (see the module doc for
+    /// "strictly").
     pub fn next_breakpoint(&self, t: f64) -> Option<f64> {
-        let _ = t;
+        match self {
+            Waveform::Dc(_) => None,
+            Waveform::Pulse(p) => p.next_breakpoint(t),
+            Waveform::Sin(s) => is_after(s.delay, t).then_some(s.delay),
+            Waveform::Pwl(p) => p.next_breakpoint(t),
+        }
+    }
+}
+
+/// Whether `corner` lies strictly after `t`, beyond rounding (see [`BREAKPOINT_RELTOL`]).
+fn is_after(corner: f64, t: f64) -> bool {
+    corner - t > BREAKPOINT_RELTOL * corner.abs().max(t.abs())
+}
+
+fn check_arguments(kind: &str, args: &[f64], min: usize, max: usize) -> Result<(), String> {
+    if args.len() < min || args.len() > max {
+        return Err(format!(
+            "{kind} takes {min} to {max} arguments, got {}",
+            args.len()
+        ));
+    }
+    if let Some(x) = args.iter().find(|x| !x.is_finite()) {
+        return Err(format!("{kind} argument {x} is not a finite number"));
+    }
+    Ok(())
+}
+
+/// Index of the PWL point `r=` names; the error says why when it names none usable.
+fn repeat_index(times: &[f64], r: f64) -> Result<usize, String> {
+    let (first, last) = match (times.first(), times.last()) {
+        (Some(&a), Some(&b)) => (a, b),
+        _ => return Err("PWL needs at least one (time, value) point".into()),
+    };
+    let scale = (last - first).abs().max(r.abs());
+    let matches = |t: f64| (t - r).abs() <= REPEAT_MATCH_RELTOL * scale.max(t.abs());
+    if matches(last) {
+        return Err(format!(
+            "PWL r = {r} equals the last time point: the repeat period would be zero"
+        ));
+    }
+    // With a vertical step at R, repeat from its first point.
+    times.iter().position(|&t| matches(t)).ok_or_else(|| {
+        format!("PWL r = {r} must equal one of the time points (from {first} to {last})")
+    })
+}
+
+impl Pulse {
+    fn value(&self, t: f64) -> f64 {
+        let local = t - self.delay;
+        if local <= 0.0 {
+            return self.v1;
+        }
+        let (k, tau) = if self.period.is_finite() && self.period > 0.0 {
+            let k = (local / self.period).floor();
+            (k, local - k * self.period)
+        } else {
+            (0.0, local)
+        };
+        if self.count.is_some_and(|n| k >= n as f64) {
+            return self.v1;
+        }
+        let (rise_end, fall_start) = (self.rise, self.rise + self.width);
+        let fall_end = fall_start + self.fall;
+        if tau >= fall_end {
+            self.v1
+        } else if tau >= rise_end && tau <= fall_start {
+            self.v2
+        } else if tau < rise_end {
+            self.v1 + (self.v2 - self.v1) * tau / self.rise
+        } else {
+            self.v2 + (self.v1 - self.v2) * (tau - fall_start) / self.fall
+        }
+    }
+
+    /// Corner offsets within one period, ascending, the period's end excluded.
+    fn corner_offsets(&self) -> [f64; 4] {
+        let rise_end = self.rise;
+        let fall_start = rise_end + self.width;
+        [0.0, rise_end, fall_start, fall_start + self.fall]
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        let periodic = self.period.is_finite() && self.period > 0.0;
+        let local = t - self.delay;
+        let k0 = if periodic {
+            (local / self.period).floor().max(0.0) - 1.0
+        } else {
+            0.0
+        };
+        let offsets = self.corner_offsets();
+        // Rounding can put `t` in the period before or after its true one: scan three.
+        for step in 0..3 {
+            let k = (k0 + step as f64).max(0.0);
+            if self.count.is_some_and(|n| k >= n as f64) {
+                return None;
+            }
+            let start = if periodic {
+                self.delay + k * self.period
+            } else {
+                self.delay
+            };
+            for &offset in &offsets {
+                // Corners past the period's end are cut off (the next period starts there).
+                if periodic && offset >= self.period {
+                    break;
+                }
+                let corner = start + offset;
+                if is_after(corner, t) {
+                    return Some(corner);
+                }
+            }
+            if !periodic {
+                return None;
+            }
+        }
+        None
+    }
+}
+
+impl Sine {
+    fn value(&self, t: f64) -> f64 {
+        let local = t - self.delay;
+        if local <= 0.0 {
+            return self.offset + self.amplitude * self.phase.sin();
+        }
+        let angle = 2.0 * std::f64::consts::PI * self.frequency * local + self.phase;
+        self.offset + self.amplitude * (-local * self.damping).exp() * angle.sin()
+    }
+}
+
+impl Pwl {
+    /// The repeat period `tn − R` and the repeated section's first index, when repeating.
+    fn repeat(&self) -> Option<(usize, f64)> {
+        let from = self.repeat_from?;
+        let (start, end) = (self.times.get(from)?, self.times.last()?);
+        Some((from, end - start))
+    }
+
+    fn value(&self, t: f64) -> f64 {
+        let mut s = t - self.delay;
+        if let (Some((from, period)), Some(&end)) = (self.repeat(), self.times.last()) {
+            if s > end {
+                // s in (end + (m−1)·P, end + m·P] maps to s − m·P in (end − P, end].
+                let m = ((s - end) / period).ceil();
+                s -= m * period;
+                // Keep the mapped time inside the section despite rounding.
+                s = s.clamp(self.times.get(from).copied().unwrap_or(end), end);
+            }
+        }
+        self.base_value(s)
+    }
+
+    /// Value of the unrepeated waveform at local time `s`.
+    fn base_value(&self, s: f64) -> f64 {
+        // First point at or after s; the segment (j−1, j) has t[j−1] < s ≤ t[j].
+        let j = self.times.partition_point(|&ti| ti < s);
+        match (j.checked_sub(1), self.times.get(j)) {
+            (Some(i), Some(&tj)) => {
+                let (ti, vi, vj) = (self.times[i], self.values[i], self.values[j]);
+                vi + (vj - vi) * (s - ti) / (tj - ti)
+            }
+            (None, _) => self.values.first().copied().unwrap_or(0.0),
+            (Some(_), None) => self.values.last().copied().unwrap_or(0.0),
+        }
+    }
+
+    fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        let td = self.delay;
+        // Corners of the base waveform (repetition 0), by binary search.
+        let j = self.times.partition_point(|&ti| !is_after(td + ti, t));
+        if let Some(&ti) = self.times.get(j) {
+            return Some(td + ti);
+        }
+        let (from, period) = self.repeat()?;
+        let section = self.times.get(from..)?;
+        let start = *section.first()?;
+        // Repetition m (m ≥ 1) has corners td + ti + m·P for ti in the section; t lies in
+        // about repetition ⌊(t − td − start)/P⌋; rounding may put it one off either way.
+        let m_guess = ((t - td - start) / period).floor().max(1.0);
+        for step in 0..3 {
+            let m = (m_guess - 1.0).max(1.0) + step as f64;
+            let shift = td + m * period;
+            let i = section.partition_point(|&ti| !is_after(shift + ti, t));
+            if let Some(&ti) = section.get(i) {
+                return Some(shift + ti);
+            }
+        }
         None
     }
 }
