@@ -244,7 +244,7 @@ fn repeat_index(times: &[f64], r: f64) -> Result<usize, String> {
     let matches = |t: f64| (t - r).abs() <= REPEAT_MATCH_RELTOL * scale.max(t.abs());
     if matches(last) {
         return Err(format!(
-            "PWL r = {r} equals the last time point: the repeat period would be zero"
+            "PWL r= {r} equals the last time point: the repeat period would be zero"
         ));
     }
     // With a vertical step at R, repeat from its first point.
@@ -349,11 +349,14 @@ impl Pwl {
         let mut s = t - self.delay;
         if let (Some((from, period)), Some(&end)) = (self.repeat(), self.times.last()) {
             if s > end {
-                // s in (end + (m−1)·P, end + m·P] maps to s − m·P in (end − P, end].
-                let m = ((s - end) / period).ceil();
-                s -= m * period;
-                // Keep the mapped time inside the section despite rounding.
-                s = s.clamp(self.times.get(from).copied().unwrap_or(end), end);
+                // s in (end + (m−1)·P, end + m·P] maps to s − m·P in (end − P, end]. A time
+                // within rounding of a period's end counts as that end (value vn).
+                let q = (s - end) / period;
+                let m = (q - BREAKPOINT_RELTOL * q.max(1.0)).ceil();
+                if m >= 1.0 {
+                    let start = self.times.get(from).copied().unwrap_or(end);
+                    s = (s - m * period).clamp(start, end);
+                }
             }
         }
         self.base_value(s)
