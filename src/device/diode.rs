@@ -187,7 +187,9 @@ impl DiodeModel {
 /// Range check of one parameter, by canonical name.
 fn check_parameter(name: &str, value: f64) -> Result<(), String> {
     if !value.is_finite() {
-        return Err(format!("diode parameter {name} = {value} is not a finite number"));
+        return Err(format!(
+            "diode parameter {name} = {value} is not a finite number"
+        ));
     }
     let (ok, range) = match name {
         "is" => (value > 0.0, "> 0"),

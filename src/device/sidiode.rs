@@ -95,7 +95,9 @@ impl SidiodeModel {
 /// negative RREV (a negative resistance), which can only be a typing mistake.
 fn check_parameter(name: &str, value: f64) -> Result<(), String> {
     if !value.is_finite() {
-        return Err(format!("sidiode parameter {name} = {value} is not a finite number"));
+        return Err(format!(
+            "sidiode parameter {name} = {value} is not a finite number"
+        ));
     }
     let minimum = match name {
         "ron" => 1e-6,
@@ -104,7 +106,9 @@ fn check_parameter(name: &str, value: f64) -> Result<(), String> {
         _ => 0.0,
     };
     if value < minimum {
-        return Err(format!("sidiode parameter {name} = {value} must be >= {minimum}"));
+        return Err(format!(
+            "sidiode parameter {name} = {value} must be >= {minimum}"
+        ));
     }
     Ok(())
 }
@@ -163,11 +167,17 @@ pub fn evaluate(model: &SidiodeModel, v: f64) -> (f64, f64) {
             (v_rev * goff + (v - v_rev) * grev, grev)
         }
     } else if model.revepsilon > 0.0 && v < v_rev {
-        (0.5 * (v - v_rev) * (v - v_rev) * a1 + v * goff, (v - v_rev) * a1 + goff)
+        (
+            0.5 * (v - v_rev) * (v - v_rev) * a1 + v * goff,
+            (v - v_rev) * a1 + goff,
+        )
     } else if v < vc {
         (v * goff, goff)
     } else if model.epsilon > 0.0 && v < vd {
-        (0.5 * (v - vc) * (v - vc) * b1 + v * goff, (v - vc) * b1 + goff)
+        (
+            0.5 * (v - vc) * (v - vc) * b1 + v * goff,
+            (v - vc) * b1 + goff,
+        )
     } else if model.ilimit < LIMIT_NOT_GIVEN {
         let limit = model.ilimit;
         let id = goff * vd + 0.5 * (vd - vc) * (vd - vc) * b1;

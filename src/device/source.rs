@@ -104,7 +104,7 @@ impl Waveform {
             period: or_default(6, stop_default),
             count: match arg(7) {
                 None => None,
-                Some(np) if np == 0.0 => None,
+                Some(0.0) => None,
                 Some(np) if np > 0.0 && np.fract() == 0.0 => Some(np as u64),
                 Some(np) => {
                     return Err(format!(
@@ -178,7 +178,7 @@ impl Waveform {
         let values: Vec<f64> = points.iter().map(|p| p.1).collect();
         let repeat_from = match repeat {
             None => None,
-            Some(r) if r == -1.0 => None,
+            Some(-1.0) => None,
             Some(r) => Some(repeat_index(&times, r)?),
         };
         Ok(Waveform::Pwl(Pwl {

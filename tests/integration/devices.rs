@@ -115,7 +115,10 @@ fn diode_breakdown_current_at_minus_bv_is_ibv() {
     }
     // IBV below IS·BV/Vt: ngspice raises IBV and keeps BV' = BV.
     let model = diode_model(&[("is", 1e-6), ("bv", 2.0), ("ibv", 1e-9)]);
-    assert_eq!(DiodeJunction::new(&model, 1.0).breakdown_voltage(), Some(2.0));
+    assert_eq!(
+        DiodeJunction::new(&model, 1.0).breakdown_voltage(),
+        Some(2.0)
+    );
 }
 
 #[test]
@@ -285,7 +288,12 @@ fn pnjlim_pulls_large_steps_towards_the_old_voltage() {
     assert_rel(limited, vt * (3.0 / vt).ln(), 1e-12, "from vold ≤ 0");
     // Large negative steps: bounded by 2·vold − 1 (vold ≤ 0) or −vold − 1 (vold > 0).
     assert_eq!(limit_junction_voltage(-50.0, -0.5, vt, vcrit), -2.0);
-    assert_close(limit_junction_voltage(-10.0, 0.7, vt, vcrit), -1.7, 1e-15, "from vold > 0");
+    assert_close(
+        limit_junction_voltage(-10.0, 0.7, vt, vcrit),
+        -1.7,
+        1e-15,
+        "from vold > 0",
+    );
 }
 
 #[test]
@@ -351,7 +359,11 @@ fn diode_set_param_rejects_out_of_range_values_naming_the_parameter() {
             .set_param(name, value)
             .expect_err(&format!("{name}={value} accepted"));
         assert!(err.contains(name) && err.contains(range), "{err}");
-        assert_eq!(model, DiodeModel::default(), "model changed by a rejected value");
+        assert_eq!(
+            model,
+            DiodeModel::default(),
+            "model changed by a rejected value"
+        );
     }
 }
 
@@ -496,7 +508,9 @@ fn sidiode_regions_follow_their_formulas() {
 #[test]
 fn sidiode_conductance_is_derivative_of_current() {
     for model in [plain_sidiode(), limited_sidiode()] {
-        for v in [-14.0, -11.0, -10.3, -10.1, -5.0, 0.3, 1.05, 1.15, 1.3, 3.0, 6.0] {
+        for v in [
+            -14.0, -11.0, -10.3, -10.1, -5.0, 0.3, 1.05, 1.15, 1.3, 3.0, 6.0,
+        ] {
             let numeric = central_difference(|x| sidiode::evaluate(&model, x).0, v, 1e-6);
             let (_, g) = sidiode::evaluate(&model, v);
             assert_rel(g, numeric, 1e-6, &format!("g({v})"));
@@ -679,7 +693,12 @@ fn pwl_repeated_breakpoints_over_five_periods() {
         let shift = 0.05 + 0.7 * m as f64;
         assert_close(w.value(shift + 0.3), 2.0, 1e-9, "v at 0.3 corner");
         assert_close(w.value(shift + 0.8), 0.0, 1e-9, "v at period end");
-        assert_close(w.value(shift + 0.1 + 1e-9), 5.0, 1e-6, "v after period start");
+        assert_close(
+            w.value(shift + 0.1 + 1e-9),
+            5.0,
+            1e-6,
+            "v after period start",
+        );
     }
 }
 
@@ -692,7 +711,12 @@ fn pwl_breakpoint_just_reached_is_not_returned_again() {
         let (c, next) = (pair[0], pair[1]);
         // Reaching a corner up to rounding, from either side, moves on to the next one.
         for t in [c, c * (1.0 - 1e-15), c * (1.0 + 1e-15)] {
-            assert_close(w.next_breakpoint(t).unwrap_or(f64::NAN), next, 1e-12, "next");
+            assert_close(
+                w.next_breakpoint(t).unwrap_or(f64::NAN),
+                next,
+                1e-12,
+                "next",
+            );
         }
     }
 }
@@ -710,7 +734,11 @@ fn pwl_breakpoints_far_into_the_repetition() {
 #[test]
 fn pwl_vertical_step_takes_earlier_value_at_the_step_like_ngspice() {
     // ngspice 39.3 (with a "non-increasing PWL time points" warning): v(1) = 1, then 3.
-    let w = pwl(&[(0.0, 0.0), (1.0, 1.0), (1.0, 3.0), (2.0, 0.0)], None, None);
+    let w = pwl(
+        &[(0.0, 0.0), (1.0, 1.0), (1.0, 3.0), (2.0, 0.0)],
+        None,
+        None,
+    );
     assert_eq!(w.value(1.0), 1.0);
     assert_close(w.value(1.0 + 1e-9), 3.0, 1e-8, "just after the step");
     assert_close(w.value(1.5), 1.5, 1e-12, "v(1.5)");
@@ -742,8 +770,7 @@ fn pwl_validation_errors() {
 #[test]
 fn pulse_follows_its_definition_with_count() {
     // PULSE(0 1 1 0.5 0.25 1 3 2): rise 1→1.5, high to 2.5, fall to 2.75; period 3; 2 pulses.
-    let w = Waveform::pulse(&[0.0, 1.0, 1.0, 0.5, 0.25, 1.0, 3.0, 2.0], 0.01, 12.0)
-        .expect("valid");
+    let w = Waveform::pulse(&[0.0, 1.0, 1.0, 0.5, 0.25, 1.0, 3.0, 2.0], 0.01, 12.0).expect("valid");
     let expected = [
         (0.0, 0.0),
         (1.0, 0.0),
@@ -795,7 +822,11 @@ fn pulse_periodic_breakpoints_survive_rounding() {
     assert_eq!(corners.len(), 48);
     for (k, chunk) in corners.chunks(4).enumerate() {
         let start = 0.1 + 0.7 * k as f64;
-        assert_all_close(chunk, &[start, start + 1e-3, start + 0.301, start + 0.302], 1e-12);
+        assert_all_close(
+            chunk,
+            &[start, start + 1e-3, start + 0.301, start + 0.302],
+            1e-12,
+        );
     }
 }
 
@@ -806,9 +837,11 @@ fn pulse_validation_errors() {
     assert!(Waveform::pulse(&[0.0, 1.0, 0.0, -1e-3], 1e-3, 1.0)
         .expect_err("negative TR")
         .contains("TR"));
-    assert!(Waveform::pulse(&[0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.5], 1e-3, 1.0)
-        .expect_err("fractional NP")
-        .contains("NP"));
+    assert!(
+        Waveform::pulse(&[0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.5], 1e-3, 1.0)
+            .expect_err("fractional NP")
+            .contains("NP")
+    );
     assert!(Waveform::pulse(&[0.0, f64::NAN], 1e-3, 1.0).is_err());
 }
 
