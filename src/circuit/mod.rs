@@ -6,7 +6,16 @@
 //! defaults, and the deck checked (duplicates, unknown models, floating nodes, source loops).
 //! Nodes are numbered 0.. in order of first appearance; ground (`0`, `gnd`) is `None`.
 
+mod checks;
+mod devices;
+mod diag;
+mod directives;
 pub mod elaborate;
+mod models;
+mod nodes;
+mod params;
+mod sources;
+mod subckt;
 
 use crate::device::diode::DiodeModel;
 use crate::device::sidiode::SidiodeModel;
@@ -48,7 +57,8 @@ pub struct Inductor {
 pub struct Source {
     pub name: String,
     pub nodes: [Node; 2],
-    /// Value for `.op` (the `DC` value; 0 when absent).
+    /// Value for `.op`: the `DC` value; when absent, the waveform's value at t = 0 (as
+    /// ngspice 39.3 does); 0 when neither is given.
     pub dc: f64,
     /// Transient waveform; `None` means constant `dc`. The transient operating point uses
     /// the waveform's value at t = 0.
@@ -148,6 +158,9 @@ pub struct Circuit {
     pub op: bool,
     /// `.ic v(node)=value`
     pub initial_conditions: Vec<(usize, f64)>,
-    /// Vectors to keep (`.save`/`.print`), lowercase like `v(n1)`, `i(v1)`; empty = all.
+    /// Vectors to keep (`.save`), lowercase like `v(n1)`, `i(v1)`; empty = all.
     pub saves: Vec<String>,
+    /// Vectors requested by `.print tran`, same form as `saves` (they do not limit what is
+    /// saved, as in ngspice).
+    pub prints: Vec<String>,
 }

@@ -1,0 +1,235 @@
+//! Topology checks on the flat circuit, all near-linear (union-find with path halving and
+//! union by size; ground is one extra vertex):
+//!
+//! - **Loops of voltage sources and inductors** (error): at DC an inductor is a 0 V source,
+//!   so any cycle made only of V and L branches fixes a loop voltage twice and makes the MNA
+//!   matrix singular. Found as the first V/L edge that joins two already-connected nodes; the
+//!   loop is then read off the V/L forest (one breadth-first search).
+//! - **Nodes without a DC path to ground** (warning): connectivity over R, L, V, D and
+//!   sidiode branches (capacitors and current sources carry no DC path). The engine's GMIN
+//!   to ground keeps such nodes defined; nothing is added here.
+//! - **Dangling nodes** (warning): a node with only one element terminal on it.
+
+use super::{Circuit, Node};
+use crate::error::{ElabError, Warning};
+use std::collections::VecDeque;
+
+/// How many node names a warning lists before "and N more".
+const LIST_LIMIT: usize = 10;
+
+struct UnionFind {
+    parent: Vec<usize>,
+    size: Vec<usize>,
+}
+
+impl UnionFind {
+    fn new(n: usize) -> Self {
+        UnionFind {
+            parent: (0..n).collect(),
+            size: vec![1; n],
+        }
+    }
+
+    fn find(&mut self, mut x: usize) -> usize {
+        while self.parent[x] != x {
+            self.parent[x] = self.parent[self.parent[x]];
+            x = self.parent[x];
+        }
+        x
+    }
+
+    /// Join the sets of `a` and `b`; false when they were already one set.
+    fn union(&mut self, a: usize, b: usize) -> bool {
+        let (mut ra, mut rb) = (self.find(a), self.find(b));
+        if ra == rb {
+            return false;
+        }
+        if self.size[ra] < self.size[rb] {
+            std::mem::swap(&mut ra, &mut rb);
+        }
+        self.parent[rb] = ra;
+        self.size[ra] += self.size[rb];
+        true
+    }
+}
+
+/// Vertex of a node: its index, ground = `ground`.
+fn vertex(node: Node, ground: usize) -> usize {
+    node.unwrap_or(ground)
+}
+
+/// `locate(element)` gives the `file:line:col` of an element's card.
+pub(crate) fn check(
+    circuit: &Circuit,
+    locate: &dyn Fn(&str) -> Option<String>,
+) -> Result<Vec<Warning>, ElabError> {
+    check_source_loops(circuit, locate)?;
+    let mut warnings = Vec::new();
+    warnings.extend(floating_nodes(circuit));
+    warnings.extend(dangling_nodes(circuit));
+    Ok(warnings)
+}
+
+fn check_source_loops(
+    circuit: &Circuit,
+    locate: &dyn Fn(&str) -> Option<String>,
+) -> Result<(), ElabError> {
+    let ground = circuit.nodes.len();
+    let edges = circuit
+        .vsources
+        .iter()
+        .map(|v| (v.name.as_str(), v.nodes))
+        .chain(circuit.inductors.iter().map(|l| (l.name.as_str(), l.nodes)));
+    let mut uf = UnionFind::new(ground + 1);
+    let mut forest: Vec<(usize, usize, &str)> = Vec::new();
+    for (name, [a, b]) in edges {
+        let (a, b) = (vertex(a, ground), vertex(b, ground));
+        if uf.union(a, b) {
+            forest.push((a, b, name));
+            continue;
+        }
+        let mut names = path_in_forest(&forest, ground + 1, a, b);
+        names.push(name);
+        let message = if names.len() == 1 {
+            format!("{name} is shorted: both of its terminals are on the same node")
+        } else {
+            format!(
+                "loop of voltage sources and/or inductors: {} (at DC this loop has no \
+                 resistance, so its currents are undetermined; add a series resistance)",
+                names.join(" -> ")
+            )
+        };
+        return Err(ElabError {
+            message,
+            location: locate(name),
+        });
+    }
+    Ok(())
+}
+
+/// Element names on the path from `from` to `to` in a forest of edges.
+fn path_in_forest<'n>(
+    forest: &[(usize, usize, &'n str)],
+    vertices: usize,
+    from: usize,
+    to: usize,
+) -> Vec<&'n str> {
+    if from == to {
+        return Vec::new();
+    }
+    let mut adjacency: Vec<Vec<(usize, usize)>> = vec![Vec::new(); vertices];
+    for (i, &(a, b, _)) in forest.iter().enumerate() {
+        adjacency[a].push((b, i));
+        adjacency[b].push((a, i));
+    }
+    // came_from[v] = edge used to reach v.
+    let mut came_from: Vec<Option<usize>> = vec![None; vertices];
+    let mut seen = vec![false; vertices];
+    seen[from] = true;
+    let mut queue = VecDeque::from([from]);
+    while let Some(v) = queue.pop_front() {
+        if v == to {
+            break;
+        }
+        for &(w, e) in &adjacency[v] {
+            if !seen[w] {
+                seen[w] = true;
+                came_from[w] = Some(e);
+                queue.push_back(w);
+            }
+        }
+    }
+    let mut names = Vec::new();
+    let mut v = to;
+    while let Some(e) = came_from[v] {
+        let (a, b, name) = forest[e];
+        names.push(name);
+        v = if a == v { b } else { a };
+    }
+    names.reverse();
+    names
+}
+
+fn listed(names: &[&str]) -> String {
+    let shown = names
+        .iter()
+        .take(LIST_LIMIT)
+        .copied()
+        .collect::<Vec<_>>()
+        .join(", ");
+    if names.len() > LIST_LIMIT {
+        format!("{shown} and {} more", names.len() - LIST_LIMIT)
+    } else {
+        shown
+    }
+}
+
+fn floating_nodes(circuit: &Circuit) -> Option<Warning> {
+    let ground = circuit.nodes.len();
+    let mut uf = UnionFind::new(ground + 1);
+    let dc_paths = circuit
+        .resistors
+        .iter()
+        .map(|e| e.nodes)
+        .chain(circuit.inductors.iter().map(|e| e.nodes))
+        .chain(circuit.vsources.iter().map(|e| e.nodes))
+        .chain(circuit.diodes.iter().map(|e| e.nodes))
+        .chain(circuit.ideal_diodes.iter().map(|e| e.nodes));
+    for [a, b] in dc_paths {
+        uf.union(vertex(a, ground), vertex(b, ground));
+    }
+    let root = uf.find(ground);
+    let floating: Vec<&str> = (0..ground)
+        .filter(|&i| uf.find(i) != root)
+        .filter_map(|i| circuit.nodes.get(i).map(String::as_str))
+        .collect();
+    if floating.is_empty() {
+        return None;
+    }
+    Some(Warning {
+        message: format!(
+            "{} node(s) have no DC path to ground (only capacitors or current sources lead \
+             there): {}; GMIN ({:e} S) to ground keeps them defined",
+            floating.len(),
+            listed(&floating),
+            circuit.options.gmin
+        ),
+        location: None,
+    })
+}
+
+fn dangling_nodes(circuit: &Circuit) -> Option<Warning> {
+    let mut degree = vec![0usize; circuit.nodes.len()];
+    let terminals = circuit
+        .resistors
+        .iter()
+        .flat_map(|e| e.nodes)
+        .chain(circuit.capacitors.iter().flat_map(|e| e.nodes))
+        .chain(circuit.inductors.iter().flat_map(|e| e.nodes))
+        .chain(circuit.vsources.iter().flat_map(|e| e.nodes))
+        .chain(circuit.isources.iter().flat_map(|e| e.nodes))
+        .chain(circuit.diodes.iter().flat_map(|e| e.nodes))
+        .chain(circuit.ideal_diodes.iter().flat_map(|e| e.nodes));
+    for i in terminals.flatten() {
+        if let Some(d) = degree.get_mut(i) {
+            *d += 1;
+        }
+    }
+    let dangling: Vec<&str> = degree
+        .iter()
+        .zip(&circuit.nodes)
+        .filter(|(&d, _)| d == 1)
+        .map(|(_, n)| n.as_str())
+        .collect();
+    if dangling.is_empty() {
+        return None;
+    }
+    Some(Warning {
+        message: format!(
+            "{} node(s) have only one element connected (dangling): {}",
+            dangling.len(),
+            listed(&dangling)
+        ),
+        location: None,
+    })
+}

@@ -1,0 +1,187 @@
+//! Flat elements ([`Leaf`]) → devices of the [`Circuit`]: values evaluated in the element's
+//! parameter scope and checked. R, L and C must be positive and finite (strict: ngspice
+//! accepts some zero or negative values, hemospice refuses them); a diode's area must be
+//! positive; initial conditions must be finite.
+
+use super::diag::{error_at, warning_at};
+use super::models::{ModelEnv, ModelUse, Models};
+use super::params::Scopes;
+use super::sources;
+use super::subckt::Leaf;
+use super::{Capacitor, Circuit, Diode, IdealDiode, Inductor, Node, Resistor, Source, TranSpec};
+use crate::error::{ElabError, Warning};
+use crate::parse::ast::{ElementKind, Value};
+
+/// Everything building a device needs besides the leaf.
+pub(crate) struct Builder<'a, 'd> {
+    pub env: ModelEnv<'a, 'd>,
+    pub tran: Option<&'a TranSpec>,
+    pub models: Models,
+    pub warnings: Vec<Warning>,
+}
+
+fn two(leaf: &Leaf) -> [Node; 2] {
+    [
+        leaf.nodes.first().copied().flatten(),
+        leaf.nodes.get(1).copied().flatten(),
+    ]
+}
+
+/// R, L, C value check: `what` like "resistor r1", `quantity` like "resistance".
+fn positive(what: &str, quantity: &str, v: f64, zero_hint: &str) -> Result<f64, String> {
+    if v > 0.0 {
+        Ok(v)
+    } else if v == 0.0 {
+        Err(format!("{what} has {quantity} 0; {zero_hint}"))
+    } else {
+        Err(format!("{what} has negative {quantity} {v}; it must be positive"))
+    }
+}
+
+impl Builder<'_, '_> {
+    fn eval(&self, leaf: &Leaf, value: &Value, what: &str) -> Result<f64, ElabError> {
+        self.env
+            .scopes
+            .eval(leaf.scope, value)
+            .map_err(|e| error_at(self.env.deck, leaf.element.span, e.describe(what)))
+    }
+
+    fn eval_opt(&self, leaf: &Leaf, value: &Option<Value>, what: &str) -> Result<Option<f64>, ElabError> {
+        value.as_ref().map(|v| self.eval(leaf, v, what)).transpose()
+    }
+
+    /// Add one flat element to `circuit`.
+    pub(crate) fn add(&mut self, leaf: Leaf, circuit: &mut Circuit) -> Result<(), ElabError> {
+        let deck = self.env.deck;
+        let span = leaf.element.span;
+        let fail = |m: String| error_at(deck, span, m);
+        let nodes = two(&leaf);
+        match &leaf.element.kind {
+            ElementKind::Resistor { value, .. } => {
+                let what = format!("resistor {}", leaf.name);
+                let r = self.eval(&leaf, value, &what)?;
+                let resistance = positive(&what, "resistance", r, "use a small value or a wire")
+                    .map_err(fail)?;
+                circuit.resistors.push(Resistor {
+                    name: leaf.name,
+                    nodes,
+                    resistance,
+                });
+            }
+            ElementKind::Capacitor { value, ic, .. } => {
+                let what = format!("capacitor {}", leaf.name);
+                let c = self.eval(&leaf, value, &what)?;
+                let capacitance =
+                    positive(&what, "capacitance", c, "remove it or give it a positive value")
+                        .map_err(fail)?;
+                let ic = self.eval_opt(&leaf, ic, &format!("ic= of {what}"))?;
+                circuit.capacitors.push(Capacitor {
+                    name: leaf.name,
+                    nodes,
+                    capacitance,
+                    ic,
+                });
+            }
+            ElementKind::Inductor { value, ic, .. } => {
+                let what = format!("inductor {}", leaf.name);
+                let l = self.eval(&leaf, value, &what)?;
+                let inductance =
+                    positive(&what, "inductance", l, "use a wire or a small positive value")
+                        .map_err(fail)?;
+                let ic = self.eval_opt(&leaf, ic, &format!("ic= of {what}"))?;
+                circuit.inductors.push(Inductor {
+                    name: leaf.name,
+                    nodes,
+                    inductance,
+                    ic,
+                });
+            }
+            ElementKind::Diode {
+                model,
+                area,
+                off,
+                ic,
+                ..
+            } => {
+                let what = format!("diode {}", leaf.name);
+                let area = match self.eval_opt(&leaf, area, &format!("area of {what}"))? {
+                    None => 1.0,
+                    Some(a) if a > 0.0 => a,
+                    Some(a) => return Err(fail(format!("{what} has area {a}; it must be positive"))),
+                };
+                let ic = self.eval_opt(&leaf, ic, &format!("ic= of {what}"))?;
+                let model = self.models.resolve(
+                    &self.env,
+                    leaf.defs,
+                    &what,
+                    model,
+                    ModelUse::Diode,
+                    span,
+                    &mut self.warnings,
+                )?;
+                circuit.diodes.push(Diode {
+                    name: leaf.name,
+                    nodes,
+                    model,
+                    area,
+                    off: *off,
+                    ic,
+                });
+            }
+            ElementKind::CodeModel { nodes: written, model } => {
+                let what = format!("code-model instance {}", leaf.name);
+                if written.len() != 2 {
+                    return Err(fail(format!(
+                        "{what} has {} nodes; a sidiode instance takes 2 (anode cathode)",
+                        written.len()
+                    )));
+                }
+                let model = self.models.resolve(
+                    &self.env,
+                    leaf.defs,
+                    &what,
+                    model,
+                    ModelUse::CodeModel,
+                    span,
+                    &mut self.warnings,
+                )?;
+                circuit.ideal_diodes.push(IdealDiode {
+                    name: leaf.name,
+                    nodes,
+                    model,
+                });
+            }
+            ElementKind::VSource { source, .. } | ElementKind::ISource { source, .. } => {
+                let voltage = matches!(leaf.element.kind, ElementKind::VSource { .. });
+                let what = format!(
+                    "{} source {}",
+                    if voltage { "voltage" } else { "current" },
+                    leaf.name
+                );
+                let scopes: &Scopes = self.env.scopes;
+                let scope = leaf.scope;
+                let value = sources::evaluate(source, &what, &|v| scopes.eval(scope, v), self.tran)
+                    .map_err(fail)?;
+                if value.no_value {
+                    self.warnings
+                        .push(warning_at(deck, span, format!("{what} has no value; DC 0 assumed")));
+                }
+                let source = Source {
+                    name: leaf.name,
+                    nodes,
+                    dc: value.dc,
+                    waveform: value.waveform,
+                };
+                if voltage {
+                    circuit.vsources.push(source);
+                } else {
+                    circuit.isources.push(source);
+                }
+            }
+            ElementKind::SubcktCall { .. } => {
+                return Err(fail(format!("instance {} was not expanded", leaf.name)));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,482 @@
+//! Subcircuit flattening: expands every `X` instance into flat elements, named exactly as
+//! ngspice 39.3 prints them (checked with `listing expand` and the rawfile's vector names):
+//!
+//! | written inside instance `x1` of a subckt, itself inside `x2` | flat name      |
+//! |-------------------------------------------------------------|----------------|
+//! | element `V1`                                                 | `v.x2.x1.v1`   |
+//! | internal node `n1`                                           | `x2.x1.n1`     |
+//! | port node                                                    | the caller's actual node |
+//! | node `0` / `gnd`                                             | ground         |
+//!
+//! Top-level names are only lowercased. The walk uses an explicit stack of frames (no
+//! recursion), bounded at [`MAX_DEPTH`] levels; a subckt that (indirectly) instantiates
+//! itself is reported with its chain. Definitions (`.subckt`, `.model`) and parameters are
+//! looked up from the innermost instance outwards, as ngspice does.
+
+use super::diag::error_at;
+use super::nodes::{is_ground, NodeTable};
+use super::params::{ParamDef, ScopeId, Scopes, GLOBAL};
+use super::Node;
+use crate::error::{ElabError, Warning};
+use crate::parse::ast::{Deck, Element, ElementKind, Item, ModelDef, ParamAssign, Span, SubcktDef};
+use std::collections::HashMap;
+
+/// Deepest allowed subcircuit nesting.
+pub(crate) const MAX_DEPTH: usize = 100;
+
+/// One flat element, ready to be turned into a device.
+pub(crate) struct Leaf<'d> {
+    /// Flat lowercase name (`r1`, `r.x1.r1`).
+    pub name: String,
+    pub element: &'d Element,
+    pub nodes: Vec<Node>,
+    /// Parameter scope its values are evaluated in.
+    pub scope: ScopeId,
+    /// Definition scope its model names are looked up in.
+    pub defs: usize,
+}
+
+/// `.subckt` and `.model` definitions visible at one level.
+struct DefScope<'d> {
+    subckts: HashMap<String, &'d SubcktDef>,
+    models: HashMap<String, &'d ModelDef>,
+    parent: Option<usize>,
+    /// Parameter scope of the instance that owns these definitions (GLOBAL at top level).
+    params: ScopeId,
+    /// Instance path (`x1.x2`, empty at top level).
+    path: String,
+}
+
+/// All definition scopes; index 0 is the deck's top level.
+#[derive(Default)]
+pub(crate) struct Definitions<'d> {
+    scopes: Vec<DefScope<'d>>,
+}
+
+impl<'d> Definitions<'d> {
+    /// The model visible from `scope` by lowercase name, with the scope that defines it.
+    pub(crate) fn model(&self, scope: usize, name: &str) -> Option<(usize, &'d ModelDef)> {
+        let mut current = Some(scope);
+        while let Some(id) = current {
+            let s = self.scopes.get(id)?;
+            if let Some(m) = s.models.get(name) {
+                return Some((id, *m));
+            }
+            current = s.parent;
+        }
+        None
+    }
+
+    fn subckt(&self, scope: usize, name: &str) -> Option<&'d SubcktDef> {
+        let mut current = Some(scope);
+        while let Some(id) = current {
+            let s = self.scopes.get(id)?;
+            if let Some(d) = s.subckts.get(name) {
+                return Some(*d);
+            }
+            current = s.parent;
+        }
+        None
+    }
+
+    /// Parameter scope in which models defined in `scope` are evaluated.
+    pub(crate) fn params_of(&self, scope: usize) -> ScopeId {
+        self.scopes.get(scope).map_or(GLOBAL, |s| s.params)
+    }
+
+    /// Name of a model defined in `scope` (`dmod`, or `x1.dmod` for a model local to `x1`).
+    pub(crate) fn qualified(&self, scope: usize, model: &str) -> String {
+        match self.scopes.get(scope) {
+            Some(s) if !s.path.is_empty() => format!("{}.{model}", s.path),
+            _ => model.to_string(),
+        }
+    }
+
+    /// Register the definitions among `items` as a new scope, if there are any (or `always`).
+    fn collect(
+        &mut self,
+        deck: &Deck,
+        items: &'d [Item],
+        parent: Option<usize>,
+        params: ScopeId,
+        path: &str,
+        always: bool,
+    ) -> Result<Option<usize>, ElabError> {
+        let mut scope = DefScope {
+            subckts: HashMap::new(),
+            models: HashMap::new(),
+            parent,
+            params,
+            path: path.to_string(),
+        };
+        for item in items {
+            match item {
+                Item::Subckt(def) => {
+                    if let Some(prev) = scope.subckts.insert(def.name.to_lowercase(), def) {
+                        return Err(error_at(
+                            deck,
+                            def.span,
+                            format!(
+                                "subckt {} is defined twice (first at {})",
+                                def.name.to_lowercase(),
+                                deck.location(prev.span)
+                            ),
+                        ));
+                    }
+                }
+                Item::Model(def) => {
+                    if let Some(prev) = scope.models.insert(def.name.to_lowercase(), def) {
+                        return Err(error_at(
+                            deck,
+                            def.span,
+                            format!(
+                                "model {} is defined twice (first at {})",
+                                def.name.to_lowercase(),
+                                deck.location(prev.span)
+                            ),
+                        ));
+                    }
+                }
+                _ => {}
+            }
+        }
+        if !always && scope.subckts.is_empty() && scope.models.is_empty() {
+            return Ok(None);
+        }
+        self.scopes.push(scope);
+        Ok(Some(self.scopes.len() - 1))
+    }
+}
+
+/// The flattened deck.
+pub(crate) struct Flat<'d> {
+    pub leaves: Vec<Leaf<'d>>,
+    pub defs: Definitions<'d>,
+    pub nodes: NodeTable,
+    /// Every flat element and instance name, with the card that defined it.
+    pub names: HashMap<String, Span>,
+}
+
+struct Frame<'d> {
+    items: &'d [Item],
+    next: usize,
+    /// Instance path, empty at top level.
+    path: String,
+    /// Port name (lowercase) → the caller's flat node name.
+    ports: HashMap<String, String>,
+    scope: ScopeId,
+    defs: usize,
+    subckt: Option<&'d SubcktDef>,
+}
+
+impl Frame<'_> {
+    /// Flat name of a node as written in this frame ("0" for ground).
+    fn node_name(&self, written: &str) -> String {
+        let lower = written.to_lowercase();
+        if is_ground(&lower) {
+            return "0".to_string();
+        }
+        if self.path.is_empty() {
+            return lower;
+        }
+        match self.ports.get(&lower) {
+            Some(actual) => actual.clone(),
+            None => format!("{}.{lower}", self.path),
+        }
+    }
+
+    /// Flat element name: `r1` at top level, `r.x1.r1` inside `x1` (ngspice's scheme).
+    fn element_name(&self, written: &str) -> String {
+        let lower = written.to_lowercase();
+        match lower.chars().next() {
+            Some(first) if !self.path.is_empty() => format!("{first}.{}.{lower}", self.path),
+            _ => lower,
+        }
+    }
+
+    fn instance_path(&self, written: &str) -> String {
+        let lower = written.to_lowercase();
+        if self.path.is_empty() {
+            lower
+        } else {
+            format!("{}.{lower}", self.path)
+        }
+    }
+}
+
+/// The nodes an element card lists (none for subckt calls, handled separately).
+fn element_nodes(kind: &ElementKind) -> &[String] {
+    match kind {
+        ElementKind::Resistor { nodes, .. }
+        | ElementKind::Capacitor { nodes, .. }
+        | ElementKind::Inductor { nodes, .. }
+        | ElementKind::Diode { nodes, .. }
+        | ElementKind::VSource { nodes, .. }
+        | ElementKind::ISource { nodes, .. } => nodes,
+        ElementKind::CodeModel { nodes, .. } => nodes,
+        ElementKind::SubcktCall { .. } => &[],
+    }
+}
+
+fn card_name(item: &Item) -> Option<(&'static str, Span)> {
+    match item {
+        Item::Tran(t) => Some((".tran", t.span)),
+        Item::Ic(_, s) => Some((".ic", *s)),
+        Item::Options(_, s) => Some((".options", *s)),
+        Item::Op(s) => Some((".op", *s)),
+        Item::Save(_, s) => Some((".save", *s)),
+        Item::Print { span, .. } => Some((".print", *span)),
+        _ => None,
+    }
+}
+
+/// Flatten the deck; `scopes` must already hold the global parameters.
+pub(crate) fn flatten<'d>(
+    deck: &'d Deck,
+    scopes: &mut Scopes,
+    warnings: &mut Vec<Warning>,
+) -> Result<Flat<'d>, ElabError> {
+    let mut defs = Definitions::default();
+    let top_defs = defs
+        .collect(deck, &deck.items, None, GLOBAL, "", true)?
+        .unwrap_or(0);
+    let mut flat = Flat {
+        leaves: Vec::new(),
+        defs: Definitions::default(),
+        nodes: NodeTable::default(),
+        names: HashMap::new(),
+    };
+    let mut stack = vec![Frame {
+        items: &deck.items,
+        next: 0,
+        path: String::new(),
+        ports: HashMap::new(),
+        scope: GLOBAL,
+        defs: top_defs,
+        subckt: None,
+    }];
+    while let Some(frame) = stack.last_mut() {
+        let Some(item) = frame.items.get(frame.next) else {
+            stack.pop();
+            continue;
+        };
+        frame.next += 1;
+        let frame = &*frame;
+        let element = match item {
+            Item::Element(e) => e,
+            other => {
+                if let (Some(def), Some((card, span))) = (frame.subckt, card_name(other)) {
+                    warnings.push(super::diag::warning_at(
+                        deck,
+                        span,
+                        format!(
+                            "{card} inside .subckt {} is ignored",
+                            def.name.to_lowercase()
+                        ),
+                    ));
+                }
+                continue;
+            }
+        };
+        if let ElementKind::SubcktCall {
+            nodes,
+            subckt,
+            params,
+        } = &element.kind
+        {
+            let call = Call {
+                element,
+                nodes,
+                subckt,
+                params,
+            };
+            let child = instantiate(deck, &stack, &call, scopes, &mut defs, &mut flat.names)?;
+            stack.push(child);
+            continue;
+        }
+        let name = frame.element_name(&element.name);
+        if name.is_empty() {
+            return Err(error_at(deck, element.span, "element with an empty name"));
+        }
+        let nodes = element_nodes(&element.kind)
+            .iter()
+            .map(|n| flat.nodes.intern(&frame.node_name(n)))
+            .collect();
+        register(deck, &mut flat.names, &name, element.span, "element")?;
+        flat.leaves.push(Leaf {
+            name,
+            element,
+            nodes,
+            scope: frame.scope,
+            defs: frame.defs,
+        });
+    }
+    flat.defs = defs;
+    Ok(flat)
+}
+
+fn register(
+    deck: &Deck,
+    names: &mut HashMap<String, Span>,
+    name: &str,
+    span: Span,
+    what: &str,
+) -> Result<(), ElabError> {
+    if let Some(prev) = names.insert(name.to_string(), span) {
+        return Err(error_at(
+            deck,
+            span,
+            format!(
+                "duplicate {what} name {name} (first defined at {})",
+                deck.location(prev)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+struct Call<'d> {
+    element: &'d Element,
+    nodes: &'d [String],
+    subckt: &'d str,
+    params: &'d [ParamAssign],
+}
+
+/// Build the frame for one `X` instance called from the top of `stack`.
+fn instantiate<'d>(
+    deck: &'d Deck,
+    stack: &[Frame<'d>],
+    call: &Call<'d>,
+    scopes: &mut Scopes,
+    defs: &mut Definitions<'d>,
+    names: &mut HashMap<String, Span>,
+) -> Result<Frame<'d>, ElabError> {
+    let span = call.element.span;
+    let Some(caller) = stack.last() else {
+        return Err(error_at(deck, span, "instance outside any scope"));
+    };
+    let path = caller.instance_path(&call.element.name);
+    register(deck, names, &path, span, "instance")?;
+    let subckt_name = call.subckt.to_lowercase();
+    let Some(def) = defs.subckt(caller.defs, &subckt_name) else {
+        return Err(error_at(
+            deck,
+            span,
+            format!("instance {path} refers to unknown subckt {subckt_name}"),
+        ));
+    };
+    if call.nodes.len() != def.ports.len() {
+        return Err(error_at(
+            deck,
+            span,
+            format!(
+                "instance {path} connects {} nodes but subckt {subckt_name} has {} ports ({})",
+                call.nodes.len(),
+                def.ports.len(),
+                def.ports.join(" ").to_lowercase()
+            ),
+        ));
+    }
+    if stack.len() > MAX_DEPTH {
+        return Err(error_at(
+            deck,
+            span,
+            format!("instance {path}: subckt nesting deeper than {MAX_DEPTH} levels"),
+        ));
+    }
+    if let Some(start) = stack
+        .iter()
+        .position(|f| f.subckt.is_some_and(|s| std::ptr::eq(s, def)))
+    {
+        let mut chain: Vec<String> = stack[start..]
+            .iter()
+            .filter_map(|f| f.subckt.map(|s| s.name.to_lowercase()))
+            .collect();
+        chain.push(subckt_name.clone());
+        return Err(error_at(
+            deck,
+            span,
+            format!(
+                "instance {path}: subckt {subckt_name} instantiates itself ({})",
+                chain.join(" -> ")
+            ),
+        ));
+    }
+
+    // Instance overrides, evaluated where the instance is written.
+    let mut fixed = HashMap::new();
+    for assign in call.params {
+        let name = assign.name.to_lowercase();
+        if !def.params.iter().any(|p| p.name.eq_ignore_ascii_case(&name)) {
+            return Err(error_at(
+                deck,
+                span,
+                format!(
+                    "instance {path} sets parameter {name}, which subckt {subckt_name} does not declare"
+                ),
+            ));
+        }
+        let v = scopes.eval(caller.scope, &assign.value).map_err(|e| {
+            error_at(
+                deck,
+                span,
+                e.describe(&format!("parameter {name} of instance {path}")),
+            )
+        })?;
+        fixed.insert(name, v);
+    }
+    // Defaults and the body's `.param`s, order-independent, over the overrides.
+    let mut param_defs = Vec::new();
+    let mut param_spans = Vec::new();
+    for p in &def.params {
+        param_defs.push(ParamDef {
+            name: p.name.to_lowercase(),
+            value: &p.value,
+        });
+        param_spans.push(def.span);
+    }
+    for item in &def.items {
+        if let Item::Param(assigns, s) = item {
+            for p in assigns {
+                param_defs.push(ParamDef {
+                    name: p.name.to_lowercase(),
+                    value: &p.value,
+                });
+                param_spans.push(*s);
+            }
+        }
+    }
+    let scope = scopes
+        .define_child(fixed, &param_defs, caller.scope)
+        .map_err(|e| {
+            let at = param_spans.get(e.def).copied().unwrap_or(def.span);
+            error_at(deck, at, format!("{} (in instance {path})", e.message))
+        })?;
+
+    let mut ports = HashMap::new();
+    for (formal, actual) in def.ports.iter().zip(call.nodes) {
+        let formal = formal.to_lowercase();
+        if ports
+            .insert(formal.clone(), caller.node_name(actual))
+            .is_some()
+        {
+            return Err(error_at(
+                deck,
+                def.span,
+                format!("subckt {subckt_name} lists port {formal} twice"),
+            ));
+        }
+    }
+    let local_defs = defs
+        .collect(deck, &def.items, Some(caller.defs), scope, &path, false)?
+        .unwrap_or(caller.defs);
+    Ok(Frame {
+        items: &def.items,
+        next: 0,
+        path,
+        ports,
+        scope,
+        defs: local_defs,
+        subckt: Some(def),
+    })
+}
