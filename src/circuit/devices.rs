@@ -34,7 +34,9 @@ fn positive(what: &str, quantity: &str, v: f64, zero_hint: &str) -> Result<f64, 
     } else if v == 0.0 {
         Err(format!("{what} has {quantity} 0; {zero_hint}"))
     } else {
-        Err(format!("{what} has negative {quantity} {v}; it must be positive"))
+        Err(format!(
+            "{what} has negative {quantity} {v}; it must be positive"
+        ))
     }
 }
 
@@ -46,7 +48,12 @@ impl Builder<'_, '_> {
             .map_err(|e| error_at(self.env.deck, leaf.element.span, e.describe(what)))
     }
 
-    fn eval_opt(&self, leaf: &Leaf, value: &Option<Value>, what: &str) -> Result<Option<f64>, ElabError> {
+    fn eval_opt(
+        &self,
+        leaf: &Leaf,
+        value: &Option<Value>,
+        what: &str,
+    ) -> Result<Option<f64>, ElabError> {
         value.as_ref().map(|v| self.eval(leaf, v, what)).transpose()
     }
 
@@ -71,9 +78,13 @@ impl Builder<'_, '_> {
             ElementKind::Capacitor { value, ic, .. } => {
                 let what = format!("capacitor {}", leaf.name);
                 let c = self.eval(&leaf, value, &what)?;
-                let capacitance =
-                    positive(&what, "capacitance", c, "remove it or give it a positive value")
-                        .map_err(fail)?;
+                let capacitance = positive(
+                    &what,
+                    "capacitance",
+                    c,
+                    "remove it or give it a positive value",
+                )
+                .map_err(fail)?;
                 let ic = self.eval_opt(&leaf, ic, &format!("ic= of {what}"))?;
                 circuit.capacitors.push(Capacitor {
                     name: leaf.name,
@@ -85,9 +96,13 @@ impl Builder<'_, '_> {
             ElementKind::Inductor { value, ic, .. } => {
                 let what = format!("inductor {}", leaf.name);
                 let l = self.eval(&leaf, value, &what)?;
-                let inductance =
-                    positive(&what, "inductance", l, "use a wire or a small positive value")
-                        .map_err(fail)?;
+                let inductance = positive(
+                    &what,
+                    "inductance",
+                    l,
+                    "use a wire or a small positive value",
+                )
+                .map_err(fail)?;
                 let ic = self.eval_opt(&leaf, ic, &format!("ic= of {what}"))?;
                 circuit.inductors.push(Inductor {
                     name: leaf.name,
@@ -107,7 +122,9 @@ impl Builder<'_, '_> {
                 let area = match self.eval_opt(&leaf, area, &format!("area of {what}"))? {
                     None => 1.0,
                     Some(a) if a > 0.0 => a,
-                    Some(a) => return Err(fail(format!("{what} has area {a}; it must be positive"))),
+                    Some(a) => {
+                        return Err(fail(format!("{what} has area {a}; it must be positive")))
+                    }
                 };
                 let ic = self.eval_opt(&leaf, ic, &format!("ic= of {what}"))?;
                 let model = self.models.resolve(
@@ -128,7 +145,10 @@ impl Builder<'_, '_> {
                     ic,
                 });
             }
-            ElementKind::CodeModel { nodes: written, model } => {
+            ElementKind::CodeModel {
+                nodes: written,
+                model,
+            } => {
                 let what = format!("code-model instance {}", leaf.name);
                 if written.len() != 2 {
                     return Err(fail(format!(
@@ -163,8 +183,11 @@ impl Builder<'_, '_> {
                 let value = sources::evaluate(source, &what, &|v| scopes.eval(scope, v), self.tran)
                     .map_err(fail)?;
                 if value.no_value {
-                    self.warnings
-                        .push(warning_at(deck, span, format!("{what} has no value; DC 0 assumed")));
+                    self.warnings.push(warning_at(
+                        deck,
+                        span,
+                        format!("{what} has no value; DC 0 assumed"),
+                    ));
                 }
                 let source = Source {
                     name: leaf.name,

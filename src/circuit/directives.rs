@@ -157,21 +157,16 @@ pub(crate) fn vector(written: &str, known: &VectorNames) -> Result<Vector, Strin
             "device-parameter vector {lower} is not supported (save v(node) or i(source))"
         ));
     }
-    let (kind, inner) = if let Some(inner) = lower
-        .strip_prefix("v(")
-        .and_then(|s| s.strip_suffix(')'))
-    {
-        ('v', inner)
-    } else if let Some(inner) = lower
-        .strip_prefix("i(")
-        .and_then(|s| s.strip_suffix(')'))
-    {
-        ('i', inner)
-    } else if let Some(inner) = lower.strip_suffix("#branch") {
-        ('i', inner)
-    } else {
-        ('v', lower.as_str())
-    };
+    let (kind, inner) =
+        if let Some(inner) = lower.strip_prefix("v(").and_then(|s| s.strip_suffix(')')) {
+            ('v', inner)
+        } else if let Some(inner) = lower.strip_prefix("i(").and_then(|s| s.strip_suffix(')')) {
+            ('i', inner)
+        } else if let Some(inner) = lower.strip_suffix("#branch") {
+            ('i', inner)
+        } else {
+            ('v', lower.as_str())
+        };
     if inner.is_empty() {
         return Err(format!("vector {written} names nothing"));
     }
@@ -204,7 +199,10 @@ pub(crate) fn vector(written: &str, known: &VectorNames) -> Result<Vector, Strin
 mod tests {
     use super::*;
 
-    fn known<'a>(branches: &'a HashSet<String>, nodes: &'a dyn Fn(&str) -> bool) -> VectorNames<'a> {
+    fn known<'a>(
+        branches: &'a HashSet<String>,
+        nodes: &'a dyn Fn(&str) -> bool,
+    ) -> VectorNames<'a> {
         VectorNames {
             node_exists: nodes,
             branches,

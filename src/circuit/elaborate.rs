@@ -226,7 +226,10 @@ fn output_vectors(
                     warnings.push(warning_at(
                         deck,
                         *span,
-                        format!(".print {} is not supported and is ignored", analysis.to_lowercase()),
+                        format!(
+                            ".print {} is not supported and is ignored",
+                            analysis.to_lowercase()
+                        ),
                     ));
                     continue;
                 }

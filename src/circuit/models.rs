@@ -244,7 +244,9 @@ fn sidiode_model(
             warnings.push(warning_at(
                 env.deck,
                 def.span,
-                format!("model {name}: parameter {pname} is not a sidiode parameter and is ignored"),
+                format!(
+                    "model {name}: parameter {pname} is not a sidiode parameter and is ignored"
+                ),
             ));
         }
     }

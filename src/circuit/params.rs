@@ -101,7 +101,10 @@ enum Task<'e> {
 }
 
 /// Evaluate an expression; `lookup` receives lowercase parameter names.
-pub(crate) fn eval_expr(expr: &Expr, lookup: &dyn Fn(&str) -> Option<f64>) -> Result<f64, EvalError> {
+pub(crate) fn eval_expr(
+    expr: &Expr,
+    lookup: &dyn Fn(&str) -> Option<f64>,
+) -> Result<f64, EvalError> {
     // The task order guarantees operands are on the stack; NaN would surface as NotFinite.
     fn pop(values: &mut Vec<f64>) -> f64 {
         values.pop().unwrap_or(f64::NAN)

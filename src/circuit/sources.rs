@@ -27,7 +27,8 @@ pub(crate) fn evaluate(
     eval: &dyn Fn(&Value) -> Result<f64, EvalError>,
     tran: Option<&TranSpec>,
 ) -> Result<SourceValue, String> {
-    let value = |v: &Value, field: &str| eval(v).map_err(|e| e.describe(&format!("{field} of {what}")));
+    let value =
+        |v: &Value, field: &str| eval(v).map_err(|e| e.describe(&format!("{field} of {what}")));
     let (tstep, tstop) = tran.map_or((0.0, 0.0), |t| (t.tstep, t.tstop));
     let waveform = match &spec.transient {
         None => None,

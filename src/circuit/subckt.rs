@@ -407,7 +407,11 @@ fn instantiate<'d>(
     let mut fixed = HashMap::new();
     for assign in call.params {
         let name = assign.name.to_lowercase();
-        if !def.params.iter().any(|p| p.name.eq_ignore_ascii_case(&name)) {
+        if !def
+            .params
+            .iter()
+            .any(|p| p.name.eq_ignore_ascii_case(&name))
+        {
             return Err(error_at(
                 deck,
                 span,

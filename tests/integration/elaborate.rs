@@ -470,14 +470,30 @@ fn unknown_subckt_and_port_count_name_the_instance() {
     assert_eq!(e.location.as_deref(), Some("deck.cir:3:1"));
 
     let e = err(vec![
-        sub("two", &["a", "b"], vec![], vec![r("R1", "a", "b", num(1.0), 3)], 2),
+        sub(
+            "two",
+            &["a", "b"],
+            vec![],
+            vec![r("R1", "a", "b", num(1.0), 3)],
+            2,
+        ),
         v("V1", "in", "0", 1.0, 5),
         x("X1", &["in", "0", "extra"], "two", vec![], 6),
     ]);
-    assert!(e.message.starts_with("instance x1 connects 3 nodes but subckt two has 2 ports"), "{e}");
+    assert!(
+        e.message
+            .starts_with("instance x1 connects 3 nodes but subckt two has 2 ports"),
+        "{e}"
+    );
 
     let e = err(vec![
-        sub("two", &["a", "b"], vec![], vec![r("R1", "a", "b", num(1.0), 3)], 2),
+        sub(
+            "two",
+            &["a", "b"],
+            vec![],
+            vec![r("R1", "a", "b", num(1.0), 3)],
+            2,
+        ),
         v("V1", "in", "0", 1.0, 5),
         x("X1", &["in", "0"], "two", vec![assign("zz", num(1.0))], 6),
     ]);
@@ -487,8 +503,20 @@ fn unknown_subckt_and_port_count_name_the_instance() {
 #[test]
 fn recursive_subckt_is_reported_with_chain() {
     let e = err(vec![
-        sub("a", &["t"], vec![], vec![x("X1", &["t"], "b", vec![], 3)], 2),
-        sub("b", &["t"], vec![], vec![x("X1", &["t"], "a", vec![], 6)], 5),
+        sub(
+            "a",
+            &["t"],
+            vec![],
+            vec![x("X1", &["t"], "b", vec![], 3)],
+            2,
+        ),
+        sub(
+            "b",
+            &["t"],
+            vec![],
+            vec![x("X1", &["t"], "a", vec![], 6)],
+            5,
+        ),
         v("V1", "in", "0", 1.0, 8),
         x("Xtop", &["in"], "a", vec![], 9),
     ]);
@@ -539,13 +567,25 @@ fn zero_and_negative_values_are_errors_naming_the_element() {
     );
     assert_eq!(e.location.as_deref(), Some("deck.cir:3:1"));
     let e = with(r("R2", "in", "0", num(-5.0), 3));
-    assert!(e.message.contains("resistor r2 has negative resistance -5"), "{e}");
+    assert!(
+        e.message.contains("resistor r2 has negative resistance -5"),
+        "{e}"
+    );
     let e = with(c("C1", "in", "0", num(0.0), 3));
-    assert!(e.message.starts_with("capacitor c1 has capacitance 0"), "{e}");
+    assert!(
+        e.message.starts_with("capacitor c1 has capacitance 0"),
+        "{e}"
+    );
     let e = with(l("L1", "in", "x", num(-1e-3), 3));
-    assert!(e.message.contains("inductor l1 has negative inductance"), "{e}");
+    assert!(
+        e.message.contains("inductor l1 has negative inductance"),
+        "{e}"
+    );
     let e = with(r("R3", "in", "0", num(f64::INFINITY), 3));
-    assert!(e.message.contains("r3") && e.message.contains("non-finite"), "{e}");
+    assert!(
+        e.message.contains("r3") && e.message.contains("non-finite"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -589,7 +629,12 @@ fn case_folding_and_ground_aliases() {
 #[test]
 fn models_are_deduplicated_and_checked() {
     let (c, w) = ok(vec![
-        model("DV", "D", vec![assign("ron", num(0.01)), assign("level", num(1.0))], 2),
+        model(
+            "DV",
+            "D",
+            vec![assign("ron", num(0.01)), assign("level", num(1.0))],
+            2,
+        ),
         v("V1", "in", "0", 1.0, 3),
         d("D1", "in", "mid", "dv", 4),
         d("D2", "mid", "0", "DV", 5),
@@ -597,10 +642,21 @@ fn models_are_deduplicated_and_checked() {
     assert_eq!(c.diode_models.len(), 1);
     assert_eq!(c.diode_models[0].0, "dv");
     assert!(c.diodes.iter().all(|d| d.model == 0 && d.area == 1.0));
-    assert!(w.iter().any(|w| w.message.contains("ron") && w.message.contains("sidiode")), "{w:?}");
-    assert!(w.iter().any(|w| w.message.contains("level") && w.message.contains("ignored")), "{w:?}");
+    assert!(
+        w.iter()
+            .any(|w| w.message.contains("ron") && w.message.contains("sidiode")),
+        "{w:?}"
+    );
+    assert!(
+        w.iter()
+            .any(|w| w.message.contains("level") && w.message.contains("ignored")),
+        "{w:?}"
+    );
 
-    let e = err(vec![v("V1", "in", "0", 1.0, 3), d("D1", "in", "0", "nomodel", 4)]);
+    let e = err(vec![
+        v("V1", "in", "0", 1.0, 3),
+        d("D1", "in", "0", "nomodel", 4),
+    ]);
     assert_eq!(e.message, "diode d1 refers to unknown model nomodel");
 
     let e = err(vec![
@@ -608,7 +664,10 @@ fn models_are_deduplicated_and_checked() {
         v("V1", "in", "0", 1.0, 3),
         d("D1", "in", "0", "sv", 4),
     ]);
-    assert!(e.message.contains("diode d1 uses model sv of type sidiode"), "{e}");
+    assert!(
+        e.message.contains("diode d1 uses model sv of type sidiode"),
+        "{e}"
+    );
 
     let e = err(vec![
         model("dm", "D", vec![], 2),
@@ -659,7 +718,9 @@ fn source_values_and_waveform_errors_name_the_source() {
     assert!(c.vsources[0].waveform.is_none());
     assert_eq!(c.vsources[1].dc, 0.0);
     assert_eq!(c.isources[0].dc, 1e-3);
-    assert!(w.iter().any(|w| w.message == "voltage source v2 has no value; DC 0 assumed"));
+    assert!(w
+        .iter()
+        .any(|w| w.message == "voltage source v2 has no value; DC 0 assumed"));
 
     // Decreasing PWL times: the waveform constructor rejects them; the error names the source.
     let e = err(vec![
@@ -707,7 +768,10 @@ fn tran_card_is_evaluated_and_checked() {
     items.push(tran(1e-3, 8.0, Some(7.2), Some(1e-3)));
     let (c, _) = ok(items);
     let t = c.tran.unwrap();
-    assert_eq!((t.tstep, t.tstop, t.tstart, t.tmax), (1e-3, 8.0, 7.2, Some(1e-3)));
+    assert_eq!(
+        (t.tstep, t.tstop, t.tstart, t.tmax),
+        (1e-3, 8.0, 7.2, Some(1e-3))
+    );
     assert!(ok(simple()).0.tran.is_none(), "a missing .tran is allowed");
 
     for (card, needle) in [
@@ -719,7 +783,10 @@ fn tran_card_is_evaluated_and_checked() {
         let mut items = simple();
         items.push(card);
         let e = err(items);
-        assert!(e.message.starts_with(".tran") && e.message.contains(needle), "{e}");
+        assert!(
+            e.message.starts_with(".tran") && e.message.contains(needle),
+            "{e}"
+        );
         assert_eq!(e.location.as_deref(), Some("deck.cir:9:1"));
     }
 }
@@ -750,7 +817,10 @@ fn options_apply_warn_and_reject() {
     assert_eq!(c.options.reltol, 1e-4);
     assert_eq!(c.options.method, Method::Gear);
     assert_eq!(c.options.maxord, 3);
-    assert_eq!(c.options.abstol, 1e-12, "untouched options keep ngspice defaults");
+    assert_eq!(
+        c.options.abstol, 1e-12,
+        "untouched options keep ngspice defaults"
+    );
     assert!(w.iter().any(|w| w.message.contains("noacct")));
 
     for (entry, needle) in [
@@ -779,7 +849,10 @@ fn initial_conditions_and_output_vectors() {
         }],
         at(6),
     ));
-    items.push(Item::Save(vec!["V(Mid)".into(), "i(L1)".into(), "in".into()], at(7)));
+    items.push(Item::Save(
+        vec!["V(Mid)".into(), "i(L1)".into(), "in".into()],
+        at(7),
+    ));
     items.push(Item::Print {
         analysis: "tran".into(),
         vectors: vec!["i(v1)".into()],
@@ -811,7 +884,10 @@ fn initial_conditions_and_output_vectors() {
     let e = with(Item::Save(vec!["v(zz)".into()], at(7)));
     assert!(e.message.contains("unknown node zz"), "{e}");
     let e = with(Item::Save(vec!["i(r1)".into()], at(7)));
-    assert!(e.message.contains("r1 is not a voltage source or inductor"), "{e}");
+    assert!(
+        e.message.contains("r1 is not a voltage source or inductor"),
+        "{e}"
+    );
 }
 
 // ---------------------------------------------------------------- topology
@@ -837,7 +913,10 @@ fn voltage_source_loops_are_errors_naming_the_loop() {
         assert!(e.message.contains(name), "{e}");
     }
 
-    let e = err(vec![v("V1", "a", "A", 1.0, 2), r("R1", "a", "0", num(1.0), 3)]);
+    let e = err(vec![
+        v("V1", "a", "A", 1.0, 2),
+        r("R1", "a", "0", num(1.0), 3),
+    ]);
     assert!(e.message.contains("v1 is shorted"), "{e}");
 
     // A V/L tree (no loop) is fine.
@@ -857,7 +936,10 @@ fn nodes_without_dc_path_warn_and_mention_gmin() {
         c("C1", "in", "mid", num(1e-6), 4),
         i("I1", "mid", "0", 1e-3, 5),
     ]);
-    let floating: Vec<_> = w.iter().filter(|w| w.message.contains("no DC path")).collect();
+    let floating: Vec<_> = w
+        .iter()
+        .filter(|w| w.message.contains("no DC path"))
+        .collect();
     assert_eq!(floating.len(), 1, "{w:?}");
     assert!(floating[0].message.contains("mid") && floating[0].message.contains("GMIN"));
     assert!(!floating[0].message.contains("in,"));
@@ -874,7 +956,8 @@ fn dangling_node_warns() {
         r("R2", "in", "stub", num(1.0), 4),
     ]);
     assert!(
-        w.iter().any(|w| w.message.contains("dangling") && w.message.contains("stub")),
+        w.iter()
+            .any(|w| w.message.contains("dangling") && w.message.contains("stub")),
         "{w:?}"
     );
 }
@@ -895,8 +978,20 @@ fn million_element_ladder_elaborates() {
     items.push(v("V1", "n0", "0", 1.0, 1));
     for k in 0..sections {
         let line = k as u32 + 2;
-        items.push(r(&format!("R{k}"), &format!("n{k}"), &format!("n{}", k + 1), num(1.0), line));
-        items.push(c(&format!("C{k}"), &format!("n{}", k + 1), "0", num(1e-9), line));
+        items.push(r(
+            &format!("R{k}"),
+            &format!("n{k}"),
+            &format!("n{}", k + 1),
+            num(1.0),
+            line,
+        ));
+        items.push(c(
+            &format!("C{k}"),
+            &format!("n{}", k + 1),
+            "0",
+            num(1e-9),
+            line,
+        ));
     }
     let (c, w) = ok(items);
     assert_eq!(c.resistors.len() + c.capacitors.len(), 1_000_000);
