@@ -36,7 +36,6 @@ pub fn elaborate(deck: &Deck) -> Result<(Circuit, Vec<Warning>), ElabError> {
 
     let mut circuit = Circuit {
         title: deck.title.clone(),
-        tran,
         ..Circuit::default()
     };
     let mut builder = Builder {
@@ -45,25 +44,17 @@ pub fn elaborate(deck: &Deck) -> Result<(Circuit, Vec<Warning>), ElabError> {
             defs: &flat.defs,
             scopes: &scopes,
         },
-        tran: circuit.tran.as_ref(),
+        tran: tran.as_ref(),
         models: Models::default(),
         warnings: Vec::new(),
     };
-    let mut built = Circuit::default();
     for leaf in flat.leaves {
-        builder.add(leaf, &mut built)?;
+        builder.add(leaf, &mut circuit)?;
     }
     warnings.append(&mut builder.warnings);
-    let models = builder.models;
-    circuit.resistors = built.resistors;
-    circuit.capacitors = built.capacitors;
-    circuit.inductors = built.inductors;
-    circuit.vsources = built.vsources;
-    circuit.isources = built.isources;
-    circuit.diodes = built.diodes;
-    circuit.ideal_diodes = built.ideal_diodes;
-    circuit.diode_models = models.diodes;
-    circuit.sidiode_models = models.sidiodes;
+    circuit.diode_models = builder.models.diodes;
+    circuit.sidiode_models = builder.models.sidiodes;
+    circuit.tran = tran;
     let nodes = flat.nodes;
 
     circuit.options = options(deck, &scopes, &mut warnings)?;

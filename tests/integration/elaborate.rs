@@ -624,6 +624,30 @@ fn case_folding_and_ground_aliases() {
     assert_eq!(c.vsources[0].nodes, [Some(0), None]);
 }
 
+#[test]
+fn ground_inside_subckt_is_global_but_00_is_local() {
+    // ngspice 39.3 on the same deck: vectors in, x1.00 (= 0.5 V), v1#branch = -1.5 mA,
+    // so `gnd` inside the subckt is ground and `00` is the local node x1.00.
+    let (c, _) = ok(vec![
+        sub(
+            "s",
+            &["a"],
+            vec![],
+            vec![
+                r("R1", "a", "gnd", num(1e3), 3),
+                r("R2", "a", "00", num(1e3), 4),
+                r("R3", "00", "0", num(1e3), 5),
+            ],
+            2,
+        ),
+        v("V1", "in", "0", 1.0, 7),
+        x("X1", &["in"], "s", vec![], 8),
+    ]);
+    assert_eq!(c.nodes, vec!["in".to_string(), "x1.00".to_string()]);
+    let r1 = c.resistors.iter().find(|r| r.name == "r.x1.r1").unwrap();
+    assert_eq!(r1.nodes, [Some(0), None]);
+}
+
 // ---------------------------------------------------------------- models
 
 #[test]
@@ -993,7 +1017,9 @@ fn million_element_ladder_elaborates() {
             line,
         ));
     }
+    let started = std::time::Instant::now();
     let (c, w) = ok(items);
+    eprintln!("1,000,000 elements elaborated in {:?}", started.elapsed());
     assert_eq!(c.resistors.len() + c.capacitors.len(), 1_000_000);
     assert_eq!(c.nodes.len(), sections + 1);
     assert!(w.is_empty(), "{w:?}");
