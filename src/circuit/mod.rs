@@ -2,7 +2,7 @@
 //!
 //! Elaboration (`elaborate`) turns a parsed [`Deck`](crate::parse::ast::Deck) into a
 //! [`Circuit`]: parameters evaluated, subcircuits flattened (internal nodes `x1.node`,
-//! elements `x1.r1`, as ngspice names them), names lowercased, models resolved with their
+//! elements `r.x1.r1`, as ngspice names them), names lowercased, models resolved with their
 //! defaults, and the deck checked (duplicates, unknown models, floating nodes, source loops).
 //! Nodes are numbered 0.. in order of first appearance; ground (`0`, `gnd`) is `None`.
 

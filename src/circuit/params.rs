@@ -221,8 +221,9 @@ fn resolve(
     }
     let mut state = vec![State::New; defs.len()];
     let mut values = fixed;
-    for &root in index.values() {
-        if state.get(root) != Some(&State::New) {
+    // In definition order, so the cycle reported is deterministic.
+    for (root, def) in defs.iter().enumerate() {
+        if index.get(def.name.as_str()) != Some(&root) || state.get(root) != Some(&State::New) {
             continue;
         }
         // Depth-first: (definition, next dependency to visit).

@@ -648,6 +648,48 @@ fn ground_inside_subckt_is_global_but_00_is_local() {
     assert_eq!(r1.nodes, [Some(0), None]);
 }
 
+#[test]
+fn definitions_inside_a_subckt_are_local_to_it() {
+    let outer = || {
+        sub(
+            "outer",
+            &["t"],
+            vec![],
+            vec![
+                model("dl", "D", vec![], 3),
+                sub("leaf", &["u"], vec![], vec![d("D1", "u", "0", "dl", 5)], 4),
+                x("X1", &["t"], "leaf", vec![], 7),
+            ],
+            2,
+        )
+    };
+    let (c, _) = ok(vec![
+        outer(),
+        v("V1", "in", "0", 1.0, 9),
+        r("R1", "in", "0", num(1.0), 10),
+        x("XA", &["in"], "outer", vec![], 11),
+        x("XB", &["in"], "outer", vec![], 12),
+    ]);
+    let names: Vec<&str> = c.diodes.iter().map(|d| d.name.as_str()).collect();
+    assert_eq!(names, ["d.xa.x1.d1", "d.xb.x1.d1"]);
+    // A model local to a subckt is one model per instance (its values may use their params).
+    let models: Vec<&str> = c.diode_models.iter().map(|m| m.0.as_str()).collect();
+    assert_eq!(models, ["xa.dl", "xb.dl"]);
+
+    let e = err(vec![
+        outer(),
+        v("V1", "in", "0", 1.0, 9),
+        x("XL", &["in"], "leaf", vec![], 10),
+    ]);
+    assert_eq!(e.message, "instance xl refers to unknown subckt leaf");
+    let e = err(vec![
+        outer(),
+        v("V1", "in", "0", 1.0, 9),
+        d("D9", "in", "0", "dl", 10),
+    ]);
+    assert_eq!(e.message, "diode d9 refers to unknown model dl");
+}
+
 // ---------------------------------------------------------------- models
 
 #[test]
