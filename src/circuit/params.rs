@@ -381,11 +381,7 @@ mod tests {
             },
         ];
         let err = Scopes::default().define_global(&defs).unwrap_err();
-        assert!(
-            err.message.contains("a -> b -> a") || err.message.contains("b -> a -> b"),
-            "{}",
-            err.message
-        );
+        assert!(err.message.contains("a -> b -> a"), "{}", err.message);
     }
 
     #[test]

@@ -250,10 +250,7 @@ fn recursive_params_report_the_cycle() {
         v("v1", "in", "0", 1.0, 4),
         r("r1", "in", "0", pv("a"), 5),
     ]);
-    assert!(
-        e.message.contains("a -> b -> a") || e.message.contains("b -> a -> b"),
-        "{e}"
-    );
+    assert!(e.message.contains("a -> b -> a"), "{e}");
     assert!(e.location.is_some_and(|l| l.starts_with("deck.cir:")));
 }
 
