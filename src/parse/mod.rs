@@ -1,9 +1,34 @@
-//! Netlist text → [`ast::Deck`]. SKELETON: the parser helper replaces the body of this module.
+//! Netlist text → [`ast::Deck`], with positions for every diagnostic.
+//!
+//! ```text
+//! bytes ─decode─▶ text ─cards─▶ tokens per logical card ─element/source/directive─▶ items
+//!                    (title, comments, '+', .include, .control, .end)     (deck: .subckt stack)
+//! ```
+//! Language: ngspice 39.3 as far as this project needs it (see the submodules). Names and
+//! nodes keep their case; values stay unevaluated ([`ast::Value`]). Errors are
+//! [`ParseError`]s pointing at file:line:col of the offending field; non-fatal findings
+//! (suffix traps, skipped cards) are [`Warning`]s. The whole parse is a single linear pass;
+//! no recursion depth depends on the input except expression nesting, which is bounded.
+//!
+//! The leaves (numbers, expressions) are nom parsers; the card level is a small cursor over
+//! tokens ([`fields`]), since SPICE cards are flat sequences of fields with a few keywords.
 
 pub mod ast;
+mod cards;
+mod deck;
+mod diag;
+mod directive;
+mod element;
 pub mod emit;
+mod expr;
+mod fields;
+mod number;
+mod source;
 
 use crate::error::{ParseError, Warning};
+use cards::Reader;
+use deck::DeckBuilder;
+use diag::Diag;
 use std::path::Path;
 
 /// A parsed deck and the warnings found on the way (suffix traps, skipped `.control`, …).
@@ -15,24 +40,65 @@ pub struct Parsed {
 
 /// Parse a deck file; `.include` paths are resolved relative to the including file.
 pub fn parse_file(path: &Path) -> Result<Parsed, ParseError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ParseError {
-        file: path.display().to_string(),
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| ParseError {
+        file: name.clone(),
         line: 1,
         col: 1,
         message: format!("cannot read file: {e}"),
         source_line: String::new(),
     })?;
-    parse_str(&text, &path.display().to_string())
+    parse_bytes(&bytes, &name)
+}
+
+/// Parse deck bytes: text must be UTF-8, and the first invalid byte is reported by position.
+pub fn parse_bytes(bytes: &[u8], file_name: &str) -> Result<Parsed, ParseError> {
+    match cards::decode(bytes) {
+        Ok(text) => parse_str(text, file_name),
+        Err((line, col)) => {
+            let lossy = String::from_utf8_lossy(bytes);
+            Err(Diag::new(0, line, col, cards::invalid_utf8_message())
+                .into_parse_error(file_name, Some(&lossy)))
+        }
+    }
 }
 
 /// Parse deck text; `file_name` is used in diagnostics and as the base for `.include`.
 pub fn parse_str(text: &str, file_name: &str) -> Result<Parsed, ParseError> {
-    let _ = text;
-    Err(ParseError {
-        file: file_name.into(),
-        line: 1,
-        col: 1,
-        message: "parser not implemented yet".into(),
-        source_line: String::new(),
+    let mut reader = Reader::new(file_name);
+    let mut builder = DeckBuilder::default();
+    let result = reader
+        .read_deck(text, &mut builder)
+        .and_then(|title| builder.finish().map(|done| (title, done)));
+    let located = |d: Diag| {
+        let index = d.file as usize;
+        let name = reader.files.get(index).map_or(file_name, String::as_str);
+        let source = match reader.texts.get(index) {
+            Some(Some(included)) => Some(included.as_ref()),
+            _ if index == 0 => Some(text),
+            _ => None,
+        };
+        d.into_parse_error(name, source)
+    };
+    let (title, (items, warnings)) = result.map_err(located)?;
+    let warnings = warnings
+        .into_iter()
+        .map(|(span, message)| Warning {
+            message,
+            location: Some(format!(
+                "{}:{}:{}",
+                reader.files.get(span.file as usize).map_or(file_name, String::as_str),
+                span.line,
+                span.col
+            )),
+        })
+        .collect();
+    Ok(Parsed {
+        deck: ast::Deck {
+            title,
+            items,
+            files: reader.files,
+        },
+        warnings,
     })
 }

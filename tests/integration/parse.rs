@@ -1,1 +1,641 @@
-//! Integration tests: parse.
+//! Integration tests: parse (netlist text → AST, diagnostics with positions).
+
+use hemospice::error::ParseError;
+use hemospice::parse::ast::*;
+use hemospice::parse::{parse_bytes, parse_file, parse_str, Parsed};
+use proptest::prelude::*;
+use std::fs;
+
+fn ok(text: &str) -> Parsed {
+    match parse_str(text, "t.cir") {
+        Ok(p) => p,
+        Err(e) => panic!("unexpected parse error:\n{e}"),
+    }
+}
+
+fn err(text: &str) -> ParseError {
+    match parse_str(text, "t.cir") {
+        Ok(p) => panic!("expected an error, got {:?}", p.deck.items),
+        Err(e) => e,
+    }
+}
+
+/// The elements of a deck (top level), in order.
+fn elements(p: &Parsed) -> Vec<&Element> {
+    p.deck
+        .items
+        .iter()
+        .filter_map(|i| match i {
+            Item::Element(e) => Some(e),
+            _ => None,
+        })
+        .collect()
+}
+
+fn num(v: &Value) -> f64 {
+    match v {
+        Value::Number(x) => *x,
+        Value::Expr(e) => panic!("expected a number, got {e:?}"),
+    }
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * b.abs()
+}
+
+fn resistor_value(text: &str) -> f64 {
+    let p = ok(&format!("t\nR1 a b {text}\n"));
+    match &elements(&p)[0].kind {
+        ElementKind::Resistor { value, .. } => num(value),
+        k => panic!("{k:?}"),
+    }
+}
+
+fn n(v: f64) -> Value {
+    Value::Number(v)
+}
+
+fn param(name: &str) -> Box<Expr> {
+    Box::new(Expr::Param(name.into()))
+}
+
+#[test]
+fn suffixes_scale_values_and_ignore_trailing_letters() {
+    let table = [
+        ("1", 1.0),
+        ("-2.5", -2.5),
+        ("1e-3", 1e-3),
+        (".5", 0.5),
+        ("3T", 3e12),
+        ("3g", 3e9),
+        ("3MEG", 3e6),
+        ("3meg", 3e6),
+        ("3k", 3e3),
+        ("3MIL", 3.0 * 25.4e-6),
+        ("3m", 3e-3),
+        ("3U", 3e-6),
+        ("3n", 3e-9),
+        ("3P", 3e-12),
+        ("3f", 3e-15),
+        ("10uF", 1e-5),
+        ("2kOhm", 2e3),
+        ("1MegOhm", 1e6),
+        ("1MOhm", 1e-3),
+        ("2.5mil", 63.5e-6),
+    ];
+    for (text, expected) in table {
+        let got = resistor_value(text);
+        assert!(close(got, expected), "{text}: {got} != {expected}");
+    }
+}
+
+#[test]
+fn suffix_traps_warn_with_location() {
+    let p = ok("t\nC1 a b 1F\nR1 a b 1MOhm\nC2 a b 1fF\nR2 a b 1f\nR3 a b 1Meg\n");
+    let messages: Vec<String> = p.warnings.iter().map(|w| w.to_string()).collect();
+    assert_eq!(messages.len(), 2, "{messages:?}");
+    assert!(messages[0].starts_with("t.cir:2:8: warning: '1F' is 1e-15 (F = femto)"), "{}", messages[0]);
+    assert!(messages[1].starts_with("t.cir:3:8: warning: '1MOhm' is 1e-3 (M = milli)"), "{}", messages[1]);
+    // The value is still what ngspice reads.
+    match &elements(&p)[0].kind {
+        ElementKind::Capacitor { value, .. } => assert!(close(num(value), 1e-15)),
+        k => panic!("{k:?}"),
+    }
+}
+
+#[test]
+fn title_is_line_one_even_if_it_looks_like_an_element() {
+    let p = ok("R1 a b 1k\nR2 a 0 2k\n");
+    assert_eq!(p.deck.title, "R1 a b 1k");
+    let els = elements(&p);
+    assert_eq!(els.len(), 1);
+    assert_eq!(els[0].name, "R2");
+    assert_eq!((els[0].span.line, els[0].span.col), (2, 1));
+}
+
+#[test]
+fn names_and_nodes_keep_their_case_keywords_do_not_matter() {
+    let p = ok("t\nRload OutA GND 1K\n.TRAN 1M 10m UIC\n.Model DX d(IS=1e-14)\n");
+    let els = elements(&p);
+    assert_eq!(
+        els[0].kind,
+        ElementKind::Resistor {
+            nodes: ["OutA".into(), "GND".into()],
+            value: n(1e3)
+        }
+    );
+    assert_eq!(els[0].name, "Rload");
+    assert!(p.deck.items.iter().any(|i| matches!(i, Item::Tran(t) if t.uic)));
+    assert!(p.deck.items.iter().any(
+        |i| matches!(i, Item::Model(m) if m.name == "DX" && m.kind == "d" && m.params[0].name == "IS")
+    ));
+}
+
+#[test]
+fn continuation_lines_join_cards_and_keep_their_own_positions() {
+    let text = "t\nV1 in 0 PWL(0 0\n* a comment between\n\n+ 1m 5\n  + 2m 0) r=0\nR1 in 0 1k\n";
+    let p = ok(text);
+    let els = elements(&p);
+    match &els[0].kind {
+        ElementKind::VSource { source, .. } => match &source.transient {
+            Some(TranFunction::Pwl { points, repeat, .. }) => {
+                assert_eq!(points.len(), 3);
+                assert!(close(num(&points[1].0), 1e-3));
+                assert_eq!(num(&points[1].1), 5.0);
+                assert_eq!(repeat.as_ref().map(num), Some(0.0));
+            }
+            t => panic!("{t:?}"),
+        },
+        k => panic!("{k:?}"),
+    }
+    // The comment inside the card is kept, after the card.
+    assert!(matches!(&p.deck.items[1], Item::Comment(c) if c == " a comment between"));
+    // An error on a continuation line points at that line.
+    let e = err("t\nR1 a\n+ b\n+   zz\n");
+    assert_eq!((e.line, e.col), (4, 5), "{e}");
+    assert!(e.message.contains("expected a value for resistor R1"), "{e}");
+    assert_eq!(e.source_line, "+   zz");
+    // A long chain of continuations is fine.
+    let mut long = String::from("t\nV1 a 0 PWL(\n");
+    for i in 0..20_000 {
+        long.push_str(&format!("+ {i} {}\n", i % 2));
+    }
+    long.push_str("+ )\n");
+    let p = ok(&long);
+    match &elements(&p)[0].kind {
+        ElementKind::VSource { source, .. } => match &source.transient {
+            Some(TranFunction::Pwl { points, .. }) => assert_eq!(points.len(), 20_000),
+            t => panic!("{t:?}"),
+        },
+        k => panic!("{k:?}"),
+    }
+    let e = err("t\n+ R1 a b 1\n");
+    assert_eq!((e.line, e.col), (2, 1));
+    assert!(e.message.contains("continuation"), "{e}");
+}
+
+#[test]
+fn every_comment_style() {
+    let text = "title\n* full line; with $ stuff\n   *indented\nR1 a b 1k ; semicolon\nR2 a b 2k $ dollar\nR3 a b 3k // slashes\nR4 a b 4k;tight\n$ whole line\n; whole line\n// whole line\n\n";
+    let p = ok(text);
+    assert_eq!(
+        p.deck.items[0],
+        Item::Comment(" full line; with $ stuff".into())
+    );
+    assert_eq!(p.deck.items[1], Item::Comment("indented".into()));
+    let values: Vec<f64> = elements(&p)
+        .iter()
+        .map(|e| match &e.kind {
+            ElementKind::Resistor { value, .. } => num(value),
+            k => panic!("{k:?}"),
+        })
+        .collect();
+    assert_eq!(values, [1e3, 2e3, 3e3, 4e3]);
+    assert_eq!(p.deck.items.len(), 6);
+}
+
+#[test]
+fn end_stops_and_control_blocks_are_skipped_with_a_warning() {
+    let p = ok("t\nR1 a 0 1\n.control\nrun\nplot v(a) %% garbage\n.endc\nR2 a 0 2\n.END\nthis is not a card ((\n");
+    assert_eq!(elements(&p).len(), 2);
+    assert_eq!(p.warnings.len(), 1);
+    assert_eq!(p.warnings[0].location.as_deref(), Some("t.cir:3:1"));
+    assert!(p.warnings[0].message.contains(".control"));
+    let e = err("t\n.control\nrun\n");
+    assert_eq!((e.line, e.col), (2, 1));
+    assert!(e.message.contains("unterminated .control"), "{e}");
+}
+
+#[test]
+fn unknown_dot_cards_warn_and_are_skipped() {
+    let p = ok("t\n.ac dec 10 1 1k\n.frobnicate 1 2\nR1 a 0 1\n");
+    assert_eq!(elements(&p).len(), 1);
+    assert_eq!(p.warnings.len(), 2);
+    assert!(p.warnings[0].message.contains("'.ac' is not supported"));
+    assert!(p.warnings[1].message.contains("unknown card '.frobnicate'"));
+    assert_eq!(p.warnings[1].location.as_deref(), Some("t.cir:3:1"));
+}
+
+#[test]
+fn include_is_spliced_relative_to_the_including_file() {
+    let dir = tempfile::tempdir().unwrap();
+    fs::create_dir(dir.path().join("sub")).unwrap();
+    fs::write(
+        dir.path().join("main.cir"),
+        "main\nR1 a 0 1\n.include \"sub/mid.cir\"\nR4 a 0 4\n",
+    )
+    .unwrap();
+    fs::write(dir.path().join("sub/mid.cir"), "R2 a 0 2\n.inc leaf.cir\n").unwrap();
+    fs::write(dir.path().join("sub/leaf.cir"), "* leaf\nR3 a 0 3\n.end\nR99 x 0 1\n").unwrap();
+    let p = parse_file(&dir.path().join("main.cir")).unwrap();
+    let els = elements(&p);
+    let names: Vec<&str> = els.iter().map(|e| e.name.as_str()).collect();
+    assert_eq!(names, ["R1", "R2", "R3", "R4"]);
+    assert_eq!(p.deck.files.len(), 3);
+    let file_of = |i: usize| p.deck.files[els[i].span.file as usize].clone();
+    assert!(file_of(0).ends_with("main.cir"));
+    assert!(file_of(1).ends_with("mid.cir"));
+    assert!(file_of(2).ends_with("leaf.cir"));
+    assert_eq!((els[2].span.line, els[2].span.col), (2, 1));
+    assert!(file_of(3).ends_with("main.cir"));
+    assert!(p.deck.items.contains(&Item::Comment(" leaf".into())));
+}
+
+#[test]
+fn include_errors_cycles_and_missing_files() {
+    let dir = tempfile::tempdir().unwrap();
+    fs::write(dir.path().join("a.cir"), "a\n.include b.cir\n").unwrap();
+    fs::write(dir.path().join("b.cir"), "R1 x 0 1\n.include a.cir\n").unwrap();
+    let e = parse_file(&dir.path().join("a.cir")).unwrap_err();
+    assert!(e.file.ends_with("b.cir"), "{e}");
+    assert_eq!((e.line, e.col), (2, 10));
+    assert!(e.message.contains("include cycle"), "{e}");
+
+    fs::write(dir.path().join("self.cir"), "self\n.include self.cir\n").unwrap();
+    let e = parse_file(&dir.path().join("self.cir")).unwrap_err();
+    assert!(e.message.contains("include cycle"), "{e}");
+
+    fs::write(dir.path().join("m.cir"), "m\nR1 a 0 1\n  .include 'nope.cir'\n").unwrap();
+    let e = parse_file(&dir.path().join("m.cir")).unwrap_err();
+    assert_eq!((e.line, e.col), (3, 12));
+    assert!(e.message.starts_with("cannot read include file 'nope.cir'"), "{e}");
+
+    // An error inside an included file names that file and line.
+    fs::write(dir.path().join("bad.cir"), "R1 a 0 1\nQ1 c b e\n").unwrap();
+    fs::write(dir.path().join("top.cir"), "top\n.include bad.cir\n").unwrap();
+    let e = parse_file(&dir.path().join("top.cir")).unwrap_err();
+    assert!(e.file.ends_with("bad.cir"));
+    assert_eq!((e.line, e.col, e.source_line.as_str()), (2, 1, "Q1 c b e"));
+}
+
+#[test]
+fn params_and_expressions() {
+    let p = ok("t\n.param a=1k b={a*2} c='a+1' d = a*3 , e={-(a+b)/2}\nR1 x 0 {a}\n");
+    let Item::Param(params, _) = &p.deck.items[0] else {
+        panic!("{:?}", p.deck.items[0]);
+    };
+    let got: Vec<(&str, &Value)> = params.iter().map(|p| (p.name.as_str(), &p.value)).collect();
+    assert_eq!(got[0], ("a", &n(1e3)));
+    assert_eq!(
+        got[1],
+        ("b", &Value::Expr(Expr::Binary(BinOp::Mul, param("a"), Box::new(Expr::Number(2.0)))))
+    );
+    assert_eq!(
+        got[2],
+        ("c", &Value::Expr(Expr::Binary(BinOp::Add, param("a"), Box::new(Expr::Number(1.0)))))
+    );
+    assert_eq!(
+        got[3],
+        ("d", &Value::Expr(Expr::Binary(BinOp::Mul, param("a"), Box::new(Expr::Number(3.0)))))
+    );
+    assert_eq!(
+        got[4],
+        (
+            "e",
+            &Value::Expr(Expr::Binary(
+                BinOp::Div,
+                Box::new(Expr::Neg(Box::new(Expr::Binary(BinOp::Add, param("a"), param("b"))))),
+                Box::new(Expr::Number(2.0))
+            ))
+        )
+    );
+    match &elements(&p)[0].kind {
+        ElementKind::Resistor { value, .. } => assert_eq!(value, &Value::Expr(Expr::Param("a".into()))),
+        k => panic!("{k:?}"),
+    }
+    // Expression errors point into the expression.
+    let e = err("t\nR1 x 0 {a + * 2}\n");
+    assert_eq!((e.line, e.col), (2, 13), "{e}");
+}
+
+#[test]
+fn subcircuits_nest_and_close_by_name() {
+    let text = "t\n.subckt outer a b params: k=2\n.subckt inner p q r=1\nR1 p q {r}\n.ends inner\nX1 a b inner r={k*2}\n* inside outer\n.ENDS OUTER\nXtop n1 n2 outer\n";
+    let p = ok(text);
+    let Item::Subckt(outer) = &p.deck.items[0] else {
+        panic!("{:?}", p.deck.items);
+    };
+    assert_eq!(outer.name, "outer");
+    assert_eq!(outer.ports, ["a", "b"]);
+    assert_eq!(outer.params[0].name, "k");
+    assert_eq!((outer.span.line, outer.span.col), (2, 1));
+    assert_eq!(outer.items.len(), 3);
+    let Item::Subckt(inner) = &outer.items[0] else {
+        panic!("{:?}", outer.items);
+    };
+    assert_eq!((inner.name.as_str(), inner.ports.len(), inner.items.len()), ("inner", 2, 1));
+    assert_eq!(inner.params, [ParamAssign { name: "r".into(), value: n(1.0) }]);
+    assert!(matches!(&outer.items[1], Item::Element(e) if matches!(&e.kind,
+        ElementKind::SubcktCall { nodes, subckt, params } if nodes == &["a", "b"] && subckt == "inner" && params.len() == 1)));
+    assert_eq!(outer.items[2], Item::Comment(" inside outer".into()));
+    assert!(matches!(&p.deck.items[1], Item::Element(e) if e.name == "Xtop"));
+
+    let e = err("t\nR1 a 0 1\n.subckt foo a b\nR2 a b 1\n");
+    assert_eq!((e.line, e.col), (3, 1));
+    assert_eq!(e.message, "unterminated .subckt foo (opened at line 3): missing .ends");
+    let e = err("t\n.subckt foo a\n.ends bar\n");
+    assert_eq!((e.line, e.col), (3, 1));
+    assert!(e.message.contains("'.ends bar' does not match the open .subckt foo"), "{e}");
+    let e = err("t\n.ends\n");
+    assert!(e.message.contains(".ends without a matching .subckt"));
+}
+
+#[test]
+fn passive_and_diode_forms() {
+    let p = ok("t\nC1 a 0 10u ic=1.5\nL1 a b 1m IC={i0}\nD1 a b DMOD 2 off ic=0.6\nD2 a b DMOD\nA1 a b valve\na2 %d(a b) valve\nR2 a b r=5\n");
+    let kinds: Vec<&ElementKind> = elements(&p).iter().map(|e| &e.kind).collect();
+    assert_eq!(
+        kinds[0],
+        &ElementKind::Capacitor { nodes: ["a".into(), "0".into()], value: n(10e-6), ic: Some(n(1.5)) }
+    );
+    assert_eq!(
+        kinds[1],
+        &ElementKind::Inductor {
+            nodes: ["a".into(), "b".into()],
+            value: n(1e-3),
+            ic: Some(Value::Expr(Expr::Param("i0".into())))
+        }
+    );
+    assert_eq!(
+        kinds[2],
+        &ElementKind::Diode {
+            nodes: ["a".into(), "b".into()],
+            model: "DMOD".into(),
+            area: Some(n(2.0)),
+            off: true,
+            ic: Some(n(0.6))
+        }
+    );
+    assert_eq!(
+        kinds[3],
+        &ElementKind::Diode { nodes: ["a".into(), "b".into()], model: "DMOD".into(), area: None, off: false, ic: None }
+    );
+    let code = ElementKind::CodeModel { nodes: vec!["a".into(), "b".into()], model: "valve".into() };
+    assert_eq!(kinds[4], &code);
+    assert_eq!(kinds[5], &code);
+    assert_eq!(kinds[6], &ElementKind::Resistor { nodes: ["a".into(), "b".into()], value: n(5.0) });
+}
+
+fn source_of(line: &str) -> SourceSpec {
+    let p = ok(&format!("t\n{line}\n"));
+    match &elements(&p)[0].kind {
+        ElementKind::VSource { source, .. } | ElementKind::ISource { source, .. } => source.clone(),
+        k => panic!("{k:?}"),
+    }
+}
+
+#[test]
+fn source_forms() {
+    assert_eq!(source_of("V1 a 0 5").dc, Some(n(5.0)));
+    assert_eq!(source_of("V1 a 0 DC 5").dc, Some(n(5.0)));
+    assert_eq!(source_of("I1 a 0 dc {x}").dc, Some(Value::Expr(Expr::Param("x".into()))));
+    assert_eq!(source_of("V1 a 0"), SourceSpec::default());
+    assert_eq!(
+        source_of("V1 a 0 PULSE(0 1 1u 1n 1n 5u 10u)").transient,
+        Some(TranFunction::Pulse([0.0, 1.0, 1e-6, 1e-9, 1e-9, 5e-6, 10e-6].map(n).to_vec()))
+    );
+    let sin = source_of("V1 a 0 0 sin(0, 1, 1k)");
+    assert_eq!(sin.dc, Some(n(0.0)));
+    assert_eq!(sin.transient, Some(TranFunction::Sin(vec![n(0.0), n(1.0), n(1e3)])));
+    let pwl = |points: &[(f64, f64)], repeat: Option<f64>, delay: Option<f64>| {
+        Some(TranFunction::Pwl {
+            points: points.iter().map(|&(t, v)| (n(t), n(v))).collect(),
+            repeat: repeat.map(n),
+            delay: delay.map(n),
+        })
+    };
+    let expected = pwl(&[(0.0, 0.0), (1.0, 5.0)], Some(0.0), Some(0.5));
+    for line in [
+        "V1 a 0 PWL(0 0 1 5) r=0 td=0.5",
+        "V1 a 0 pwl(0,0,1,5) td=0.5 r=0",
+        "V1 a 0 PWL 0 0 1 5 r=0 td=0.5",
+        "V1 a 0 PWL(0 0 1 5 r=0 td=0.5)",
+        "I1 a 0 pwl (0 0 , 1 5) R = 0 TD = 0.5",
+    ] {
+        assert_eq!(source_of(line).transient, expected, "{line}");
+    }
+    let with_expr = source_of("V1 a 0 PWL(0 {v0} {t1} 5)");
+    match with_expr.transient {
+        Some(TranFunction::Pwl { points, .. }) => {
+            assert_eq!(points[0].1, Value::Expr(Expr::Param("v0".into())));
+            assert_eq!(points[1].0, Value::Expr(Expr::Param("t1".into())));
+        }
+        t => panic!("{t:?}"),
+    }
+    let p = ok("t\nV1 a 0 DC 1 AC 1 0\n");
+    assert_eq!(p.warnings.len(), 1);
+    assert!(p.warnings[0].message.contains("AC specification"));
+}
+
+#[test]
+fn directives() {
+    let p = ok("t\n.tran 1u 1m 0.5m 2u UIC\n.tran 1m 8\n.ic v(a)=1 V(Out)={x}\n.options reltol=1e-4 method=gear noacct\n.opt abstol=1p\n.op\n.save v(a) i(v1) all\n.print tran v(a,b) i(V1)\n.model D1 D IS=1e-14, N=1.5\n.model S1 sidiode(Ron=0.001 Roff=1e6)\n.model E1 D\n");
+    let it = &p.deck.items;
+    assert_eq!(
+        it[0],
+        Item::Tran(TranCard {
+            tstep: n(1e-6),
+            tstop: n(1e-3),
+            tstart: Some(n(0.5e-3)),
+            tmax: Some(n(2e-6)),
+            uic: true,
+            span: Span::default()
+        })
+    );
+    assert!(matches!(&it[1], Item::Tran(t) if t.tstart.is_none() && !t.uic && num(&t.tstop) == 8.0));
+    assert_eq!(
+        it[2],
+        Item::Ic(
+            vec![
+                IcEntry { node: "a".into(), value: n(1.0) },
+                IcEntry { node: "Out".into(), value: Value::Expr(Expr::Param("x".into())) }
+            ],
+            Span::default()
+        )
+    );
+    assert_eq!(
+        it[3],
+        Item::Options(
+            vec![
+                OptionEntry { name: "reltol".into(), value: OptionValue::Number(n(1e-4)) },
+                OptionEntry { name: "method".into(), value: OptionValue::Word("gear".into()) },
+                OptionEntry { name: "noacct".into(), value: OptionValue::Flag },
+            ],
+            Span::default()
+        )
+    );
+    assert!(matches!(&it[4], Item::Options(o, _) if o[0].value == OptionValue::Number(n(1e-12))));
+    assert!(matches!(&it[5], Item::Op(s) if s.line == 7));
+    assert_eq!(it[6], Item::Save(vec!["v(a)".into(), "i(v1)".into(), "all".into()], Span::default()));
+    assert_eq!(
+        it[7],
+        Item::Print { analysis: "tran".into(), vectors: vec!["v(a,b)".into(), "i(V1)".into()], span: Span::default() }
+    );
+    let model = |name: &str, kind: &str, params: &[(&str, f64)]| {
+        Item::Model(ModelDef {
+            name: name.into(),
+            kind: kind.into(),
+            params: params.iter().map(|&(k, v)| ParamAssign { name: k.into(), value: n(v) }).collect(),
+            span: Span::default(),
+        })
+    };
+    assert_eq!(it[8], model("D1", "D", &[("IS", 1e-14), ("N", 1.5)]));
+    assert_eq!(it[9], model("S1", "sidiode", &[("Ron", 1e-3), ("Roff", 1e6)]));
+    assert_eq!(it[10], model("E1", "D", &[]));
+}
+
+/// (deck, line, col, message fragment)
+const MALFORMED: &[(&str, usize, usize, &str)] = &[
+    ("t\nR1 a b\n", 2, 8, "expected a value for resistor R1 (R n+ n- value)"),
+    ("t\nR1 a\n", 2, 6, "expected node n- for resistor R1"),
+    ("t\nR1 a b 1k zz\n", 2, 11, "extra field 'zz' after resistor R1 value"),
+    ("t\nR1 a b 1k tc1=0.1\n", 2, 11, "unknown parameter 'tc1' for resistor R1"),
+    ("t\nR1 a b xyz\n", 2, 8, "expected a value for resistor R1 (R n+ n- value), found 'xyz'"),
+    ("t\nR1 a b 1e999\n", 2, 8, "out of range"),
+    ("t\nR1 a b inf\n", 2, 8, "'inf' is not a finite number"),
+    ("t\nR1 a b 1k5\n", 2, 8, "malformed number '1k5'"),
+    ("t\nQ1 c b e qmod\n", 2, 1, "unsupported element type 'Q' in 'Q1': supported elements are R"),
+    ("t\nV1 a 0 PWL(0 1 2 3\n", 2, 11, "unclosed '(' in PWL"),
+    ("t\nV1 a 0 PWL(0 1 2 3 4)\n", 2, 8, "PWL needs an even number of values (time value pairs), got 5"),
+    ("t\nV1 a 0 PULSE(0)\n", 2, 8, "PULSE takes 2 to 8 values"),
+    ("t\nV1 a 0 EXP(0 1)\n", 2, 8, "unsupported source function 'EXP'"),
+    ("t\nV1 a 0 5 r=1\n", 2, 10, "'r=' applies to a PWL waveform only"),
+    ("t\n.tran 1m 10m x\n", 2, 14, "unknown parameter 'x' for .tran"),
+    ("t\n.tran 1m\n", 2, 10, "expected TSTOP for .tran"),
+    ("t\n.tran\n", 2, 7, "expected TSTEP and TSTOP for .tran"),
+    ("t\n.tran 1 2 3 4 5\n", 2, 15, "extra field '5' after .tran TMAX"),
+    ("t\n.ic a=1\n", 2, 5, "expected v(node)=value in .ic"),
+    ("t\n.model D1 D(IS=1\n", 2, 12, "unclosed '(' in .model D1"),
+    ("t\n.model D1 D(IS 1)\n", 2, 16, "expected '=' after 'IS' in .model D1"),
+    ("t\n.param a\n", 2, 10, "expected '=' after 'a' in .param"),
+    ("t\nR1 a b {(1+2}\n", 2, 9, "unclosed '(' in expression"),
+    ("t\nR1 a b {1+2\n", 2, 8, "unclosed '{'"),
+    ("t\nC1 a b 1u ic=\n", 2, 15, "expected a value after ic="),
+    ("t\nX1\n", 2, 4, "expected a subcircuit name for subcircuit call X1"),
+    ("t\n(R1 a b 1\n", 2, 1, "expected an element name or a dot card"),
+    ("t\nD1 a b\n", 2, 8, "expected a model name for diode D1"),
+];
+
+#[test]
+fn malformed_decks_report_line_column_and_message() {
+    let mut failures = Vec::new();
+    for &(deck, line, col, fragment) in MALFORMED {
+        let e = err(deck);
+        let expected_line = deck.lines().nth(line - 1).unwrap_or_default();
+        let good = e.message.contains(fragment)
+            && (e.line, e.col) == (line, col)
+            && e.file == "t.cir"
+            && e.source_line == expected_line;
+        if !good {
+            failures.push(format!("{deck:?}: expected {line}:{col} {fragment:?}, got\n{e}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn error_display_shows_the_line_and_a_caret() {
+    let e = err("t\nR1 a b 1k zz\n");
+    let shown = e.to_string();
+    let lines: Vec<&str> = shown.lines().collect();
+    assert_eq!(lines[0], "t.cir:2:11: error: extra field 'zz' after resistor R1 value");
+    assert_eq!(lines[2], "2 | R1 a b 1k zz");
+    assert_eq!(lines[3].find('^'), lines[2].find("zz"));
+}
+
+#[test]
+fn empty_title_only_and_invalid_utf8() {
+    let e = err("");
+    assert!(e.message.contains("empty deck"));
+    assert!(err("  \n\n").message.contains("empty deck"));
+    let p = ok("just a title");
+    assert_eq!(p.deck.title, "just a title");
+    assert!(p.deck.items.is_empty());
+
+    let e = parse_bytes(b"title\nR1 a b 1k\nR2 a \xc3\x28 b\n", "bin.cir").unwrap_err();
+    assert_eq!((e.file.as_str(), e.line, e.col), ("bin.cir", 3, 6));
+    assert!(e.message.contains("invalid UTF-8"));
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("garbage.cir");
+    fs::write(&path, [0x7f, b'E', b'L', b'F', 0x02, 0x01, b'\n', 0xff, 0xfe, 0x00]).unwrap();
+    let e = parse_file(&path).unwrap_err();
+    assert_eq!((e.line, e.col), (2, 1));
+    assert!(e.message.contains("invalid UTF-8"));
+}
+
+#[test]
+fn deeply_nested_expressions_fail_cleanly() {
+    let deep = format!("t\nR1 a b {{{}1{}}}\n", "(".repeat(50_000), ")".repeat(50_000));
+    let e = err(&deep);
+    assert_eq!(e.line, 2);
+    assert!(e.message.contains("nested too deeply"), "{}", e.message);
+    let long_chain = format!("t\n.param x={{{}}}\n", vec!["1"; 50_000].join("+"));
+    assert!(err(&long_chain).message.contains("nested too deeply"));
+}
+
+#[test]
+fn a_million_element_lines_parse() {
+    let count = 1_000_000;
+    let mut text = String::with_capacity(count * 24);
+    text.push_str("big deck\n");
+    for i in 0..count {
+        text.push_str(&format!("R{i} n{i} n{} 1k\n", i + 1));
+    }
+    let p = ok(&text);
+    assert_eq!(p.deck.items.len(), count);
+    match &p.deck.items[count - 1] {
+        Item::Element(e) => {
+            assert_eq!(e.name, format!("R{}", count - 1));
+            assert_eq!(e.span.line as usize, count + 1);
+        }
+        i => panic!("{i:?}"),
+    }
+}
+
+const VALID_DECK: &str = "valid deck\n* comment\n.param a=1k b={a*2}\nR1 in mid {a} ; x\nC1 mid 0 1u ic=0\nL1 mid out 1m\nD1 out 0 DM\n.model DM D(IS=1e-14 N=1)\nV1 in 0 PWL(0 0 1m 5\n+ 2m 0) r=0 td=1m\nI1 out 0 PULSE(0 1 0 1n 1n 1u 2u)\n.subckt s p q k=1\nR9 p q {k}\n.ends s\nX1 in out s k=2\n.tran 1u 10m UIC\n.options reltol=1e-4 method=gear\n.ic v(in)=0\n.end\n";
+
+#[test]
+fn the_valid_deck_used_by_the_fuzzer_parses() {
+    let p = ok(VALID_DECK);
+    assert_eq!(elements(&p).len(), 7);
+    assert!(p.warnings.is_empty(), "{:?}", p.warnings);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        let _ = parse_bytes(&bytes, "fuzz.cir");
+    }
+
+    #[test]
+    fn random_text_never_panics(text in "(\\PC|[(){}',=;+*$./\"\\n ])*") {
+        let _ = parse_str(&text, "fuzz.cir");
+    }
+
+    #[test]
+    fn mutated_valid_decks_never_panic(
+        edits in proptest::collection::vec((any::<prop::sample::Index>(), 0u8..3, "[ -~\\n]{0,4}"), 1..8)
+    ) {
+        let mut text = VALID_DECK.to_string();
+        for (index, op, snippet) in edits {
+            let at = index.index(text.len() + 1);
+            let at = (0..=at).rev().find(|&i| text.is_char_boundary(i)).unwrap_or(0);
+            match op {
+                0 => text.insert_str(at, &snippet),
+                1 => {
+                    let end = (at + snippet.len()).min(text.len());
+                    let end = (end..=text.len()).find(|&i| text.is_char_boundary(i)).unwrap_or(text.len());
+                    text.replace_range(at..end, "");
+                }
+                _ => {
+                    let end = (at + snippet.len()).min(text.len());
+                    let end = (end..=text.len()).find(|&i| text.is_char_boundary(i)).unwrap_or(text.len());
+                    text.replace_range(at..end, &snippet);
+                }
+            }
+        }
+        let _ = parse_str(&text, "fuzz.cir");
+    }
+}

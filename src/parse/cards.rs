@@ -1,0 +1,504 @@
+//! Lines → logical cards. Line 1 of the deck is the title; `*` lines are comments (kept);
+//! `;`, `//` and a `$` starting a field begin inline comments (dropped); a line whose first
+//! non-blank character is `+` continues the previous card (comments and blank lines may sit in
+//! between); `.control … .endc` is skipped; `.end` stops the deck; `.include` splices a file in
+//! place (relative to the including file, cycles refused).
+//!
+//! Each physical line is split into [`Token`]s that keep their own line and column, so a card
+//! assembled from continuation lines still points at the original text. Fields are separated by
+//! blanks, and `(`, `)`, `,`, `=` are fields of their own (as in ngspice); `{…}` and `'…'` are
+//! expressions and `"…"` is a quoted string, each one token that must close on its line.
+//! Everything is a single pass over the text, tokens borrow from it: linear in its size.
+
+use super::ast::Span;
+use super::diag::{to_u32, Diag};
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+
+/// Deepest allowed `.include` nesting (cycles are caught separately).
+const MAX_INCLUDE_DEPTH: usize = 64;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Kind {
+    /// A bare field: name, node, number, keyword.
+    Word,
+    /// One of `(` `)` `,` `=`.
+    Punct,
+    /// The text inside `{…}` or `'…'`.
+    Expr,
+    /// The text inside `"…"`.
+    Quoted,
+}
+
+/// One field of a card, borrowed from the source text; `col` is that of its first character
+/// (the opening delimiter for [`Kind::Expr`] and [`Kind::Quoted`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Token<'a> {
+    pub kind: Kind,
+    pub text: &'a str,
+    pub line: u32,
+    pub col: u32,
+}
+
+impl Token<'_> {
+    pub fn is_word(&self) -> bool {
+        self.kind == Kind::Word
+    }
+
+    pub fn is_punct(&self, c: char) -> bool {
+        self.kind == Kind::Punct && self.text.starts_with(c)
+    }
+
+    /// A word equal to `keyword`, ignoring case.
+    pub fn is_keyword(&self, keyword: &str) -> bool {
+        self.kind == Kind::Word && self.text.eq_ignore_ascii_case(keyword)
+    }
+
+    /// Column just after the token.
+    pub fn end_col(&self) -> u32 {
+        let delimiters = match self.kind {
+            Kind::Expr | Kind::Quoted => 2,
+            Kind::Word | Kind::Punct => 0,
+        };
+        self.col
+            .saturating_add(to_u32(self.text.chars().count()))
+            .saturating_add(delimiters)
+    }
+
+    /// The token as written (delimiters included), for messages.
+    pub fn display(&self) -> String {
+        match self.kind {
+            Kind::Expr => format!("{{{}}}", self.text),
+            Kind::Quoted => format!("\"{}\"", self.text),
+            Kind::Word | Kind::Punct => self.text.to_string(),
+        }
+    }
+}
+
+/// A logical card: never empty, tokens in order across continuation lines.
+#[derive(Debug, Clone)]
+pub(crate) struct Card<'a> {
+    pub file: u32,
+    pub tokens: Vec<Token<'a>>,
+}
+
+impl Card<'_> {
+    /// Where the card starts (its first token).
+    pub fn span(&self) -> Span {
+        let (line, col) = self.tokens.first().map_or((1, 1), |t| (t.line, t.col));
+        Span {
+            file: self.file,
+            line,
+            col,
+        }
+    }
+}
+
+/// What reading cards is for: the deck builder implements it.
+pub(crate) trait CardSink {
+    fn card(&mut self, card: &Card<'_>) -> Result<(), Diag>;
+    fn comment(&mut self, text: &str, span: Span);
+    fn warn(&mut self, span: Span, message: String);
+}
+
+/// Whether reading stopped at `.end`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Flow {
+    Continue,
+    End,
+}
+
+/// Reads the deck and its includes, keeping the file table.
+pub(crate) struct Reader {
+    /// Display names, index = `Span::file`.
+    pub files: Vec<String>,
+    /// Texts of included files (for error source lines); `None` for the deck itself.
+    pub texts: Vec<Option<Rc<str>>>,
+    /// Directory each file's includes are relative to.
+    dirs: Vec<PathBuf>,
+    /// Canonical paths of the files being read (include cycle guard).
+    stack: Vec<PathBuf>,
+}
+
+impl Reader {
+    pub fn new(file_name: &str) -> Self {
+        let path = Path::new(file_name);
+        Reader {
+            files: vec![file_name.to_string()],
+            texts: vec![None],
+            dirs: vec![path.parent().map(Path::to_path_buf).unwrap_or_default()],
+            stack: path.canonicalize().into_iter().collect(),
+        }
+    }
+
+    /// Read the deck text (file 0): returns its title; cards go to `sink`.
+    pub fn read_deck(&mut self, text: &str, sink: &mut dyn CardSink) -> Result<String, Diag> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        if text.trim().is_empty() {
+            return Err(Diag::new(
+                0,
+                1,
+                1,
+                "empty deck: expected a title line followed by cards",
+            ));
+        }
+        let first = text.split('\n').next().unwrap_or_default();
+        let title = first.trim_end().to_string();
+        self.read_lines(0, text, true, sink)?;
+        Ok(title)
+    }
+
+    fn read_lines(
+        &mut self,
+        file: u32,
+        text: &str,
+        has_title: bool,
+        sink: &mut dyn CardSink,
+    ) -> Result<Flow, Diag> {
+        let mut pending: Option<Card> = None;
+        let mut held_comments: Vec<(&str, Span)> = Vec::new();
+        let mut control: Option<Span> = None;
+        for (index, raw) in text.split('\n').enumerate() {
+            if has_title && index == 0 {
+                continue;
+            }
+            let line_no = to_u32(index + 1);
+            let line = raw.strip_suffix('\r').unwrap_or(raw);
+            let line = if index == 0 {
+                line.strip_prefix('\u{feff}').unwrap_or(line)
+            } else {
+                line
+            };
+            if control.is_some() {
+                if first_word(line).eq_ignore_ascii_case(".endc") {
+                    control = None;
+                }
+                continue;
+            }
+            let body = line.trim_start();
+            let indent = line.len() - body.len();
+            let col = to_u32(line[..indent].chars().count()) + 1;
+            if let Some(comment) = body.strip_prefix('*') {
+                let span = Span {
+                    file,
+                    line: line_no,
+                    col,
+                };
+                if pending.is_some() {
+                    held_comments.push((comment, span));
+                } else {
+                    sink.comment(comment, span);
+                }
+                continue;
+            }
+            if body.starts_with('+') {
+                match pending.as_mut() {
+                    Some(card) => tokenize(line, indent + 1, line_no, file, &mut card.tokens)?,
+                    None => {
+                        return Err(Diag::new(
+                            file,
+                            line_no,
+                            col,
+                            "continuation line '+' with no card before it to continue",
+                        ))
+                    }
+                }
+                continue;
+            }
+            let mut tokens = Vec::new();
+            tokenize(line, indent, line_no, file, &mut tokens)?;
+            let Some(first) = tokens.first().copied() else {
+                continue; // blank, or only an inline comment
+            };
+            self.flush(pending.take(), &mut held_comments, sink)?;
+            if first.is_keyword(".end") {
+                return Ok(Flow::End);
+            }
+            if first.is_keyword(".control") {
+                let span = Span {
+                    file,
+                    line: line_no,
+                    col: first.col,
+                };
+                sink.warn(
+                    span,
+                    "'.control' … '.endc' block skipped (ngspice control scripts are not \
+                     supported; analyses come from the netlist's own cards)"
+                        .into(),
+                );
+                control = Some(span);
+                continue;
+            }
+            pending = Some(Card { file, tokens });
+        }
+        self.flush(pending, &mut held_comments, sink)?;
+        if let Some(open) = control {
+            return Err(Diag::new(
+                file,
+                open.line,
+                open.col,
+                format!(
+                    "unterminated .control (opened at line {}): missing .endc",
+                    open.line
+                ),
+            ));
+        }
+        Ok(Flow::Continue)
+    }
+
+    /// Hand a finished card to the sink (or splice its include), then the comments that sat
+    /// between its continuation lines.
+    fn flush(
+        &mut self,
+        card: Option<Card<'_>>,
+        held_comments: &mut Vec<(&str, Span)>,
+        sink: &mut dyn CardSink,
+    ) -> Result<(), Diag> {
+        let Some(card) = card else {
+            return Ok(());
+        };
+        let head = card.tokens.first();
+        if head.is_some_and(|t| t.is_keyword(".include") || t.is_keyword(".inc")) {
+            self.include(&card, sink)?;
+        } else {
+            sink.card(&card)?;
+        }
+        for (text, span) in held_comments.drain(..) {
+            sink.comment(text, span);
+        }
+        Ok(())
+    }
+
+    fn include(&mut self, card: &Card<'_>, sink: &mut dyn CardSink) -> Result<(), Diag> {
+        let span = card.span();
+        let usage = ".include needs one file name: .include \"file.cir\"";
+        let Some(arg) = card.tokens.get(1) else {
+            let end = card.tokens.last().map_or(span.col, Token::end_col);
+            return Err(Diag::new(card.file, span.line, end + 1, usage));
+        };
+        // `Kind::Expr` covers a single-quoted name.
+        if arg.kind == Kind::Punct {
+            return Err(Diag::new(card.file, arg.line, arg.col, usage));
+        }
+        if let Some(extra) = card.tokens.get(2) {
+            return Err(Diag::new(
+                card.file,
+                extra.line,
+                extra.col,
+                format!("extra field '{}' after .include file name", extra.display()),
+            ));
+        }
+        let at = |message: String| Diag::new(card.file, arg.line, arg.col, message);
+        if self.stack.len() >= MAX_INCLUDE_DEPTH {
+            return Err(at(format!(
+                ".include nested deeper than {MAX_INCLUDE_DEPTH} files"
+            )));
+        }
+        let base = self.dirs.get(card.file as usize).cloned().unwrap_or_default();
+        let path = base.join(arg.text);
+        let bytes = std::fs::read(&path).map_err(|e| {
+            at(format!(
+                "cannot read include file '{}' ({}): {e}",
+                arg.text,
+                path.display()
+            ))
+        })?;
+        let canonical = path.canonicalize().unwrap_or_else(|_| path.clone());
+        if self.stack.contains(&canonical) {
+            let chain: Vec<String> = self
+                .stack
+                .iter()
+                .chain(std::iter::once(&canonical))
+                .map(|p| p.display().to_string())
+                .collect();
+            return Err(at(format!(
+                "include cycle: '{}' is already being read ({})",
+                arg.text,
+                chain.join(" → ")
+            )));
+        }
+        let index = to_u32(self.files.len());
+        self.files.push(path.display().to_string());
+        self.dirs
+            .push(path.parent().map(Path::to_path_buf).unwrap_or_default());
+        let text: Rc<str> = match decode(&bytes) {
+            Ok(text) => Rc::from(text),
+            Err((line, col)) => {
+                self.texts
+                    .push(Some(Rc::from(String::from_utf8_lossy(&bytes).as_ref())));
+                return Err(Diag::new(index, line, col, invalid_utf8_message()));
+            }
+        };
+        self.texts.push(Some(text.clone()));
+        self.stack.push(canonical);
+        // `.end` in an included file ends that file only.
+        self.read_lines(index, &text, false, sink)?;
+        self.stack.pop();
+        Ok(())
+    }
+}
+
+/// The text of a file, or the line and column of its first invalid UTF-8 byte.
+pub(crate) fn decode(bytes: &[u8]) -> Result<&str, (u32, u32)> {
+    std::str::from_utf8(bytes).map_err(|e| {
+        let valid = bytes.get(..e.valid_up_to()).unwrap_or_default();
+        // The prefix is valid UTF-8 by construction.
+        let prefix = std::str::from_utf8(valid).unwrap_or_default();
+        let line_start = prefix.rfind('\n').map_or(0, |i| i + 1);
+        let line = prefix.matches('\n').count() + 1;
+        let col = prefix[line_start..].chars().count() + 1;
+        (to_u32(line), to_u32(col))
+    })
+}
+
+pub(crate) fn invalid_utf8_message() -> String {
+    "invalid UTF-8 (binary data, or a file in another encoding): netlists must be UTF-8 text"
+        .into()
+}
+
+fn first_word(line: &str) -> &str {
+    line.split_whitespace().next().unwrap_or_default()
+}
+
+/// Split `line[start..]` into tokens, appending to `out`. Stops at an inline comment.
+pub(crate) fn tokenize<'a>(
+    line: &'a str,
+    start: usize,
+    line_no: u32,
+    file: u32,
+    out: &mut Vec<Token<'a>>,
+) -> Result<(), Diag> {
+    let mut col = to_u32(line.get(..start).map_or(0, |s| s.chars().count())) + 1;
+    let mut rest = line.get(start..).unwrap_or_default();
+    while let Some(c) = rest.chars().next() {
+        if c.is_whitespace() {
+            rest = &rest[c.len_utf8()..];
+            col += 1;
+            continue;
+        }
+        if c == ';' || c == '$' || rest.starts_with("//") {
+            return Ok(());
+        }
+        let (kind, text, len) = match c {
+            '(' | ')' | ',' | '=' => (Kind::Punct, &rest[..1], 1),
+            '{' | '\'' | '"' => {
+                let close = if c == '{' { '}' } else { c };
+                let Some(end) = rest[1..].find(close) else {
+                    let what = if c == '"' { "string" } else { "expression" };
+                    return Err(Diag::new(
+                        file,
+                        line_no,
+                        col,
+                        format!("unclosed '{c}' in {what} (it must close on the same line)"),
+                    ));
+                };
+                let kind = if c == '"' { Kind::Quoted } else { Kind::Expr };
+                (kind, &rest[1..1 + end], end + 2)
+            }
+            _ => {
+                let len = word_len(rest);
+                (Kind::Word, &rest[..len], len)
+            }
+        };
+        out.push(Token {
+            kind,
+            text,
+            line: line_no,
+            col,
+        });
+        col = col.saturating_add(to_u32(rest[..len].chars().count()));
+        rest = &rest[len..];
+    }
+    Ok(())
+}
+
+/// Byte length of the word at the start of `s` (up to a blank, a separator or a comment).
+fn word_len(s: &str) -> usize {
+    let mut chars = s.char_indices().peekable();
+    while let Some((i, c)) = chars.next() {
+        let comment = c == '/' && chars.peek().is_some_and(|&(_, n)| n == '/');
+        if c.is_whitespace() || matches!(c, '(' | ')' | ',' | '=' | ';') || comment {
+            return i;
+        }
+    }
+    s.len()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn toks(line: &str) -> Vec<(Kind, String, u32)> {
+        let mut out = Vec::new();
+        match tokenize(line, 0, 1, 0, &mut out) {
+            Ok(()) => out
+                .iter()
+                .map(|t| (t.kind, t.text.to_string(), t.col))
+                .collect(),
+            Err(e) => panic!("{e:?}"),
+        }
+    }
+
+    #[test]
+    fn fields_and_columns() {
+        use Kind::*;
+        assert_eq!(
+            toks("R1  a b {x*2} ; note"),
+            vec![
+                (Word, "R1".into(), 1),
+                (Word, "a".into(), 5),
+                (Word, "b".into(), 7),
+                (Expr, "x*2".into(), 9),
+            ]
+        );
+        assert_eq!(
+            toks("V1 a 0 PWL(0,1)r=2"),
+            vec![
+                (Word, "V1".into(), 1),
+                (Word, "a".into(), 4),
+                (Word, "0".into(), 6),
+                (Word, "PWL".into(), 8),
+                (Punct, "(".into(), 11),
+                (Word, "0".into(), 12),
+                (Punct, ",".into(), 13),
+                (Word, "1".into(), 14),
+                (Punct, ")".into(), 15),
+                (Word, "r".into(), 16),
+                (Punct, "=".into(), 17),
+                (Word, "2".into(), 18),
+            ]
+        );
+        assert_eq!(
+            toks("c='a+1' \"f.cir\""),
+            vec![
+                (Word, "c".into(), 1),
+                (Punct, "=".into(), 2),
+                (Expr, "a+1".into(), 3),
+                (Quoted, "f.cir".into(), 9),
+            ]
+        );
+    }
+
+    #[test]
+    fn inline_comment_styles() {
+        assert_eq!(toks("R1 a b 1k $ x y").len(), 4);
+        assert_eq!(toks("R1 a b 1k // x y").len(), 4);
+        assert_eq!(toks("R1 a b 1k//x").len(), 4);
+        assert_eq!(toks("R1 a b 1k;x").len(), 4);
+        assert_eq!(toks("µ1 é ü").iter().map(|t| t.2).collect::<Vec<_>>(), [1, 4, 6]);
+    }
+
+    #[test]
+    fn unclosed_delimiters() {
+        let mut out = Vec::new();
+        let e = tokenize("R1 a b {x*2", 0, 3, 0, &mut out).unwrap_err();
+        assert_eq!((e.line, e.col), (3, 8));
+        assert!(e.message.contains("unclosed '{'"));
+    }
+
+    #[test]
+    fn invalid_utf8_position() {
+        assert_eq!(decode(b"title\nR1 a \xff b"), Err((2, 6)));
+        assert_eq!(decode(b"ok"), Ok("ok"));
+    }
+}

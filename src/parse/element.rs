@@ -1,0 +1,238 @@
+//! Element cards, chosen by the first letter of the name (case-insensitive):
+//! `R n+ n- value` (or `r=value`), `C n+ n- value [ic=v]`, `L n+ n- value [ic=i]`,
+//! `D n+ n- model [area] [off] [ic=v]`, `A [%d(]n+ n-[)] model` (XSPICE code model),
+//! `V`/`I n+ n- …` (see [`super::source`]), `X nodes… subckt [params:] [p=v …]`.
+//! Names and nodes are kept as written; nothing is evaluated here.
+
+use super::ast::{Element, ElementKind, ParamAssign, Value};
+use super::cards::{Card, Kind};
+use super::diag::Diag;
+use super::fields::{Fields, Unit, Warnings};
+use super::source;
+
+const SUPPORTED: &str = "supported elements are R (resistor), C (capacitor), L (inductor), \
+                         D (diode), A (XSPICE code model), V and I (sources), X (subcircuit call)";
+
+/// How an element is written, for messages: "resistor R1 (R n+ n- value)".
+struct Form<'n> {
+    noun: &'static str,
+    name: &'n str,
+    usage: &'static str,
+}
+
+impl Form<'_> {
+    fn expected(&self, thing: &str) -> String {
+        format!(
+            "expected {thing} for {} {} ({})",
+            self.noun, self.name, self.usage
+        )
+    }
+
+    fn after(&self, last: &str) -> String {
+        format!("{} {} {last}", self.noun, self.name)
+    }
+}
+
+/// Parse an element card (its first field is a word: the element name).
+pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Element, Diag> {
+    let mut f = Fields::new(card, warnings);
+    let name_token = f.word("expected an element name")?;
+    let name = name_token.text;
+    let letter = name.chars().next().unwrap_or(' ').to_ascii_uppercase();
+    let form = |noun, usage| Form { noun, name, usage };
+    let kind = match letter {
+        'R' => resistor(&mut f, &form("resistor", "R n+ n- value"))?,
+        'C' => {
+            let form = form("capacitor", "C n+ n- value [ic=v]");
+            let (nodes, value, ic) = storage(&mut f, &form, Unit::Farad)?;
+            ElementKind::Capacitor { nodes, value, ic }
+        }
+        'L' => {
+            let form = form("inductor", "L n+ n- value [ic=i]");
+            let (nodes, value, ic) = storage(&mut f, &form, Unit::Other)?;
+            ElementKind::Inductor { nodes, value, ic }
+        }
+        'D' => diode(&mut f, &form("diode", "D n+ n- model [area] [off] [ic=v]"))?,
+        'A' => code_model(&mut f, &form("code model", "A n+ n- model"))?,
+        'V' | 'I' => {
+            let (noun, usage) = if letter == 'V' {
+                ("voltage source", "V n+ n- [[DC] v] [PULSE(…)|SIN(…)|PWL(…)]")
+            } else {
+                ("current source", "I n+ n- [[DC] v] [PULSE(…)|SIN(…)|PWL(…)]")
+            };
+            let nodes = two_nodes(&mut f, &form(noun, usage))?;
+            let source = source::parse(&mut f, noun, name)?;
+            if letter == 'V' {
+                ElementKind::VSource { nodes, source }
+            } else {
+                ElementKind::ISource { nodes, source }
+            }
+        }
+        'X' => subckt_call(&mut f, &form("subcircuit call", "X nodes… subckt [p=v …]"))?,
+        _ => {
+            let what = if letter.is_ascii_alphabetic() {
+                format!("unsupported element type '{letter}' in '{name}'")
+            } else {
+                format!("'{name}' is not an element name (it must start with a letter)")
+            };
+            return Err(f.error_at(&name_token, format!("{what}: {SUPPORTED}")));
+        }
+    };
+    Ok(Element {
+        name: name.to_string(),
+        kind,
+        span: f.span(),
+    })
+}
+
+fn two_nodes(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<[String; 2], Diag> {
+    let plus = f.word(&form.expected("node n+"))?;
+    let minus = f.word(&form.expected("node n-"))?;
+    Ok([plus.text.to_string(), minus.text.to_string()])
+}
+
+/// A field left over after the known ones: a named parameter, or a stray field.
+fn leftover(f: &Fields<'_, '_>, form: &Form<'_>, last: &str) -> Diag {
+    match f.assign_ahead() {
+        Some(p) => f.error_at(
+            &p,
+            format!(
+                "unknown parameter '{}' for {} {} ({})",
+                p.text, form.noun, form.name, form.usage
+            ),
+        ),
+        None => match f.expect_end(&form.after(last)) {
+            Err(e) => e,
+            Ok(()) => f.error_here(form.expected("nothing more")),
+        },
+    }
+}
+
+fn resistor(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, Diag> {
+    let nodes = two_nodes(f, form)?;
+    let _ = f.eat_assign_of("r").or_else(|| f.eat_assign_of("resistance"));
+    let value = f.value(&form.expected("a value"), Unit::Other)?;
+    if !f.at_end() {
+        return Err(leftover(f, form, "value"));
+    }
+    Ok(ElementKind::Resistor { nodes, value })
+}
+
+/// Capacitor and inductor: `n+ n- value [ic=x]`.
+fn storage(
+    f: &mut Fields<'_, '_>,
+    form: &Form<'_>,
+    unit: Unit,
+) -> Result<([String; 2], Value, Option<Value>), Diag> {
+    let nodes = two_nodes(f, form)?;
+    let value = f.value(&form.expected("a value"), unit)?;
+    let mut ic = None;
+    while !f.at_end() {
+        if ic.is_none() && f.eat_assign_of("ic").is_some() {
+            ic = Some(f.value(&form.expected("a value after ic="), Unit::Other)?);
+        } else {
+            return Err(leftover(f, form, if ic.is_some() { "ic" } else { "value" }));
+        }
+    }
+    Ok((nodes, value, ic))
+}
+
+fn diode(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, Diag> {
+    let nodes = two_nodes(f, form)?;
+    let model = f.word(&form.expected("a model name"))?.text.to_string();
+    let (mut area, mut off, mut ic) = (None, false, None);
+    while !f.at_end() {
+        if area.is_none() && f.value_ahead() {
+            area = Some(f.value(&form.expected("an area"), Unit::Other)?);
+        } else if area.is_none() && f.eat_assign_of("area").is_some() {
+            area = Some(f.value(&form.expected("a value after area="), Unit::Other)?);
+        } else if !off && f.peek().is_some_and(|t| t.is_keyword("off")) {
+            f.next();
+            off = true;
+        } else if ic.is_none() && f.eat_assign_of("ic").is_some() {
+            ic = Some(f.value(&form.expected("a value after ic="), Unit::Other)?);
+        } else {
+            return Err(leftover(f, form, "model"));
+        }
+    }
+    Ok(ElementKind::Diode {
+        nodes,
+        model,
+        area,
+        off,
+        ic,
+    })
+}
+
+/// `A n+ n- model`, also `A %d(n+ n-) model`: port-type words (`%d`, `%gd`, …) and
+/// parentheses are dropped, the last word is the model.
+fn code_model(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, Diag> {
+    let mut words = Vec::new();
+    while let Some(t) = f.next() {
+        match t.kind {
+            Kind::Word if t.text.starts_with('%') => {}
+            Kind::Word if t.text.contains(['[', ']']) => {
+                return Err(f.error_at(
+                    &t,
+                    format!(
+                        "vector ports '[…]' are not supported for code model {}",
+                        form.name
+                    ),
+                ))
+            }
+            Kind::Word => words.push(t.text.to_string()),
+            Kind::Punct if t.text == "(" || t.text == ")" => {}
+            _ => {
+                return Err(f.error_at(
+                    &t,
+                    format!("unexpected '{}' in code model {}", t.display(), form.name),
+                ))
+            }
+        }
+    }
+    let Some(model) = words.pop() else {
+        return Err(f.error_here(form.expected("nodes and a model name")));
+    };
+    if words.is_empty() {
+        return Err(f.error_here(form.expected("at least one node before the model name")));
+    }
+    Ok(ElementKind::CodeModel {
+        nodes: words,
+        model,
+    })
+}
+
+/// `X n1 n2 … subckt [params:] [p=v …]`: the last word before the parameters is the subckt.
+fn subckt_call(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, Diag> {
+    let mut words = Vec::new();
+    while f.assign_ahead().is_none() {
+        match f.peek() {
+            Some(t) if t.is_keyword("params:") => {
+                f.next();
+                break;
+            }
+            Some(t) if t.is_word() => {
+                f.next();
+                words.push(t.text.to_string());
+            }
+            _ => break,
+        }
+    }
+    let Some(subckt) = words.pop() else {
+        return Err(f.expected(&form.expected("a subcircuit name")));
+    };
+    let mut params: Vec<ParamAssign> = Vec::new();
+    let owner = format!("subcircuit call {}", form.name);
+    loop {
+        f.skip_commas();
+        if f.at_end() {
+            break;
+        }
+        params.push(f.assignment(&owner, Unit::Other)?);
+    }
+    Ok(ElementKind::SubcktCall {
+        nodes: words,
+        subckt,
+        params,
+    })
+}

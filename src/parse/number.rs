@@ -1,0 +1,247 @@
+//! SPICE numbers: `[+-]digits[.digits][e[+-]digits]` followed by an optional scale suffix
+//! (case-insensitive `T`=1e12, `G`=1e9, `MEG`=1e6, `K`=1e3, `MIL`=25.4e-6, `M`=1e-3, `U`=1e-6,
+//! `N`=1e-9, `P`=1e-12, `F`=1e-15) and then any letters, which are ignored (`10uF`, `2kOhm`).
+//!
+//! Besides the value, a scan reports the two classic traps ([`Trap`]): `1F` (femto, not farad)
+//! and `1MOhm` (milli, not mega). Whether a trap deserves a warning depends on the field, so the
+//! caller decides. Results that are not finite (`1e999`, `1e308T`) are errors.
+
+use nom::branch::alt;
+use nom::character::complete::{alpha0, char, digit0, digit1, one_of};
+use nom::combinator::opt;
+use nom::{IResult, Parser};
+
+/// A suffix that probably does not mean what the writer thought.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Trap {
+    /// The suffix is a lone `F`/`f`: femto (1e-15), although it reads like "farad".
+    Femto,
+    /// `M` followed by `ohm`: milli (1e-3), although it reads like "megaohm".
+    MilliOhm,
+}
+
+/// A number read from text: the scaled value and the trap its suffix may hide.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Scanned {
+    pub value: f64,
+    pub trap: Option<Trap>,
+}
+
+/// Why a word that starts like a number is not one.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum NumberError {
+    /// Characters after the number and its letters (`1k5`, `1.2.3`).
+    Malformed,
+    /// The value overflows an f64.
+    NotFinite,
+}
+
+/// Whether `word` starts like a number (`1`, `.5`, `-2`, `+.5`), i.e. is meant as one.
+pub(crate) fn looks_numeric(word: &str) -> bool {
+    let rest = word.strip_prefix(['+', '-']).unwrap_or(word);
+    let mut chars = rest.chars();
+    match chars.next() {
+        Some(c) if c.is_ascii_digit() => true,
+        Some('.') => chars.next().is_some_and(|c| c.is_ascii_digit()),
+        _ => false,
+    }
+}
+
+/// The mantissa and exponent, as written: `-1.5e3`, `.5`, `2.`.
+fn mantissa_exponent(input: &str) -> IResult<&str, &str> {
+    let (rest, _) = (
+        opt(one_of("+-")),
+        alt(((digit1, opt((char('.'), digit0))).map(|_| ()), (char('.'), digit1).map(|_| ()))),
+        opt((one_of("eE"), opt(one_of("+-")), digit1)),
+    )
+        .parse(input)?;
+    // Slice by hand: nom 8.0.0's `recognize` over this tuple returned a short slice.
+    Ok((rest, consumed(input, rest)))
+}
+
+/// The part of `input` a parser consumed, given what it left.
+pub(crate) fn consumed<'a>(input: &'a str, rest: &str) -> &'a str {
+    input.get(..input.len() - rest.len()).unwrap_or_default()
+}
+
+/// Scan a number and its letters from the start of `input` (used inside expressions too);
+/// returns the rest of the input.
+pub(crate) fn scan_prefix(input: &str) -> IResult<&str, (f64, &str)> {
+    let (rest, digits) = mantissa_exponent(input)?;
+    let (rest, letters) = alpha0(rest)?;
+    Ok((rest, (apply_scale(digits, scale(letters)), letters)))
+}
+
+/// A suffix's factor: a power of ten, or the odd one out (mil = 25.4e-6).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Scale {
+    Pow10(i64),
+    Mil,
+}
+
+/// The value of `digits` (matched by [`mantissa_exponent`]) times `scale`. Powers of ten are
+/// folded into the decimal exponent, so `10u` is exactly the f64 nearest 1e-5 (as `1e-5` is);
+/// overflow gives infinity.
+fn apply_scale(digits: &str, scale: Scale) -> f64 {
+    let parse = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
+    match scale {
+        Scale::Pow10(0) => parse(digits),
+        Scale::Mil => parse(digits) * 25.4e-6,
+        Scale::Pow10(shift) => {
+            let (mantissa, exponent) = match digits.find(['e', 'E']) {
+                Some(i) => (&digits[..i], &digits[i + 1..]),
+                None => (digits, "0"),
+            };
+            // Exponents beyond any f64 saturate (the result is then 0 or infinity anyway).
+            let exponent = exponent.parse::<i64>().unwrap_or(if exponent.starts_with('-') {
+                -100_000
+            } else {
+                100_000
+            });
+            parse(&format!("{mantissa}e{}", exponent.saturating_add(shift)))
+        }
+    }
+}
+
+/// Parse a whole word as a number (`10uF`, `1e-3`, `2.5MEG`).
+pub(crate) fn parse_word(word: &str) -> Result<Scanned, NumberError> {
+    let (rest, (value, letters)) = scan_prefix(word).map_err(|_| NumberError::Malformed)?;
+    if !rest.is_empty() {
+        return Err(NumberError::Malformed);
+    }
+    if !value.is_finite() {
+        return Err(NumberError::NotFinite);
+    }
+    Ok(Scanned {
+        value,
+        trap: trap(letters),
+    })
+}
+
+/// The factor a suffix stands for (none when the letters are not a scale factor).
+fn scale(letters: &str) -> Scale {
+    let lower = letters.to_ascii_lowercase();
+    if lower.starts_with("meg") {
+        return Scale::Pow10(6);
+    }
+    if lower.starts_with("mil") {
+        return Scale::Mil;
+    }
+    Scale::Pow10(match lower.chars().next() {
+        Some('t') => 12,
+        Some('g') => 9,
+        Some('k') => 3,
+        Some('m') => -3,
+        Some('u') => -6,
+        Some('n') => -9,
+        Some('p') => -12,
+        Some('f') => -15,
+        _ => 0,
+    })
+}
+
+fn trap(letters: &str) -> Option<Trap> {
+    let lower = letters.to_ascii_lowercase();
+    if lower == "f" {
+        Some(Trap::Femto)
+    } else if lower.starts_with("mohm") {
+        Some(Trap::MilliOhm)
+    } else {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn value(word: &str) -> f64 {
+        match parse_word(word) {
+            Ok(s) => s.value,
+            Err(e) => panic!("{word}: {e:?}"),
+        }
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * b.abs().max(1e-300)
+    }
+
+    #[test]
+    fn plain_forms() {
+        assert_eq!(value("1"), 1.0);
+        assert_eq!(value("-2.5"), -2.5);
+        assert_eq!(value("+3"), 3.0);
+        assert_eq!(value("1e-3"), 1e-3);
+        assert_eq!(value("1E3"), 1e3);
+        assert_eq!(value(".5"), 0.5);
+        assert_eq!(value("-.5"), -0.5);
+        assert_eq!(value("2."), 2.0);
+    }
+
+    #[test]
+    fn suffix_table_case_insensitive() {
+        let table = [
+            ("T", 1e12),
+            ("G", 1e9),
+            ("MEG", 1e6),
+            ("K", 1e3),
+            ("MIL", 25.4e-6),
+            ("M", 1e-3),
+            ("U", 1e-6),
+            ("N", 1e-9),
+            ("P", 1e-12),
+            ("F", 1e-15),
+        ];
+        for (suffix, factor) in table {
+            for s in [suffix.to_string(), suffix.to_ascii_lowercase()] {
+                assert!(close(value(&format!("3{s}")), 3.0 * factor), "3{s}");
+            }
+        }
+        assert!(close(value("2.5mil"), 63.5e-6));
+        assert!(close(value("1Meg"), 1e6));
+        // Suffixes shift the decimal exponent: results are correctly rounded.
+        assert_eq!(value("10u"), 1e-5);
+        assert_eq!(value("4.7u"), 4.7e-6);
+        assert_eq!(value("1.5e-3k"), 1.5);
+        assert_eq!(value("1e-99999999999999999999k"), 0.0);
+    }
+
+    #[test]
+    fn trailing_letters_are_ignored() {
+        assert!(close(value("10uF"), 1e-5));
+        assert!(close(value("2kOhm"), 2e3));
+        assert!(close(value("1MegOhm"), 1e6));
+        assert!(close(value("1MOhm"), 1e-3));
+        assert!(close(value("5V"), 5.0));
+        assert!(close(value("1e3Hz"), 1e3));
+    }
+
+    #[test]
+    fn traps() {
+        assert_eq!(parse_word("1F").map(|s| s.trap), Ok(Some(Trap::Femto)));
+        assert_eq!(parse_word("1f").map(|s| s.trap), Ok(Some(Trap::Femto)));
+        assert_eq!(parse_word("1fF").map(|s| s.trap), Ok(None));
+        assert_eq!(parse_word("1MOhm").map(|s| s.trap), Ok(Some(Trap::MilliOhm)));
+        assert_eq!(parse_word("1mohm").map(|s| s.trap), Ok(Some(Trap::MilliOhm)));
+        assert_eq!(parse_word("1MegOhm").map(|s| s.trap), Ok(None));
+        assert_eq!(parse_word("1m").map(|s| s.trap), Ok(None));
+    }
+
+    #[test]
+    fn malformed_and_overflow() {
+        assert_eq!(parse_word("1k5"), Err(NumberError::Malformed));
+        assert_eq!(parse_word("1.2.3"), Err(NumberError::Malformed));
+        assert_eq!(parse_word("abc"), Err(NumberError::Malformed));
+        assert_eq!(parse_word("1e999"), Err(NumberError::NotFinite));
+        assert_eq!(parse_word("1e308T"), Err(NumberError::NotFinite));
+    }
+
+    #[test]
+    fn numeric_look() {
+        assert!(looks_numeric("1k"));
+        assert!(looks_numeric("-.5"));
+        assert!(!looks_numeric("k1"));
+        assert!(!looks_numeric("-"));
+        assert!(!looks_numeric("."));
+    }
+}
