@@ -294,7 +294,11 @@ impl Reader {
                 ".include nested deeper than {MAX_INCLUDE_DEPTH} files"
             )));
         }
-        let base = self.dirs.get(card.file as usize).cloned().unwrap_or_default();
+        let base = self
+            .dirs
+            .get(card.file as usize)
+            .cloned()
+            .unwrap_or_default();
         let path = base.join(arg.text);
         let bytes = std::fs::read(&path).map_err(|e| {
             at(format!(
@@ -352,8 +356,7 @@ pub(crate) fn decode(bytes: &[u8]) -> Result<&str, (u32, u32)> {
 }
 
 pub(crate) fn invalid_utf8_message() -> String {
-    "invalid UTF-8 (binary data, or a file in another encoding): netlists must be UTF-8 text"
-        .into()
+    "invalid UTF-8 (binary data, or a file in another encoding): netlists must be UTF-8 text".into()
 }
 
 fn first_word(line: &str) -> &str {
@@ -485,7 +488,10 @@ mod tests {
         assert_eq!(toks("R1 a b 1k // x y").len(), 4);
         assert_eq!(toks("R1 a b 1k//x").len(), 4);
         assert_eq!(toks("R1 a b 1k;x").len(), 4);
-        assert_eq!(toks("µ1 é ü").iter().map(|t| t.2).collect::<Vec<_>>(), [1, 4, 6]);
+        assert_eq!(
+            toks("µ1 é ü").iter().map(|t| t.2).collect::<Vec<_>>(),
+            [1, 4, 6]
+        );
     }
 
     #[test]

@@ -21,7 +21,10 @@ pub(crate) enum Directive {
     /// `.subckt`: a definition whose items follow, up to its `.ends`.
     SubcktStart(SubcktDef),
     /// `.ends [NAME]`: the name as written and where it is.
-    Ends { name: Option<String>, span: Span },
+    Ends {
+        name: Option<String>,
+        span: Span,
+    },
     /// Skipped (with a warning).
     Ignored,
 }
@@ -76,7 +79,10 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Directiv
         }
         _ => {
             let message = if UNSUPPORTED.contains(&keyword.as_str()) {
-                format!("'{}' is not supported by hemospice; card ignored", head.text)
+                format!(
+                    "'{}' is not supported by hemospice; card ignored",
+                    head.text
+                )
             } else {
                 format!("unknown card '{}' ignored", head.text)
             };
@@ -98,13 +104,19 @@ fn tran(f: &mut Fields<'_, '_>) -> Result<TranCard, Diag> {
             uic = true;
         } else if f.value_ahead() {
             let Some(name) = names.get(values.len()) else {
-                return Err(f.error_at(&t, format!("extra field '{}' after .tran TMAX {USAGE}", t.text)));
+                return Err(f.error_at(
+                    &t,
+                    format!("extra field '{}' after .tran TMAX {USAGE}", t.text),
+                ));
             };
             values.push(f.value(&format!("expected {name} for .tran {USAGE}"), Unit::Other)?);
         } else if t.kind == Kind::Word {
             // Reports inf/nan as such, anything else as an unknown word.
             f.value_of(&t, Unit::Other)?;
-            return Err(f.error_at(&t, format!("unknown parameter '{}' for .tran {USAGE}", t.text)));
+            return Err(f.error_at(
+                &t,
+                format!("unknown parameter '{}' for .tran {USAGE}", t.text),
+            ));
         } else {
             return Err(f.error_at(&t, format!("unexpected '{}' in .tran {USAGE}", t.display())));
         }
@@ -113,7 +125,11 @@ fn tran(f: &mut Fields<'_, '_>) -> Result<TranCard, Diag> {
     let given = values.len();
     let mut values = values.into_iter();
     let (Some(tstep), Some(tstop)) = (values.next(), values.next()) else {
-        let missing = if given == 0 { "TSTEP and TSTOP" } else { "TSTOP" };
+        let missing = if given == 0 {
+            "TSTEP and TSTOP"
+        } else {
+            "TSTOP"
+        };
         return Err(f.error_here(format!("expected {missing} for .tran {USAGE}")));
     };
     Ok(TranCard {
@@ -144,7 +160,10 @@ fn ic(f: &mut Fields<'_, '_>) -> Result<Vec<IcEntry>, Diag> {
         if !f.eat_punct('=') {
             return Err(f.expected(&format!("expected '=' after v({}) in .ic", node.text)));
         }
-        let value = f.value(&format!("expected a value for v({}) in .ic", node.text), Unit::Other)?;
+        let value = f.value(
+            &format!("expected a value for v({}) in .ic", node.text),
+            Unit::Other,
+        )?;
         entries.push(IcEntry {
             node: node.text.to_string(),
             value,
@@ -176,7 +195,10 @@ fn options(f: &mut Fields<'_, '_>) -> Result<Vec<OptionEntry>, Diag> {
                 None => {
                     return Err(f.error_at(
                         &t,
-                        format!("expected a value for option '{}', found '{}'", name.text, t.text),
+                        format!(
+                            "expected a value for option '{}', found '{}'",
+                            name.text, t.text
+                        ),
                     ))
                 }
             }
@@ -199,7 +221,13 @@ fn vectors(f: &mut Fields<'_, '_>, card: &str) -> Result<Vec<String>, Diag> {
             return Ok(out);
         };
         if !t.is_word() {
-            return Err(f.error_at(&t, format!("expected an output vector in {card}, found '{}'", t.display())));
+            return Err(f.error_at(
+                &t,
+                format!(
+                    "expected an output vector in {card}, found '{}'",
+                    t.display()
+                ),
+            ));
         }
         if !f.eat_punct('(') {
             out.push(t.text.to_string());
@@ -212,9 +240,20 @@ fn vectors(f: &mut Fields<'_, '_>, card: &str) -> Result<Vec<String>, Diag> {
                 Some(a) if a.is_word() => args.push(a.text),
                 Some(a) if a.is_punct(')') => break,
                 Some(a) => {
-                    return Err(f.error_at(&a, format!("unexpected '{}' in {card} vector {}(…)", a.display(), t.text)))
+                    return Err(f.error_at(
+                        &a,
+                        format!(
+                            "unexpected '{}' in {card} vector {}(…)",
+                            a.display(),
+                            t.text
+                        ),
+                    ))
                 }
-                None => return Err(f.error_at(&t, format!("unclosed '(' in {card} vector {}(…)", t.text))),
+                None => {
+                    return Err(
+                        f.error_at(&t, format!("unclosed '(' in {card} vector {}(…)", t.text))
+                    )
+                }
             }
         }
         out.push(format!("{}({})", t.text, args.join(",")));
@@ -280,7 +319,11 @@ fn params(f: &mut Fields<'_, '_>) -> Result<Vec<ParamAssign>, Diag> {
             None => {
                 return Err(f.error_at(
                     &t,
-                    format!("expected a value for '{}' in .param, found '{}'", name.text, t.display()),
+                    format!(
+                        "expected a value for '{}' in .param, found '{}'",
+                        name.text,
+                        t.display()
+                    ),
                 ))
             }
         };
@@ -310,7 +353,10 @@ fn subckt(f: &mut Fields<'_, '_>) -> Result<SubcktDef, Diag> {
                 ports.push(t.text.to_string());
             }
             Some(t) => {
-                return Err(f.error_at(&t, format!("unexpected '{}' in .subckt {}", t.display(), name.text)))
+                return Err(f.error_at(
+                    &t,
+                    format!("unexpected '{}' in .subckt {}", t.display(), name.text),
+                ))
             }
             None => break,
         }

@@ -56,9 +56,15 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Element,
         'A' => code_model(&mut f, &form("code model", "A n+ n- model"))?,
         'V' | 'I' => {
             let (noun, usage) = if letter == 'V' {
-                ("voltage source", "V n+ n- [[DC] v] [PULSE(…)|SIN(…)|PWL(…)]")
+                (
+                    "voltage source",
+                    "V n+ n- [[DC] v] [PULSE(…)|SIN(…)|PWL(…)]",
+                )
             } else {
-                ("current source", "I n+ n- [[DC] v] [PULSE(…)|SIN(…)|PWL(…)]")
+                (
+                    "current source",
+                    "I n+ n- [[DC] v] [PULSE(…)|SIN(…)|PWL(…)]",
+                )
             };
             let nodes = two_nodes(&mut f, &form(noun, usage))?;
             let source = source::parse(&mut f, noun, name)?;
@@ -110,7 +116,9 @@ fn leftover(f: &Fields<'_, '_>, form: &Form<'_>, last: &str) -> Diag {
 
 fn resistor(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, Diag> {
     let nodes = two_nodes(f, form)?;
-    let _ = f.eat_assign_of("r").or_else(|| f.eat_assign_of("resistance"));
+    let _ = f
+        .eat_assign_of("r")
+        .or_else(|| f.eat_assign_of("resistance"));
     let value = f.value(&form.expected("a value"), Unit::Other)?;
     if !f.at_end() {
         return Err(leftover(f, form, "value"));

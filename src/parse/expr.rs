@@ -84,11 +84,14 @@ pub(crate) fn parse(text: &str) -> Result<Expr, ExprError> {
         }
         Err(nom::Err::Error(f) | nom::Err::Failure(f)) => Err(ExprError {
             offset: offset(f.at),
-            message: f.message.unwrap_or_else(|| match f.at.trim_start().chars().next() {
-                None => "expression ends where a number, parameter name or '(' was expected"
-                    .into(),
-                Some(c) => unexpected(c),
-            }),
+            message: f
+                .message
+                .unwrap_or_else(|| match f.at.trim_start().chars().next() {
+                    None => {
+                        "expression ends where a number, parameter name or '(' was expected".into()
+                    }
+                    Some(c) => unexpected(c),
+                }),
         }),
         Err(nom::Err::Incomplete(_)) => Err(ExprError {
             offset: text.len(),
@@ -117,7 +120,10 @@ fn join<'a>(at: &'a str, op: BinOp, lhs: Sub, rhs: Sub) -> PResult<'a, Sub> {
     if height > MAX_DEPTH {
         return fail(at, too_deep());
     }
-    Ok((at, (Expr::Binary(op, Box::new(lhs.0), Box::new(rhs.0)), height)))
+    Ok((
+        at,
+        (Expr::Binary(op, Box::new(lhs.0), Box::new(rhs.0)), height),
+    ))
 }
 
 fn too_deep() -> String {
@@ -145,7 +151,10 @@ fn product(input: &str, depth: usize) -> PResult<'_, Sub> {
             return Ok((input, acc));
         };
         if after_op.starts_with('*') {
-            return fail(after_ws, "unsupported operator '**' (expressions support + - * / and parentheses)".into());
+            return fail(
+                after_ws,
+                "unsupported operator '**' (expressions support + - * / and parentheses)".into(),
+            );
         }
         let (rest, rhs) = unary(after_op, depth)?;
         let op = if op == '*' { BinOp::Mul } else { BinOp::Div };
@@ -253,7 +262,11 @@ mod tests {
         assert_eq!(parse("+x"), Ok(Expr::Param("x".into())));
         assert_eq!(
             parse("2*-a"),
-            Ok(Expr::Binary(BinOp::Mul, n(2.0), Box::new(Expr::Neg(p("a")))))
+            Ok(Expr::Binary(
+                BinOp::Mul,
+                n(2.0),
+                Box::new(Expr::Neg(p("a")))
+            ))
         );
     }
 
@@ -262,7 +275,10 @@ mod tests {
         let e = parse("a + ").unwrap_err();
         assert_eq!(e.offset, 4);
         let e = parse("(a+b").unwrap_err();
-        assert_eq!((e.offset, e.message.as_str()), (0, "unclosed '(' in expression"));
+        assert_eq!(
+            (e.offset, e.message.as_str()),
+            (0, "unclosed '(' in expression")
+        );
         let e = parse("a+b)").unwrap_err();
         assert_eq!(e.offset, 3);
         let e = parse("sqrt(2)").unwrap_err();
@@ -282,11 +298,17 @@ mod tests {
         let e = parse(&deep).unwrap_err();
         assert!(e.message.contains("nested too deeply"), "{}", e.message);
         let minus = format!("{}1", "-".repeat(100_000));
-        assert!(parse(&minus).unwrap_err().message.contains("nested too deeply"));
+        assert!(parse(&minus)
+            .unwrap_err()
+            .message
+            .contains("nested too deeply"));
         let ok = format!("{}1{}", "(".repeat(200), ")".repeat(200));
         assert_eq!(parse(&ok), Ok(Expr::Number(1.0)));
         let chain = vec!["a"; 100_000].join("+");
-        assert!(parse(&chain).unwrap_err().message.contains("nested too deeply"));
+        assert!(parse(&chain)
+            .unwrap_err()
+            .message
+            .contains("nested too deeply"));
         let fine = vec!["a"; 200].join("*");
         assert!(parse(&fine).is_ok());
     }

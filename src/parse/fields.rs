@@ -163,10 +163,9 @@ impl<'c, 'a> Fields<'c, 'a> {
                 let lower = token.text.to_ascii_lowercase();
                 let bare = lower.trim_start_matches(['+', '-']);
                 if matches!(bare, "inf" | "infinity" | "nan") {
-                    return Err(self.error_at(
-                        token,
-                        format!("'{}' is not a finite number", token.text),
-                    ));
+                    return Err(
+                        self.error_at(token, format!("'{}' is not a finite number", token.text))
+                    );
                 }
                 Ok(None)
             }
@@ -234,10 +233,7 @@ impl<'c, 'a> Fields<'c, 'a> {
     pub fn assignment(&mut self, owner: &str, unit: Unit) -> Result<ParamAssign, Diag> {
         let name = self.word(&format!("expected name=value in {owner}"))?;
         if !self.eat_punct('=') {
-            return Err(self.expected(&format!(
-                "expected '=' after '{}' in {owner}",
-                name.text
-            )));
+            return Err(self.expected(&format!("expected '=' after '{}' in {owner}", name.text)));
         }
         let value = self.value(
             &format!("expected a value for '{}' in {owner}", name.text),
@@ -253,7 +249,9 @@ impl<'c, 'a> Fields<'c, 'a> {
     pub fn expect_end(&self, after: &str) -> Result<(), Diag> {
         match self.peek() {
             None => Ok(()),
-            Some(t) => Err(self.error_at(&t, format!("extra field '{}' after {after}", t.display()))),
+            Some(t) => {
+                Err(self.error_at(&t, format!("extra field '{}' after {after}", t.display())))
+            }
         }
     }
 

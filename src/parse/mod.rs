@@ -87,7 +87,10 @@ pub fn parse_str(text: &str, file_name: &str) -> Result<Parsed, ParseError> {
             message,
             location: Some(format!(
                 "{}:{}:{}",
-                reader.files.get(span.file as usize).map_or(file_name, String::as_str),
+                reader
+                    .files
+                    .get(span.file as usize)
+                    .map_or(file_name, String::as_str),
                 span.line,
                 span.col
             )),

@@ -51,7 +51,10 @@ pub(crate) fn looks_numeric(word: &str) -> bool {
 fn mantissa_exponent(input: &str) -> IResult<&str, &str> {
     let (rest, _) = (
         opt(one_of("+-")),
-        alt(((digit1, opt((char('.'), digit0))).map(|_| ()), (char('.'), digit1).map(|_| ()))),
+        alt((
+            (digit1, opt((char('.'), digit0))).map(|_| ()),
+            (char('.'), digit1).map(|_| ()),
+        )),
         opt((one_of("eE"), opt(one_of("+-")), digit1)),
     )
         .parse(input)?;
@@ -93,11 +96,13 @@ fn apply_scale(digits: &str, scale: Scale) -> f64 {
                 None => (digits, "0"),
             };
             // Exponents beyond any f64 saturate (the result is then 0 or infinity anyway).
-            let exponent = exponent.parse::<i64>().unwrap_or(if exponent.starts_with('-') {
-                -100_000
-            } else {
-                100_000
-            });
+            let exponent = exponent
+                .parse::<i64>()
+                .unwrap_or(if exponent.starts_with('-') {
+                    -100_000
+                } else {
+                    100_000
+                });
             parse(&format!("{mantissa}e{}", exponent.saturating_add(shift)))
         }
     }
@@ -221,8 +226,14 @@ mod tests {
         assert_eq!(parse_word("1F").map(|s| s.trap), Ok(Some(Trap::Femto)));
         assert_eq!(parse_word("1f").map(|s| s.trap), Ok(Some(Trap::Femto)));
         assert_eq!(parse_word("1fF").map(|s| s.trap), Ok(None));
-        assert_eq!(parse_word("1MOhm").map(|s| s.trap), Ok(Some(Trap::MilliOhm)));
-        assert_eq!(parse_word("1mohm").map(|s| s.trap), Ok(Some(Trap::MilliOhm)));
+        assert_eq!(
+            parse_word("1MOhm").map(|s| s.trap),
+            Ok(Some(Trap::MilliOhm))
+        );
+        assert_eq!(
+            parse_word("1mohm").map(|s| s.trap),
+            Ok(Some(Trap::MilliOhm))
+        );
         assert_eq!(parse_word("1MegOhm").map(|s| s.trap), Ok(None));
         assert_eq!(parse_word("1m").map(|s| s.trap), Ok(None));
     }

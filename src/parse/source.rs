@@ -19,10 +19,14 @@ enum Function {
 
 impl Function {
     fn of(token: &Token<'_>) -> Option<Self> {
-        [("pulse", Self::Pulse), ("sin", Self::Sin), ("pwl", Self::Pwl)]
-            .into_iter()
-            .find(|(k, _)| token.is_keyword(k))
-            .map(|(_, f)| f)
+        [
+            ("pulse", Self::Pulse),
+            ("sin", Self::Sin),
+            ("pwl", Self::Pwl),
+        ]
+        .into_iter()
+        .find(|(k, _)| token.is_keyword(k))
+        .map(|(_, f)| f)
     }
 
     fn label(self) -> &'static str {
@@ -64,7 +68,9 @@ pub(crate) fn parse(f: &mut Fields<'_, '_>, noun: &str, name: &str) -> Result<So
             if !ac_warned {
                 f.warn(
                     &t,
-                    format!("AC specification of {name} ignored (only transient analysis is supported)"),
+                    format!(
+                        "AC specification of {name} ignored (only transient analysis is supported)"
+                    ),
                 );
                 ac_warned = true;
             }
@@ -82,7 +88,10 @@ pub(crate) fn parse(f: &mut Fields<'_, '_>, noun: &str, name: &str) -> Result<So
                     t.text
                 ),
             ));
-        } else if let Some(key) = f.assign_ahead().filter(|k| k.is_keyword("r") || k.is_keyword("td")) {
+        } else if let Some(key) = f
+            .assign_ahead()
+            .filter(|k| k.is_keyword("r") || k.is_keyword("td"))
+        {
             let Some(TranFunction::Pwl { repeat, delay, .. }) = spec.transient.as_mut() else {
                 return Err(f.error_at(
                     &key,
@@ -147,12 +156,17 @@ fn transient(
                 f.next();
                 break;
             }
-            let option = f.assign_ahead().filter(|k| k.is_keyword("r") || k.is_keyword("td"));
+            let option = f
+                .assign_ahead()
+                .filter(|k| k.is_keyword("r") || k.is_keyword("td"));
             match option {
                 Some(key) if function == Function::Pwl => {
                     pwl_option(f, &key, &mut repeat, &mut delay, who)?
                 }
-                _ => values.push(f.value(&format!("expected a value in {label}(…) of {who}"), Unit::Other)?),
+                _ => values.push(f.value(
+                    &format!("expected a value in {label}(…) of {who}"),
+                    Unit::Other,
+                )?),
             }
         }
     } else {

@@ -94,8 +94,16 @@ fn suffix_traps_warn_with_location() {
     let p = ok("t\nC1 a b 1F\nR1 a b 1MOhm\nC2 a b 1fF\nR2 a b 1f\nR3 a b 1Meg\n");
     let messages: Vec<String> = p.warnings.iter().map(|w| w.to_string()).collect();
     assert_eq!(messages.len(), 2, "{messages:?}");
-    assert!(messages[0].starts_with("t.cir:2:8: warning: '1F' is 1e-15 (F = femto)"), "{}", messages[0]);
-    assert!(messages[1].starts_with("t.cir:3:8: warning: '1MOhm' is 1e-3 (M = milli)"), "{}", messages[1]);
+    assert!(
+        messages[0].starts_with("t.cir:2:8: warning: '1F' is 1e-15 (F = femto)"),
+        "{}",
+        messages[0]
+    );
+    assert!(
+        messages[1].starts_with("t.cir:3:8: warning: '1MOhm' is 1e-3 (M = milli)"),
+        "{}",
+        messages[1]
+    );
     // The value is still what ngspice reads.
     match &elements(&p)[0].kind {
         ElementKind::Capacitor { value, .. } => assert!(close(num(value), 1e-15)),
@@ -125,7 +133,11 @@ fn names_and_nodes_keep_their_case_keywords_do_not_matter() {
         }
     );
     assert_eq!(els[0].name, "Rload");
-    assert!(p.deck.items.iter().any(|i| matches!(i, Item::Tran(t) if t.uic)));
+    assert!(p
+        .deck
+        .items
+        .iter()
+        .any(|i| matches!(i, Item::Tran(t) if t.uic)));
     assert!(p.deck.items.iter().any(
         |i| matches!(i, Item::Model(m) if m.name == "DX" && m.kind == "d" && m.params[0].name == "IS")
     ));
@@ -153,7 +165,10 @@ fn continuation_lines_join_cards_and_keep_their_own_positions() {
     // An error on a continuation line points at that line.
     let e = err("t\nR1 a\n+ b\n+   zz\n");
     assert_eq!((e.line, e.col), (4, 5), "{e}");
-    assert!(e.message.contains("expected a value for resistor R1"), "{e}");
+    assert!(
+        e.message.contains("expected a value for resistor R1"),
+        "{e}"
+    );
     assert_eq!(e.source_line, "+   zz");
     // A long chain of continuations is fine.
     let mut long = String::from("t\nV1 a 0 PWL(\n");
@@ -226,7 +241,11 @@ fn include_is_spliced_relative_to_the_including_file() {
     )
     .unwrap();
     fs::write(dir.path().join("sub/mid.cir"), "R2 a 0 2\n.inc leaf.cir\n").unwrap();
-    fs::write(dir.path().join("sub/leaf.cir"), "* leaf\nR3 a 0 3\n.end\nR99 x 0 1\n").unwrap();
+    fs::write(
+        dir.path().join("sub/leaf.cir"),
+        "* leaf\nR3 a 0 3\n.end\nR99 x 0 1\n",
+    )
+    .unwrap();
     let p = parse_file(&dir.path().join("main.cir")).unwrap();
     let els = elements(&p);
     let names: Vec<&str> = els.iter().map(|e| e.name.as_str()).collect();
@@ -255,10 +274,17 @@ fn include_errors_cycles_and_missing_files() {
     let e = parse_file(&dir.path().join("self.cir")).unwrap_err();
     assert!(e.message.contains("include cycle"), "{e}");
 
-    fs::write(dir.path().join("m.cir"), "m\nR1 a 0 1\n  .include 'nope.cir'\n").unwrap();
+    fs::write(
+        dir.path().join("m.cir"),
+        "m\nR1 a 0 1\n  .include 'nope.cir'\n",
+    )
+    .unwrap();
     let e = parse_file(&dir.path().join("m.cir")).unwrap_err();
     assert_eq!((e.line, e.col), (3, 12));
-    assert!(e.message.starts_with("cannot read include file 'nope.cir'"), "{e}");
+    assert!(
+        e.message.starts_with("cannot read include file 'nope.cir'"),
+        "{e}"
+    );
 
     // An error inside an included file names that file and line.
     fs::write(dir.path().join("bad.cir"), "R1 a 0 1\nQ1 c b e\n").unwrap();
@@ -278,15 +304,36 @@ fn params_and_expressions() {
     assert_eq!(got[0], ("a", &n(1e3)));
     assert_eq!(
         got[1],
-        ("b", &Value::Expr(Expr::Binary(BinOp::Mul, param("a"), Box::new(Expr::Number(2.0)))))
+        (
+            "b",
+            &Value::Expr(Expr::Binary(
+                BinOp::Mul,
+                param("a"),
+                Box::new(Expr::Number(2.0))
+            ))
+        )
     );
     assert_eq!(
         got[2],
-        ("c", &Value::Expr(Expr::Binary(BinOp::Add, param("a"), Box::new(Expr::Number(1.0)))))
+        (
+            "c",
+            &Value::Expr(Expr::Binary(
+                BinOp::Add,
+                param("a"),
+                Box::new(Expr::Number(1.0))
+            ))
+        )
     );
     assert_eq!(
         got[3],
-        ("d", &Value::Expr(Expr::Binary(BinOp::Mul, param("a"), Box::new(Expr::Number(3.0)))))
+        (
+            "d",
+            &Value::Expr(Expr::Binary(
+                BinOp::Mul,
+                param("a"),
+                Box::new(Expr::Number(3.0))
+            ))
+        )
     );
     assert_eq!(
         got[4],
@@ -294,13 +341,19 @@ fn params_and_expressions() {
             "e",
             &Value::Expr(Expr::Binary(
                 BinOp::Div,
-                Box::new(Expr::Neg(Box::new(Expr::Binary(BinOp::Add, param("a"), param("b"))))),
+                Box::new(Expr::Neg(Box::new(Expr::Binary(
+                    BinOp::Add,
+                    param("a"),
+                    param("b")
+                )))),
                 Box::new(Expr::Number(2.0))
             ))
         )
     );
     match &elements(&p)[0].kind {
-        ElementKind::Resistor { value, .. } => assert_eq!(value, &Value::Expr(Expr::Param("a".into()))),
+        ElementKind::Resistor { value, .. } => {
+            assert_eq!(value, &Value::Expr(Expr::Param("a".into())))
+        }
         k => panic!("{k:?}"),
     }
     // Expression errors point into the expression.
@@ -323,19 +376,37 @@ fn subcircuits_nest_and_close_by_name() {
     let Item::Subckt(inner) = &outer.items[0] else {
         panic!("{:?}", outer.items);
     };
-    assert_eq!((inner.name.as_str(), inner.ports.len(), inner.items.len()), ("inner", 2, 1));
-    assert_eq!(inner.params, [ParamAssign { name: "r".into(), value: n(1.0) }]);
-    assert!(matches!(&outer.items[1], Item::Element(e) if matches!(&e.kind,
-        ElementKind::SubcktCall { nodes, subckt, params } if nodes == &["a", "b"] && subckt == "inner" && params.len() == 1)));
+    assert_eq!(
+        (inner.name.as_str(), inner.ports.len(), inner.items.len()),
+        ("inner", 2, 1)
+    );
+    assert_eq!(
+        inner.params,
+        [ParamAssign {
+            name: "r".into(),
+            value: n(1.0)
+        }]
+    );
+    assert!(
+        matches!(&outer.items[1], Item::Element(e) if matches!(&e.kind,
+        ElementKind::SubcktCall { nodes, subckt, params } if nodes == &["a", "b"] && subckt == "inner" && params.len() == 1))
+    );
     assert_eq!(outer.items[2], Item::Comment(" inside outer".into()));
     assert!(matches!(&p.deck.items[1], Item::Element(e) if e.name == "Xtop"));
 
     let e = err("t\nR1 a 0 1\n.subckt foo a b\nR2 a b 1\n");
     assert_eq!((e.line, e.col), (3, 1));
-    assert_eq!(e.message, "unterminated .subckt foo (opened at line 3): missing .ends");
+    assert_eq!(
+        e.message,
+        "unterminated .subckt foo (opened at line 3): missing .ends"
+    );
     let e = err("t\n.subckt foo a\n.ends bar\n");
     assert_eq!((e.line, e.col), (3, 1));
-    assert!(e.message.contains("'.ends bar' does not match the open .subckt foo"), "{e}");
+    assert!(
+        e.message
+            .contains("'.ends bar' does not match the open .subckt foo"),
+        "{e}"
+    );
     let e = err("t\n.ends\n");
     assert!(e.message.contains(".ends without a matching .subckt"));
 }
@@ -346,7 +417,11 @@ fn passive_and_diode_forms() {
     let kinds: Vec<&ElementKind> = elements(&p).iter().map(|e| &e.kind).collect();
     assert_eq!(
         kinds[0],
-        &ElementKind::Capacitor { nodes: ["a".into(), "0".into()], value: n(10e-6), ic: Some(n(1.5)) }
+        &ElementKind::Capacitor {
+            nodes: ["a".into(), "0".into()],
+            value: n(10e-6),
+            ic: Some(n(1.5))
+        }
     );
     assert_eq!(
         kinds[1],
@@ -368,12 +443,27 @@ fn passive_and_diode_forms() {
     );
     assert_eq!(
         kinds[3],
-        &ElementKind::Diode { nodes: ["a".into(), "b".into()], model: "DMOD".into(), area: None, off: false, ic: None }
+        &ElementKind::Diode {
+            nodes: ["a".into(), "b".into()],
+            model: "DMOD".into(),
+            area: None,
+            off: false,
+            ic: None
+        }
     );
-    let code = ElementKind::CodeModel { nodes: vec!["a".into(), "b".into()], model: "valve".into() };
+    let code = ElementKind::CodeModel {
+        nodes: vec!["a".into(), "b".into()],
+        model: "valve".into(),
+    };
     assert_eq!(kinds[4], &code);
     assert_eq!(kinds[5], &code);
-    assert_eq!(kinds[6], &ElementKind::Resistor { nodes: ["a".into(), "b".into()], value: n(5.0) });
+    assert_eq!(
+        kinds[6],
+        &ElementKind::Resistor {
+            nodes: ["a".into(), "b".into()],
+            value: n(5.0)
+        }
+    );
 }
 
 fn source_of(line: &str) -> SourceSpec {
@@ -388,15 +478,23 @@ fn source_of(line: &str) -> SourceSpec {
 fn source_forms() {
     assert_eq!(source_of("V1 a 0 5").dc, Some(n(5.0)));
     assert_eq!(source_of("V1 a 0 DC 5").dc, Some(n(5.0)));
-    assert_eq!(source_of("I1 a 0 dc {x}").dc, Some(Value::Expr(Expr::Param("x".into()))));
+    assert_eq!(
+        source_of("I1 a 0 dc {x}").dc,
+        Some(Value::Expr(Expr::Param("x".into())))
+    );
     assert_eq!(source_of("V1 a 0"), SourceSpec::default());
     assert_eq!(
         source_of("V1 a 0 PULSE(0 1 1u 1n 1n 5u 10u)").transient,
-        Some(TranFunction::Pulse([0.0, 1.0, 1e-6, 1e-9, 1e-9, 5e-6, 10e-6].map(n).to_vec()))
+        Some(TranFunction::Pulse(
+            [0.0, 1.0, 1e-6, 1e-9, 1e-9, 5e-6, 10e-6].map(n).to_vec()
+        ))
     );
     let sin = source_of("V1 a 0 0 sin(0, 1, 1k)");
     assert_eq!(sin.dc, Some(n(0.0)));
-    assert_eq!(sin.transient, Some(TranFunction::Sin(vec![n(0.0), n(1.0), n(1e3)])));
+    assert_eq!(
+        sin.transient,
+        Some(TranFunction::Sin(vec![n(0.0), n(1.0), n(1e3)]))
+    );
     let pwl = |points: &[(f64, f64)], repeat: Option<f64>, delay: Option<f64>| {
         Some(TranFunction::Pwl {
             points: points.iter().map(|&(t, v)| (n(t), n(v))).collect(),
@@ -442,13 +540,21 @@ fn directives() {
             span: Span::default()
         })
     );
-    assert!(matches!(&it[1], Item::Tran(t) if t.tstart.is_none() && !t.uic && num(&t.tstop) == 8.0));
+    assert!(
+        matches!(&it[1], Item::Tran(t) if t.tstart.is_none() && !t.uic && num(&t.tstop) == 8.0)
+    );
     assert_eq!(
         it[2],
         Item::Ic(
             vec![
-                IcEntry { node: "a".into(), value: n(1.0) },
-                IcEntry { node: "Out".into(), value: Value::Expr(Expr::Param("x".into())) }
+                IcEntry {
+                    node: "a".into(),
+                    value: n(1.0)
+                },
+                IcEntry {
+                    node: "Out".into(),
+                    value: Value::Expr(Expr::Param("x".into()))
+                }
             ],
             Span::default()
         )
@@ -457,62 +563,155 @@ fn directives() {
         it[3],
         Item::Options(
             vec![
-                OptionEntry { name: "reltol".into(), value: OptionValue::Number(n(1e-4)) },
-                OptionEntry { name: "method".into(), value: OptionValue::Word("gear".into()) },
-                OptionEntry { name: "noacct".into(), value: OptionValue::Flag },
+                OptionEntry {
+                    name: "reltol".into(),
+                    value: OptionValue::Number(n(1e-4))
+                },
+                OptionEntry {
+                    name: "method".into(),
+                    value: OptionValue::Word("gear".into())
+                },
+                OptionEntry {
+                    name: "noacct".into(),
+                    value: OptionValue::Flag
+                },
             ],
             Span::default()
         )
     );
     assert!(matches!(&it[4], Item::Options(o, _) if o[0].value == OptionValue::Number(n(1e-12))));
     assert!(matches!(&it[5], Item::Op(s) if s.line == 7));
-    assert_eq!(it[6], Item::Save(vec!["v(a)".into(), "i(v1)".into(), "all".into()], Span::default()));
+    assert_eq!(
+        it[6],
+        Item::Save(
+            vec!["v(a)".into(), "i(v1)".into(), "all".into()],
+            Span::default()
+        )
+    );
     assert_eq!(
         it[7],
-        Item::Print { analysis: "tran".into(), vectors: vec!["v(a,b)".into(), "i(V1)".into()], span: Span::default() }
+        Item::Print {
+            analysis: "tran".into(),
+            vectors: vec!["v(a,b)".into(), "i(V1)".into()],
+            span: Span::default()
+        }
     );
     let model = |name: &str, kind: &str, params: &[(&str, f64)]| {
         Item::Model(ModelDef {
             name: name.into(),
             kind: kind.into(),
-            params: params.iter().map(|&(k, v)| ParamAssign { name: k.into(), value: n(v) }).collect(),
+            params: params
+                .iter()
+                .map(|&(k, v)| ParamAssign {
+                    name: k.into(),
+                    value: n(v),
+                })
+                .collect(),
             span: Span::default(),
         })
     };
     assert_eq!(it[8], model("D1", "D", &[("IS", 1e-14), ("N", 1.5)]));
-    assert_eq!(it[9], model("S1", "sidiode", &[("Ron", 1e-3), ("Roff", 1e6)]));
+    assert_eq!(
+        it[9],
+        model("S1", "sidiode", &[("Ron", 1e-3), ("Roff", 1e6)])
+    );
     assert_eq!(it[10], model("E1", "D", &[]));
 }
 
 /// (deck, line, col, message fragment)
 const MALFORMED: &[(&str, usize, usize, &str)] = &[
-    ("t\nR1 a b\n", 2, 8, "expected a value for resistor R1 (R n+ n- value)"),
+    (
+        "t\nR1 a b\n",
+        2,
+        8,
+        "expected a value for resistor R1 (R n+ n- value)",
+    ),
     ("t\nR1 a\n", 2, 6, "expected node n- for resistor R1"),
-    ("t\nR1 a b 1k zz\n", 2, 11, "extra field 'zz' after resistor R1 value"),
-    ("t\nR1 a b 1k tc1=0.1\n", 2, 11, "unknown parameter 'tc1' for resistor R1"),
-    ("t\nR1 a b xyz\n", 2, 8, "expected a value for resistor R1 (R n+ n- value), found 'xyz'"),
+    (
+        "t\nR1 a b 1k zz\n",
+        2,
+        11,
+        "extra field 'zz' after resistor R1 value",
+    ),
+    (
+        "t\nR1 a b 1k tc1=0.1\n",
+        2,
+        11,
+        "unknown parameter 'tc1' for resistor R1",
+    ),
+    (
+        "t\nR1 a b xyz\n",
+        2,
+        8,
+        "expected a value for resistor R1 (R n+ n- value), found 'xyz'",
+    ),
     ("t\nR1 a b 1e999\n", 2, 8, "out of range"),
     ("t\nR1 a b inf\n", 2, 8, "'inf' is not a finite number"),
     ("t\nR1 a b 1k5\n", 2, 8, "malformed number '1k5'"),
-    ("t\nQ1 c b e qmod\n", 2, 1, "unsupported element type 'Q' in 'Q1': supported elements are R"),
+    (
+        "t\nQ1 c b e qmod\n",
+        2,
+        1,
+        "unsupported element type 'Q' in 'Q1': supported elements are R",
+    ),
     ("t\nV1 a 0 PWL(0 1 2 3\n", 2, 11, "unclosed '(' in PWL"),
-    ("t\nV1 a 0 PWL(0 1 2 3 4)\n", 2, 8, "PWL needs an even number of values (time value pairs), got 5"),
+    (
+        "t\nV1 a 0 PWL(0 1 2 3 4)\n",
+        2,
+        8,
+        "PWL needs an even number of values (time value pairs), got 5",
+    ),
     ("t\nV1 a 0 PULSE(0)\n", 2, 8, "PULSE takes 2 to 8 values"),
-    ("t\nV1 a 0 EXP(0 1)\n", 2, 8, "unsupported source function 'EXP'"),
-    ("t\nV1 a 0 5 r=1\n", 2, 10, "'r=' applies to a PWL waveform only"),
-    ("t\n.tran 1m 10m x\n", 2, 14, "unknown parameter 'x' for .tran"),
+    (
+        "t\nV1 a 0 EXP(0 1)\n",
+        2,
+        8,
+        "unsupported source function 'EXP'",
+    ),
+    (
+        "t\nV1 a 0 5 r=1\n",
+        2,
+        10,
+        "'r=' applies to a PWL waveform only",
+    ),
+    (
+        "t\n.tran 1m 10m x\n",
+        2,
+        14,
+        "unknown parameter 'x' for .tran",
+    ),
     ("t\n.tran 1m\n", 2, 10, "expected TSTOP for .tran"),
     ("t\n.tran\n", 2, 7, "expected TSTEP and TSTOP for .tran"),
-    ("t\n.tran 1 2 3 4 5\n", 2, 15, "extra field '5' after .tran TMAX"),
+    (
+        "t\n.tran 1 2 3 4 5\n",
+        2,
+        15,
+        "extra field '5' after .tran TMAX",
+    ),
     ("t\n.ic a=1\n", 2, 5, "expected v(node)=value in .ic"),
     ("t\n.model D1 D(IS=1\n", 2, 12, "unclosed '(' in .model D1"),
-    ("t\n.model D1 D(IS 1)\n", 2, 16, "expected '=' after 'IS' in .model D1"),
+    (
+        "t\n.model D1 D(IS 1)\n",
+        2,
+        16,
+        "expected '=' after 'IS' in .model D1",
+    ),
     ("t\n.param a\n", 2, 10, "expected '=' after 'a' in .param"),
     ("t\nR1 a b {(1+2}\n", 2, 9, "unclosed '(' in expression"),
     ("t\nR1 a b {1+2\n", 2, 8, "unclosed '{'"),
     ("t\nC1 a b 1u ic=\n", 2, 15, "expected a value after ic="),
-    ("t\nX1\n", 2, 4, "expected a subcircuit name for subcircuit call X1"),
-    ("t\n(R1 a b 1\n", 2, 1, "expected an element name or a dot card"),
+    (
+        "t\nX1\n",
+        2,
+        4,
+        "expected a subcircuit name for subcircuit call X1",
+    ),
+    (
+        "t\n(R1 a b 1\n",
+        2,
+        1,
+        "expected an element name or a dot card",
+    ),
     ("t\nD1 a b\n", 2, 8, "expected a model name for diode D1"),
 ];
 
@@ -527,7 +726,9 @@ fn malformed_decks_report_line_column_and_message() {
             && e.file == "t.cir"
             && e.source_line == expected_line;
         if !good {
-            failures.push(format!("{deck:?}: expected {line}:{col} {fragment:?}, got\n{e}"));
+            failures.push(format!(
+                "{deck:?}: expected {line}:{col} {fragment:?}, got\n{e}"
+            ));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
@@ -538,7 +739,10 @@ fn error_display_shows_the_line_and_a_caret() {
     let e = err("t\nR1 a b 1k zz\n");
     let shown = e.to_string();
     let lines: Vec<&str> = shown.lines().collect();
-    assert_eq!(lines[0], "t.cir:2:11: error: extra field 'zz' after resistor R1 value");
+    assert_eq!(
+        lines[0],
+        "t.cir:2:11: error: extra field 'zz' after resistor R1 value"
+    );
     assert_eq!(lines[2], "2 | R1 a b 1k zz");
     assert_eq!(lines[3].find('^'), lines[2].find("zz"));
 }
@@ -557,7 +761,11 @@ fn empty_title_only_and_invalid_utf8() {
     assert!(e.message.contains("invalid UTF-8"));
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("garbage.cir");
-    fs::write(&path, [0x7f, b'E', b'L', b'F', 0x02, 0x01, b'\n', 0xff, 0xfe, 0x00]).unwrap();
+    fs::write(
+        &path,
+        [0x7f, b'E', b'L', b'F', 0x02, 0x01, b'\n', 0xff, 0xfe, 0x00],
+    )
+    .unwrap();
     let e = parse_file(&path).unwrap_err();
     assert_eq!((e.line, e.col), (2, 1));
     assert!(e.message.contains("invalid UTF-8"));
@@ -565,7 +773,11 @@ fn empty_title_only_and_invalid_utf8() {
 
 #[test]
 fn deeply_nested_expressions_fail_cleanly() {
-    let deep = format!("t\nR1 a b {{{}1{}}}\n", "(".repeat(50_000), ")".repeat(50_000));
+    let deep = format!(
+        "t\nR1 a b {{{}1{}}}\n",
+        "(".repeat(50_000),
+        ")".repeat(50_000)
+    );
     let e = err(&deep);
     assert_eq!(e.line, 2);
     assert!(e.message.contains("nested too deeply"), "{}", e.message);
