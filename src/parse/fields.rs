@@ -188,14 +188,7 @@ impl<'c, 'a> Fields<'c, 'a> {
     fn number(&mut self, token: &Token<'_>, unit: Unit) -> Result<f64, Diag> {
         let scanned = number::parse_word(token.text).map_err(|e| {
             let message = match e {
-                NumberError::Malformed if token.text.contains('µ') => format!(
-                    "malformed number '{}' (write 'u' for micro, not 'µ')",
-                    token.text
-                ),
-                NumberError::Malformed => format!(
-                    "malformed number '{}' (a number, then an optional scale suffix and letters)",
-                    token.text
-                ),
+                NumberError::Malformed => format!("malformed number '{}'", token.text),
                 NumberError::NotFinite => {
                     format!("number '{}' is out of range (overflows f64)", token.text)
                 }
@@ -208,6 +201,20 @@ impl<'c, 'a> Fields<'c, 'a> {
             col: token.col,
         };
         let v = scanned.value;
+        if let Some(ignored) = scanned.ignored {
+            let hint = if ignored.contains('µ') {
+                " (write 'u' for micro, not 'µ')"
+            } else {
+                ""
+            };
+            self.warnings.push((
+                span,
+                format!(
+                    "'{}' is read as {v:e}: '{ignored}' after the number is ignored{hint}",
+                    token.text
+                ),
+            ));
+        }
         match scanned.trap {
             Some(Trap::Femto) if unit == Unit::Farad => self.warnings.push((
                 span,

@@ -4,7 +4,9 @@
 //!
 //! Besides the value, a scan reports the two classic traps ([`Trap`]): `1F` (femto, not farad)
 //! and `1MOhm` (milli, not mega). Whether a trap deserves a warning depends on the field, so the
-//! caller decides. Results that are not finite (`1e999`, `1e308T`) are errors.
+//! caller decides. Like ngspice, anything after the letters is ignored too (`1k5` is 1e3), but
+//! reported ([`Scanned::ignored`]) so the caller can warn. Results that are not finite
+//! (`1e999`, `1e308T`) are errors.
 
 use nom::branch::alt;
 use nom::character::complete::{alpha0, char, digit0, digit1, one_of};
@@ -22,15 +24,17 @@ pub(crate) enum Trap {
 
 /// A number read from text: the scaled value and the trap its suffix may hide.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Scanned {
+pub(crate) struct Scanned<'a> {
     pub value: f64,
     pub trap: Option<Trap>,
+    /// Characters after the number and its letters, which ngspice ignores (`5` in `1k5`).
+    pub ignored: Option<&'a str>,
 }
 
 /// Why a word that starts like a number is not one.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) enum NumberError {
-    /// Characters after the number and its letters (`1k5`, `1.2.3`).
+    /// The word does not start with a number.
     Malformed,
     /// The value overflows an f64.
     NotFinite,
@@ -109,17 +113,15 @@ fn apply_scale(digits: &str, scale: Scale) -> f64 {
 }
 
 /// Parse a whole word as a number (`10uF`, `1e-3`, `2.5MEG`).
-pub(crate) fn parse_word(word: &str) -> Result<Scanned, NumberError> {
+pub(crate) fn parse_word(word: &str) -> Result<Scanned<'_>, NumberError> {
     let (rest, (value, letters)) = scan_prefix(word).map_err(|_| NumberError::Malformed)?;
-    if !rest.is_empty() {
-        return Err(NumberError::Malformed);
-    }
     if !value.is_finite() {
         return Err(NumberError::NotFinite);
     }
     Ok(Scanned {
         value,
         trap: trap(letters),
+        ignored: (!rest.is_empty()).then_some(rest),
     })
 }
 
@@ -239,9 +241,11 @@ mod tests {
     }
 
     #[test]
-    fn malformed_and_overflow() {
-        assert_eq!(parse_word("1k5"), Err(NumberError::Malformed));
-        assert_eq!(parse_word("1.2.3"), Err(NumberError::Malformed));
+    fn malformed_ignored_and_overflow() {
+        let k5 = parse_word("1k5").map(|s| (s.value, s.ignored));
+        assert_eq!(k5, Ok((1e3, Some("5"))));
+        assert_eq!(parse_word("1.2.3").map(|s| s.ignored), Ok(Some(".3")));
+        assert_eq!(parse_word("1k").map(|s| s.ignored), Ok(None));
         assert_eq!(parse_word("abc"), Err(NumberError::Malformed));
         assert_eq!(parse_word("1e999"), Err(NumberError::NotFinite));
         assert_eq!(parse_word("1e308T"), Err(NumberError::NotFinite));

@@ -104,6 +104,15 @@ fn suffix_traps_warn_with_location() {
         "{}",
         messages[1]
     );
+    // Characters after the suffix are ignored, as ngspice does (checked: `R3 a 0 1k5` draws
+    // 1 mA from 1 V in ngspice 39.3), with a warning.
+    let k5 = ok("t\nR1 a b 1k5\n");
+    assert_eq!(resistor_value("1k5"), 1e3);
+    assert_eq!(k5.warnings.len(), 1);
+    assert_eq!(k5.warnings[0].location.as_deref(), Some("t.cir:2:8"));
+    assert!(k5.warnings[0]
+        .message
+        .contains("'5' after the number is ignored"));
     // The value is still what ngspice reads.
     match &elements(&p)[0].kind {
         ElementKind::Capacitor { value, .. } => assert!(close(num(value), 1e-15)),
@@ -647,7 +656,6 @@ const MALFORMED: &[(&str, usize, usize, &str)] = &[
     ),
     ("t\nR1 a b 1e999\n", 2, 8, "out of range"),
     ("t\nR1 a b inf\n", 2, 8, "'inf' is not a finite number"),
-    ("t\nR1 a b 1k5\n", 2, 8, "malformed number '1k5'"),
     (
         "t\nQ1 c b e qmod\n",
         2,
