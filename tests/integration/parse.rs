@@ -859,3 +859,59 @@ proptest! {
         let _ = parse_str(&text, "fuzz.cir");
     }
 }
+
+/// Number forms whose meaning ngspice defines; cross-checked by running ngspice 39.3 when it is
+/// installed (each resistor alone across a 1 V source: i(v) = -1/R).
+const NGSPICE_NUMBERS: [&str; 12] = [
+    "1MOhm", "2kOhm", "1MegOhm", "2.5mil", "10uF", "1k5", "3T", "1F", "4.7u", "-2.5", ".5e3", "7p",
+];
+
+#[test]
+fn number_forms_match_ngspice() {
+    let mut deck = String::from("numbers\n");
+    for (k, text) in NGSPICE_NUMBERS.iter().enumerate() {
+        deck.push_str(&format!("V{k} n{k} 0 1\nR{k} n{k} 0 {text}\n"));
+    }
+    let ours: Vec<f64> = elements(&ok(&deck))
+        .iter()
+        .filter_map(|e| match &e.kind {
+            ElementKind::Resistor { value, .. } => Some(num(value)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(ours.len(), NGSPICE_NUMBERS.len());
+    deck.push_str(".control\nop\n");
+    for k in 0..NGSPICE_NUMBERS.len() {
+        deck.push_str(&format!("print i(v{k})\n"));
+    }
+    deck.push_str(".endc\n.end\n");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("numbers.cir");
+    fs::write(&path, &deck).unwrap();
+    let Ok(out) = std::process::Command::new("ngspice")
+        .arg("-n")
+        .arg("-b")
+        .arg(&path)
+        .output()
+    else {
+        eprintln!("ngspice not installed: cross-check skipped");
+        return;
+    };
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    for (k, text) in NGSPICE_NUMBERS.iter().enumerate() {
+        let prefix = format!("i(v{k}) = ");
+        let line = stdout
+            .lines()
+            .find_map(|l| l.trim().strip_prefix(prefix.as_str()));
+        let current: f64 = match line.map(str::parse) {
+            Some(Ok(i)) => i,
+            _ => panic!("no i(v{k}) in ngspice output:\n{stdout}"),
+        };
+        let r = -1.0 / current;
+        assert!(
+            ((r - ours[k]) / ours[k]).abs() < 1e-5,
+            "{text}: ngspice reads {r:e}, we read {:e}",
+            ours[k]
+        );
+    }
+}
