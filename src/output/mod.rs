@@ -1,6 +1,23 @@
 //! Waveform data and where it goes: ngspice rawfiles (read/write, ASCII/binary), CSV, PNG plots.
 //!
 //! Simulations stream points into an [`OutputSink`]; readers return [`Waveforms`].
+//! [`open_sink`] picks a writer by file extension, [`read_results`] a reader by content.
+
+mod cformat;
+pub mod compare;
+pub mod csv;
+pub mod plot;
+pub mod raw_read;
+pub mod raw_write;
+
+pub use compare::{compare, CompareOptions, CompareReport};
+pub use csv::{read_csv, CsvWriter};
+pub use plot::{plot_panels, plot_png, Panel, PlotOptions, Units};
+pub use raw_read::read_rawfile;
+pub use raw_write::{RawFormat, RawWriter};
+
+use crate::error::Error;
+use std::path::Path;
 
 /// What a vector measures (rawfile `type` column).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -72,5 +89,61 @@ impl Waveforms {
 
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+}
+
+/// The lowercase extension of `path` (`""` when it has none).
+fn extension(path: &Path) -> String {
+    path.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default()
+}
+
+/// A writer for `path` chosen by its extension: `.raw` → rawfile (ASCII when `ascii`, else
+/// binary), `.csv` → CSV. Any other extension is a usage error. The file is created now.
+pub fn open_sink(path: &Path, ascii: bool) -> Result<Box<dyn OutputSink>, Error> {
+    match extension(path).as_str() {
+        "raw" => {
+            let format = if ascii {
+                RawFormat::Ascii
+            } else {
+                RawFormat::Binary
+            };
+            Ok(Box::new(RawWriter::create(path, format)?))
+        }
+        "csv" => Ok(Box::new(CsvWriter::create(path)?)),
+        other => Err(Error::Usage(format!(
+            "{}: unknown output format `.{other}` (use .raw for a rawfile or .csv)",
+            path.display()
+        ))),
+    }
+}
+
+/// Read a results file, ours or ngspice's: a rawfile when it starts with `Title:` (any
+/// extension), CSV when its extension is `.csv` or its first line holds commas. One entry per
+/// plot (a CSV file holds one).
+pub fn read_results(path: &Path) -> Result<Vec<Waveforms>, Error> {
+    use std::io::Read;
+    let shown = path.display().to_string();
+    let mut head = [0u8; 256];
+    let mut file = std::fs::File::open(path).map_err(|e| Error::io(&shown, e))?;
+    let n = file.read(&mut head).map_err(|e| Error::io(&shown, e))?;
+    let head = String::from_utf8_lossy(head.get(..n).unwrap_or_default());
+    let first_line = head.lines().next().unwrap_or_default();
+    if first_line.trim_start().to_ascii_lowercase().starts_with("title:") {
+        read_rawfile(path)
+    } else if extension(path) == "csv" || first_line.contains(',') {
+        Ok(vec![read_csv(path)?])
+    } else if extension(path) == "raw" {
+        // Let the rawfile reader say what is wrong with it.
+        read_rawfile(path)
+    } else {
+        Err(Error::io(
+            shown,
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                "neither a rawfile (no `Title:` line) nor CSV",
+            ),
+        ))
     }
 }

@@ -1,0 +1,188 @@
+//! CSV output and input: a header row `time,v(n1),…,i(v1)`, then one row per point.
+//!
+//! Values are written with Rust's `{:e}` (shortest digits that parse back to the same `f64`,
+//! e.g. `1.2345e-5`), so a CSV round trip is exact. Names containing a comma or quote are
+//! quoted (RFC 4180). The writer streams through a `BufWriter`; `finish` flushes it.
+//! CSV carries no title or plot name: the reader names the plot after the file and infers
+//! each vector's kind from its name (`time`; `i(…)` current; anything else voltage).
+
+use super::{OutputSink, VarKind, Variable, Waveforms};
+use crate::error::Error;
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::Path;
+
+/// Streams points to a CSV file.
+#[derive(Debug)]
+pub struct CsvWriter {
+    out: BufWriter<File>,
+    columns: Option<usize>,
+}
+
+impl CsvWriter {
+    /// Create (truncate) `path` now, so an unwritable destination fails before simulating.
+    pub fn create(path: &Path) -> Result<Self, Error> {
+        let file = File::create(path).map_err(|e| Error::io(path.display().to_string(), e))?;
+        Ok(CsvWriter {
+            out: BufWriter::new(file),
+            columns: None,
+        })
+    }
+}
+
+fn quote_field(name: &str) -> String {
+    if name.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", name.replace('"', "\"\""))
+    } else {
+        name.to_string()
+    }
+}
+
+impl OutputSink for CsvWriter {
+    fn begin(&mut self, _title: &str, _plotname: &str, vars: &[Variable]) -> io::Result<()> {
+        if self.columns.is_some() {
+            return Err(io::Error::other("CSV holds a single plot: begin called twice"));
+        }
+        let header: Vec<String> = vars.iter().map(|v| quote_field(&v.name)).collect();
+        writeln!(self.out, "{}", header.join(","))?;
+        self.columns = Some(vars.len());
+        Ok(())
+    }
+
+    fn push(&mut self, values: &[f64]) -> io::Result<()> {
+        let Some(columns) = self.columns else {
+            return Err(io::Error::other("CSV: push before begin"));
+        };
+        if values.len() != columns {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!("CSV: point has {} values, header has {columns}", values.len()),
+            ));
+        }
+        for (i, v) in values.iter().enumerate() {
+            if i > 0 {
+                self.out.write_all(b",")?;
+            }
+            write!(self.out, "{v:e}")?;
+        }
+        self.out.write_all(b"\n")
+    }
+
+    fn finish(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}
+
+/// Read a CSV results file written by [`CsvWriter`] (or any CSV of the same shape).
+pub fn read_csv(path: &Path) -> Result<Waveforms, Error> {
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(&shown, e))?;
+    let title = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    parse_csv(&text, title)
+        .map_err(|msg| Error::io(shown, io::Error::new(io::ErrorKind::InvalidData, msg)))
+}
+
+/// Parse CSV text; the error is a message with the line number but without the path.
+pub fn parse_csv(text: &str, title: String) -> Result<Waveforms, String> {
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let (_, header) = lines.next().ok_or("empty CSV file: no header row")?;
+    let names = split_fields(header).map_err(|m| format!("line 1: {m}"))?;
+    let vars: Vec<Variable> = names
+        .iter()
+        .map(|name| Variable {
+            kind: kind_from_name(name),
+            name: name.clone(),
+        })
+        .collect();
+    let mut data = vec![Vec::new(); vars.len()];
+    for (index, line) in lines {
+        let fields = split_fields(line).map_err(|m| format!("line {}: {m}", index + 1))?;
+        if fields.len() != vars.len() {
+            return Err(format!(
+                "line {}: {} fields, the header has {}",
+                index + 1,
+                fields.len(),
+                vars.len()
+            ));
+        }
+        for (column, field) in data.iter_mut().zip(&fields) {
+            let value: f64 = field.trim().parse().map_err(|_| {
+                format!("line {}: `{}` is not a number", index + 1, field.trim())
+            })?;
+            column.push(value);
+        }
+    }
+    let plotname = match vars.first() {
+        Some(v) if v.kind == VarKind::Time => "Transient Analysis",
+        _ => "Unknown",
+    };
+    Ok(Waveforms {
+        title,
+        plotname: plotname.into(),
+        vars,
+        data,
+    })
+}
+
+fn kind_from_name(name: &str) -> VarKind {
+    let lower = name.trim().to_ascii_lowercase();
+    if lower == "time" {
+        VarKind::Time
+    } else if lower.starts_with("i(") {
+        VarKind::Current
+    } else {
+        VarKind::Voltage
+    }
+}
+
+/// Split one CSV row into fields, honouring `"…"` quoting with `""` as an escaped quote.
+fn split_fields(line: &str) -> Result<Vec<String>, String> {
+    let mut fields = Vec::new();
+    let mut field = String::new();
+    let mut chars = line.chars().peekable();
+    let mut quoted = false;
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                field.push('"');
+                chars.next();
+            }
+            ('"', true) => quoted = false,
+            ('"', false) if field.trim().is_empty() => {
+                field.clear();
+                quoted = true;
+            }
+            (',', false) => fields.push(std::mem::take(&mut field)),
+            _ => field.push(c),
+        }
+    }
+    if quoted {
+        return Err("unterminated quoted field".into());
+    }
+    fields.push(field);
+    Ok(fields.into_iter().map(|f| f.trim().to_string()).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quoted_fields_split_back() {
+        let header = ["time", "v(a,b)", "say \"hi\""].map(quote_field).join(",");
+        assert_eq!(
+            split_fields(&header),
+            Ok(vec!["time".into(), "v(a,b)".into(), "say \"hi\"".into()])
+        );
+        assert!(split_fields("\"open").is_err());
+    }
+
+    #[test]
+    fn ragged_rows_are_errors_with_line_numbers() {
+        let err = parse_csv("time,v(a)\n0,1\n1\n", "t".into());
+        assert_eq!(err.err().as_deref(), Some("line 3: 1 fields, the header has 2"));
+    }
+}

@@ -1,0 +1,196 @@
+//! Streaming writer of ngspice rawfiles (binary or ASCII), as an [`OutputSink`].
+//!
+//! Layout, as ngspice 39.3 writes it:
+//! ```text
+//! Title: <title>
+//! Date: <date>
+//! Plotname: Transient Analysis
+//! Flags: real
+//! No. Variables: 3
+//! No. Points: 4021                  <- padded field, rewritten in place
+//! Variables:
+//! \t0\ttime\ttime
+//! \t1\tv(out)\tvoltage
+//! \t2\ti(v1)\tcurrent
+//! Binary:                           (or Values:)
+//! ```
+//! Binary data: points back to back, each `nvars` native-endian `f64`. ASCII data: per point
+//! `index\t` then `\t%.15e\n` per variable (ngspice's batch `-r` layout, no blank lines).
+//!
+//! Points are buffered in memory only up to [`FLUSH_BYTES`] or [`FLUSH_INTERVAL`]; each flush
+//! writes the buffer, then seeks back and rewrites the `No. Points:` field, so the file on
+//! disk is a valid rawfile whose count matches its data after every flush, not only after
+//! [`OutputSink::finish`]. A later `begin` appends a further plot to the same file.
+
+use super::cformat::{format_c_e15, rawfile_date_now};
+use super::{OutputSink, VarKind, Variable};
+use crate::error::Error;
+use std::fs::File;
+use std::io::{self, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Buffered data is written out once it reaches this many bytes…
+pub const FLUSH_BYTES: usize = 256 * 1024;
+/// …or once this long has passed since the last flush.
+pub const FLUSH_INTERVAL: Duration = Duration::from_millis(500);
+/// Width of the `No. Points:` field: room for any `u64` count.
+const COUNT_WIDTH: usize = 20;
+
+/// How data values are encoded after the header.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RawFormat {
+    Binary,
+    Ascii,
+}
+
+/// Writes rawfile plots to a file as points arrive; see the module docs.
+#[derive(Debug)]
+pub struct RawWriter {
+    path: PathBuf,
+    file: File,
+    format: RawFormat,
+    buffer: Vec<u8>,
+    /// The open plot, if `begin` was called and `finish` not yet.
+    plot: Option<OpenPlot>,
+}
+
+#[derive(Debug)]
+struct OpenPlot {
+    nvars: usize,
+    points: u64,
+    /// Byte offset of the `No. Points:` value field.
+    count_offset: u64,
+    last_flush: Instant,
+}
+
+impl RawWriter {
+    /// Create (truncate) `path` now, so an unwritable destination fails before simulating.
+    pub fn create(path: &Path, format: RawFormat) -> Result<Self, Error> {
+        let file = File::create(path).map_err(|e| Error::io(path.display().to_string(), e))?;
+        Ok(RawWriter {
+            path: path.to_path_buf(),
+            file,
+            format,
+            buffer: Vec::with_capacity(FLUSH_BYTES + 4096),
+            plot: None,
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Write buffered points and rewrite the point count of the open plot.
+    fn flush_points(&mut self) -> io::Result<()> {
+        let Some(plot) = self.plot.as_mut() else {
+            return Ok(());
+        };
+        self.file.write_all(&self.buffer)?;
+        self.buffer.clear();
+        let end = self.file.stream_position()?;
+        self.file.seek(SeekFrom::Start(plot.count_offset))?;
+        write!(self.file, "{:<width$}", plot.points, width = COUNT_WIDTH)?;
+        self.file.seek(SeekFrom::Start(end))?;
+        self.file.flush()?;
+        plot.last_flush = Instant::now();
+        Ok(())
+    }
+}
+
+fn kind_name(kind: VarKind) -> &'static str {
+    match kind {
+        VarKind::Time => "time",
+        VarKind::Voltage => "voltage",
+        VarKind::Current => "current",
+    }
+}
+
+/// Names and titles are single header lines: a line break would corrupt the file.
+fn one_line(text: &str) -> String {
+    text.replace(['\n', '\r'], " ")
+}
+
+impl OutputSink for RawWriter {
+    fn begin(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> io::Result<()> {
+        if self.plot.is_some() {
+            self.finish()?;
+        }
+        if vars.is_empty() {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "a rawfile plot needs at least one variable",
+            ));
+        }
+        let mut head = String::new();
+        head.push_str(&format!("Title: {}\n", one_line(title)));
+        head.push_str(&format!("Date: {}\n", rawfile_date_now()));
+        head.push_str(&format!("Plotname: {}\n", one_line(plotname)));
+        head.push_str("Flags: real\n");
+        head.push_str(&format!("No. Variables: {}\n", vars.len()));
+        head.push_str("No. Points: ");
+        let count_field = head.len() as u64;
+        head.push_str(&format!("{:<width$}\n", 0, width = COUNT_WIDTH));
+        head.push_str("Variables:\n");
+        for (i, var) in vars.iter().enumerate() {
+            let name = one_line(&var.name).replace(['\t', ' '], "_");
+            head.push_str(&format!("\t{i}\t{name}\t{}\n", kind_name(var.kind)));
+        }
+        head.push_str(match self.format {
+            RawFormat::Binary => "Binary:\n",
+            RawFormat::Ascii => "Values:\n",
+        });
+        let start = self.file.stream_position()?;
+        self.file.write_all(head.as_bytes())?;
+        self.file.flush()?;
+        self.plot = Some(OpenPlot {
+            nvars: vars.len(),
+            points: 0,
+            count_offset: start + count_field,
+            last_flush: Instant::now(),
+        });
+        Ok(())
+    }
+
+    fn push(&mut self, values: &[f64]) -> io::Result<()> {
+        let Some(plot) = self.plot.as_mut() else {
+            return Err(io::Error::other("rawfile: push before begin"));
+        };
+        if values.len() != plot.nvars {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!(
+                    "rawfile: point has {} values, the plot has {} variables",
+                    values.len(),
+                    plot.nvars
+                ),
+            ));
+        }
+        match self.format {
+            RawFormat::Binary => {
+                for v in values {
+                    self.buffer.extend_from_slice(&v.to_ne_bytes());
+                }
+            }
+            RawFormat::Ascii => {
+                self.buffer
+                    .extend_from_slice(format!("{}\t", plot.points).as_bytes());
+                for &v in values {
+                    self.buffer
+                        .extend_from_slice(format!("\t{}\n", format_c_e15(v)).as_bytes());
+                }
+            }
+        }
+        plot.points += 1;
+        if self.buffer.len() >= FLUSH_BYTES || plot.last_flush.elapsed() >= FLUSH_INTERVAL {
+            self.flush_points()?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> io::Result<()> {
+        self.flush_points()?;
+        self.plot = None;
+        self.file.sync_data()
+    }
+}
