@@ -82,7 +82,12 @@ pub fn cycle_metrics(time: &[f64], values: &[f64], period: f64) -> Option<CycleM
     }
     let last_cycle = cycle_stats(time, values, cycle_start(k_end - 1.0), cycle_start(k_end))?;
     let previous = if cycle_start(k_end - 2.0) >= first - slack * period {
-        cycle_stats(time, values, cycle_start(k_end - 2.0), cycle_start(k_end - 1.0))
+        cycle_stats(
+            time,
+            values,
+            cycle_start(k_end - 2.0),
+            cycle_start(k_end - 1.0),
+        )
     } else {
         None
     };
@@ -223,7 +228,11 @@ pub fn waveform_metrics(
     } else {
         probes
             .iter()
-            .map(|p| waves.find(p).ok_or(format!("no vector named `{p}` in the results")))
+            .map(|p| {
+                waves
+                    .find(p)
+                    .ok_or(format!("no vector named `{p}` in the results"))
+            })
             .collect::<Result<_, _>>()?
     };
     let time = waves.data.first().map(Vec::as_slice).unwrap_or_default();

@@ -70,10 +70,14 @@ mod tests {
 
     #[test]
     fn matches_c_printf_shapes() {
-        // Strings as printed by C's printf("%.15e") (checked against ngspice's ASCII rawfiles).
+        // Expected strings from C's printf("%.15e") (via Python's `%` operator, which calls it).
         assert_eq!(format_c_e15(0.0), "0.000000000000000e+00");
-        assert_eq!(format_c_e15(1e-11), "1.000000000000000e-11");
-        assert_eq!(format_c_e15(-9.999999900000003e-06), "-9.999999900000003e-06");
+        assert_eq!(format_c_e15(1e-11), "9.999999999999999e-12");
+        assert_eq!(format_c_e15(0.1), "1.000000000000000e-01");
+        assert_eq!(
+            format_c_e15(-9.999999900000003e-06),
+            "-9.999999900000003e-06"
+        );
         assert_eq!(format_c_e15(1.5e100), "1.500000000000000e+100");
         assert_eq!(format_c_e15(f64::NEG_INFINITY), "-inf");
     }

@@ -41,7 +41,9 @@ fn quote_field(name: &str) -> String {
 impl OutputSink for CsvWriter {
     fn begin(&mut self, _title: &str, _plotname: &str, vars: &[Variable]) -> io::Result<()> {
         if self.columns.is_some() {
-            return Err(io::Error::other("CSV holds a single plot: begin called twice"));
+            return Err(io::Error::other(
+                "CSV holds a single plot: begin called twice",
+            ));
         }
         let header: Vec<String> = vars.iter().map(|v| quote_field(&v.name)).collect();
         writeln!(self.out, "{}", header.join(","))?;
@@ -56,7 +58,10 @@ impl OutputSink for CsvWriter {
         if values.len() != columns {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
-                format!("CSV: point has {} values, header has {columns}", values.len()),
+                format!(
+                    "CSV: point has {} values, header has {columns}",
+                    values.len()
+                ),
             ));
         }
         for (i, v) in values.iter().enumerate() {
@@ -87,7 +92,10 @@ pub fn read_csv(path: &Path) -> Result<Waveforms, Error> {
 
 /// Parse CSV text; the error is a message with the line number but without the path.
 pub fn parse_csv(text: &str, title: String) -> Result<Waveforms, String> {
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
     let (_, header) = lines.next().ok_or("empty CSV file: no header row")?;
     let names = split_fields(header).map_err(|m| format!("line 1: {m}"))?;
     let vars: Vec<Variable> = names
@@ -109,9 +117,10 @@ pub fn parse_csv(text: &str, title: String) -> Result<Waveforms, String> {
             ));
         }
         for (column, field) in data.iter_mut().zip(&fields) {
-            let value: f64 = field.trim().parse().map_err(|_| {
-                format!("line {}: `{}` is not a number", index + 1, field.trim())
-            })?;
+            let value: f64 = field
+                .trim()
+                .parse()
+                .map_err(|_| format!("line {}: `{}` is not a number", index + 1, field.trim()))?;
             column.push(value);
         }
     }
@@ -183,6 +192,9 @@ mod tests {
     #[test]
     fn ragged_rows_are_errors_with_line_numbers() {
         let err = parse_csv("time,v(a)\n0,1\n1\n", "t".into());
-        assert_eq!(err.err().as_deref(), Some("line 3: 1 fields, the header has 2"));
+        assert_eq!(
+            err.err().as_deref(),
+            Some("line 3: 1 fields, the header has 2")
+        );
     }
 }

@@ -130,7 +130,11 @@ pub fn read_results(path: &Path) -> Result<Vec<Waveforms>, Error> {
     let n = file.read(&mut head).map_err(|e| Error::io(&shown, e))?;
     let head = String::from_utf8_lossy(head.get(..n).unwrap_or_default());
     let first_line = head.lines().next().unwrap_or_default();
-    if first_line.trim_start().to_ascii_lowercase().starts_with("title:") {
+    if first_line
+        .trim_start()
+        .to_ascii_lowercase()
+        .starts_with("title:")
+    {
         read_rawfile(path)
     } else if extension(path) == "csv" || first_line.contains(',') {
         Ok(vec![read_csv(path)?])
@@ -145,5 +149,33 @@ pub fn read_results(path: &Path) -> Result<Vec<Waveforms>, Error> {
                 "neither a rawfile (no `Title:` line) nor CSV",
             ),
         ))
+    }
+}
+
+/// The plot to work on from a results file's plots: `index` (1-based, file order) when
+/// given, else the first transient plot (time scale first), else the first plot.
+pub fn select_plot(
+    mut plots: Vec<Waveforms>,
+    index: Option<usize>,
+    path: &Path,
+) -> Result<Waveforms, Error> {
+    let count = plots.len();
+    let chosen = match index {
+        Some(n) if n >= 1 && n <= count => n - 1,
+        Some(n) => {
+            return Err(Error::Usage(format!(
+                "{}: no plot {n} (the file holds {count}; plots are numbered from 1)",
+                path.display()
+            )))
+        }
+        None => plots
+            .iter()
+            .position(|p| p.vars.first().is_some_and(|v| v.kind == VarKind::Time))
+            .unwrap_or(0),
+    };
+    if chosen < count {
+        Ok(plots.swap_remove(chosen))
+    } else {
+        Err(Error::Usage(format!("{}: holds no plot", path.display())))
     }
 }

@@ -126,16 +126,23 @@ pub fn plot_panels(panels: &[Panel<'_>], path: &Path, opts: &PlotOptions) -> Res
     register_dejavu(path)?;
     let columns = opts.columns.clamp(1, panels.len());
     let rows = panels.len().div_ceil(columns);
-    let title = opts
-        .title
-        .clone()
-        .unwrap_or_else(|| panels.first().map(|p| p.waves.title.clone()).unwrap_or_default());
+    let title = opts.title.clone().unwrap_or_else(|| {
+        panels
+            .first()
+            .map(|p| p.waves.title.clone())
+            .unwrap_or_default()
+    });
     let root = BitMapBackend::new(path, (opts.width, opts.height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| draw_error(path, e))?;
     let body = root
         .titled(&title, ("sans-serif", 28))
         .map_err(|e| draw_error(path, e))?;
-    for ((area, panel), series) in body.split_evenly((rows, columns)).iter().zip(panels).zip(&all) {
+    for ((area, panel), series) in body
+        .split_evenly((rows, columns))
+        .iter()
+        .zip(panels)
+        .zip(&all)
+    {
         draw_chart(area, &panel.title, series, opts, 18).map_err(|e| draw_error(path, e))?;
     }
     root.present().map_err(|e| draw_error(path, e))
@@ -151,7 +158,10 @@ struct Series {
 fn collect_series(panel: &Panel<'_>, opts: &PlotOptions) -> Result<Vec<Series>, Error> {
     let waves = panel.waves;
     if panel.vectors.is_empty() {
-        return Err(Error::Usage(format!("plot '{}': no vectors to plot", panel.title)));
+        return Err(Error::Usage(format!(
+            "plot '{}': no vectors to plot",
+            panel.title
+        )));
     }
     if panel.vectors.len() > MAX_SERIES {
         return Err(Error::Usage(format!(
@@ -164,7 +174,12 @@ fn collect_series(panel: &Panel<'_>, opts: &PlotOptions) -> Result<Vec<Series>, 
         .data
         .first()
         .filter(|t| !t.is_empty())
-        .ok_or_else(|| Error::Usage(format!("plot '{}': the results hold no points", panel.title)))?;
+        .ok_or_else(|| {
+            Error::Usage(format!(
+                "plot '{}': the results hold no points",
+                panel.title
+            ))
+        })?;
     let t_end = time.last().copied().unwrap_or(0.0);
     let t_from = opts
         .last_seconds
@@ -247,6 +262,8 @@ fn draw_chart<DB: DrawingBackend>(
         .build_cartesian_2d(x0..x1, y0..y1)?;
     chart
         .configure_mesh()
+        .x_labels(6)
+        .y_labels(8)
         .x_desc("time (s)")
         .y_desc(y_label(series, opts.units))
         .label_style(("sans-serif", 14))
@@ -255,9 +272,14 @@ fn draw_chart<DB: DrawingBackend>(
     for (s, colour) in series.iter().zip(COLOURS.iter().cycle()) {
         let colour = *colour;
         chart
-            .draw_series(LineSeries::new(s.points.iter().copied(), colour.stroke_width(2)))?
+            .draw_series(LineSeries::new(
+                s.points.iter().copied(),
+                colour.stroke_width(2),
+            ))?
             .label(s.name.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
     }
     chart
         .configure_series_labels()
@@ -284,6 +306,12 @@ fn register_dejavu(path: &Path) -> Result<(), Error> {
     }
 }
 
-fn draw_error<E: std::error::Error + Send + Sync>(path: &Path, e: DrawingAreaErrorKind<E>) -> Error {
-    Error::io(path.display().to_string(), std::io::Error::other(e.to_string()))
+fn draw_error<E: std::error::Error + Send + Sync>(
+    path: &Path,
+    e: DrawingAreaErrorKind<E>,
+) -> Error {
+    Error::io(
+        path.display().to_string(),
+        std::io::Error::other(e.to_string()),
+    )
 }

@@ -15,12 +15,17 @@ use std::path::Path;
 pub fn read_rawfile(path: &Path) -> Result<Vec<Waveforms>, Error> {
     let shown = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|e| Error::io(&shown, e))?;
-    parse_rawfile(&bytes).map_err(|msg| Error::io(shown, io::Error::new(io::ErrorKind::InvalidData, msg)))
+    parse_rawfile(&bytes)
+        .map_err(|msg| Error::io(shown, io::Error::new(io::ErrorKind::InvalidData, msg)))
 }
 
 /// Parse rawfile bytes; the error is a message without the path.
 pub fn parse_rawfile(bytes: &[u8]) -> Result<Vec<Waveforms>, String> {
-    let mut cursor = Cursor { bytes, pos: 0, line: 0 };
+    let mut cursor = Cursor {
+        bytes,
+        pos: 0,
+        line: 0,
+    };
     let mut plots = Vec::new();
     loop {
         cursor.skip_blank_lines();
@@ -149,7 +154,14 @@ fn read_header(cursor: &mut Cursor<'_>, number: usize) -> Result<Header, String>
                 }
                 let points =
                     points.ok_or(format!("line {at}: data section before `No. Points:`"))?;
-                return Ok(Header { title, plotname, vars, points, encoding, number });
+                return Ok(Header {
+                    title,
+                    plotname,
+                    vars,
+                    points,
+                    encoding,
+                    number,
+                });
             }
             // `Date:`, `Command:`, `Option:` and others carry nothing we need.
             _ if line.contains(':') => {}
@@ -174,9 +186,9 @@ fn parse_count(value: &str, line: usize, what: &str) -> Result<usize, String> {
 fn read_variables(cursor: &mut Cursor<'_>, n: usize) -> Result<Vec<Variable>, String> {
     let mut vars = Vec::with_capacity(n);
     for i in 0..n {
-        let line = cursor
-            .next_line()
-            .ok_or(format!("file ends inside `Variables:` after {i} of {n} variables"))?;
+        let line = cursor.next_line().ok_or(format!(
+            "file ends inside `Variables:` after {i} of {n} variables"
+        ))?;
         let fields: Vec<&str> = line.split_whitespace().collect();
         let (Some(index), Some(name), Some(kind)) = (fields.first(), fields.get(1), fields.get(2))
         else {
@@ -215,7 +227,7 @@ fn read_binary(cursor: &mut Cursor<'_>, header: &Header) -> Result<Vec<Vec<f64>>
     let nvars = header.vars.len();
     let point_bytes = nvars * 8;
     let available = cursor.bytes.len().saturating_sub(cursor.pos);
-    let need = header.points.checked_mul(point_bytes).unwrap_or(usize::MAX);
+    let need = header.points.saturating_mul(point_bytes);
     if available < need {
         return Err(format!(
             "truncated: plot {} ('{}') declares {} points of {} variables ({} bytes), but only {} complete points follow",
@@ -227,7 +239,10 @@ fn read_binary(cursor: &mut Cursor<'_>, header: &Header) -> Result<Vec<Vec<f64>>
             available / point_bytes
         ));
     }
-    let block = cursor.bytes.get(cursor.pos..cursor.pos + need).unwrap_or_default();
+    let block = cursor
+        .bytes
+        .get(cursor.pos..cursor.pos + need)
+        .unwrap_or_default();
     let mut data = vec![Vec::with_capacity(header.points); nvars];
     for point in block.chunks_exact(point_bytes) {
         for (column, raw) in data.iter_mut().zip(point.chunks_exact(8)) {
