@@ -184,7 +184,8 @@ fn parse_count(value: &str, line: usize, what: &str) -> Result<usize, String> {
 }
 
 fn read_variables(cursor: &mut Cursor<'_>, n: usize) -> Result<Vec<Variable>, String> {
-    let mut vars = Vec::with_capacity(n);
+    // Header counts are user input: never reserve more than the file could hold.
+    let mut vars = Vec::with_capacity(n.min(cursor.bytes.len() / 4));
     for i in 0..n {
         let line = cursor.next_line().ok_or(format!(
             "file ends inside `Variables:` after {i} of {n} variables"
@@ -257,7 +258,9 @@ fn read_binary(cursor: &mut Cursor<'_>, header: &Header) -> Result<Vec<Vec<f64>>
 
 fn read_ascii(cursor: &mut Cursor<'_>, header: &Header) -> Result<Vec<Vec<f64>>, String> {
     let nvars = header.vars.len();
-    let mut data = vec![Vec::with_capacity(header.points); nvars];
+    // At least two bytes per value ("0\n"): reserve no more than the rest of the file holds.
+    let room = cursor.bytes.len().saturating_sub(cursor.pos) / (2 * nvars + 2);
+    let mut data = vec![Vec::with_capacity(header.points.min(room)); nvars];
     // Tokens of one point: its index, then `nvars` values, over any number of lines.
     let mut pending: Vec<String> = Vec::with_capacity(nvars + 1);
     let mut point = 0usize;

@@ -216,6 +216,25 @@ fn truncated_rawfiles_are_errors_naming_the_file_never_panics() {
 }
 
 #[test]
+fn absurd_header_counts_are_errors_not_aborts() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = temp_path(&dir, "huge.raw");
+    for (vars, points, data) in [
+        ("99999999999999", "1", "Values:\n"),
+        ("2", "18446744073709551615", "Values:\n"),
+        ("2", "18446744073709551615", "Binary:\n"),
+    ] {
+        let text = format!(
+            "Title: t\nPlotname: p\nFlags: real\nNo. Variables: {vars}\nNo. Points: {points}\n\
+             Variables:\n\t0\ttime\ttime\n\t1\tv(a)\tvoltage\n{data}0\t0\n\t1\n"
+        );
+        std::fs::write(&path, text).unwrap();
+        let message = read_rawfile(&path).unwrap_err().to_string();
+        assert!(message.contains("huge.raw"), "{message}");
+    }
+}
+
+#[test]
 fn complex_rawfiles_are_refused_clearly() {
     let dir = tempfile::tempdir().unwrap();
     let path = temp_path(&dir, "ac.raw");
@@ -397,6 +416,40 @@ fn reads_ngspice_multi_plot_files_and_selects_the_transient() {
         assert_eq!(tran.plotname, "Transient Analysis");
         let out = tran.find("v(out)").unwrap();
         assert!(tran.data[out].iter().all(|v| (v - 1.5).abs() < 1e-6));
+    }
+}
+
+#[test]
+fn ngspice_loads_our_rawfiles() {
+    if !have_ngspice() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for format in [RawFormat::Binary, RawFormat::Ascii] {
+        let raw = dir.path().join("ours.raw");
+        let vars = [var("time", VarKind::Time), var("v(a)", VarKind::Voltage)];
+        let mut writer = RawWriter::create(&raw, format).unwrap();
+        writer.begin("ours", "Transient Analysis", &vars).unwrap();
+        for k in 0..7 {
+            writer
+                .push(&[k as f64 * 1e-3, (k * k) as f64 + 0.25])
+                .unwrap();
+        }
+        writer.finish().unwrap();
+        let deck =
+            "load ours\n.control\nload ours.raw\nprint length(time)\nprint v(a)[6]\n.endc\n.end\n";
+        std::fs::write(dir.path().join("load.cir"), deck).unwrap();
+        let out = Command::new("ngspice")
+            .args(["-n", "-b", "load.cir"])
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        let log = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            log.contains("length(time) = 7.000000e+00"),
+            "{format:?}: {log}"
+        );
+        assert!(log.contains("v(a)[6] = 3.625000e+01"), "{format:?}: {log}");
     }
 }
 
