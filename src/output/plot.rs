@@ -7,6 +7,8 @@
 //! ([`Units::Arterial`], whose netlists use 1 V = 1 mmHg and 1 A = 1 ml/s).
 //! With no vectors requested, [`default_vectors`] picks the deck's first six node voltages,
 //! in file order (the deck's own order: the nodes its author named first).
+//! Series longer than four points per pixel column are thinned to each column's minimum and
+//! maximum ([`decimate`]), which keeps every peak visible and the drawing fast.
 
 use super::{VarKind, Waveforms};
 use crate::error::Error;
@@ -195,12 +197,18 @@ fn collect_series(panel: &Panel<'_>, opts: &PlotOptions) -> Result<Vec<Series>, 
                     waves.vars.len()
                 )));
             };
-            let points = time
+            let points: Vec<(f64, f64)> = time
                 .iter()
                 .zip(values)
                 .filter(|(t, v)| **t >= t_from && t.is_finite() && v.is_finite())
                 .map(|(&t, &v)| (t, v))
                 .collect();
+            let columns = opts.width.max(1) as usize;
+            let points = if points.len() > 4 * columns {
+                decimate(&points, columns)
+            } else {
+                points
+            };
             Ok(Series {
                 name: var.name.clone(),
                 kind: var.kind,
@@ -208,6 +216,27 @@ fn collect_series(panel: &Panel<'_>, opts: &PlotOptions) -> Result<Vec<Series>, 
             })
         })
         .collect()
+}
+
+/// Keep, of each of `buckets` equal runs of points, its minimum and maximum (in time order),
+/// plus the very first and last points.
+pub fn decimate(points: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
+    let size = points.len().div_ceil(buckets.max(1)).max(1);
+    let mut out = Vec::with_capacity(2 * buckets + 2);
+    out.extend(points.first().copied());
+    for chunk in points.chunks(size) {
+        let lowest = chunk.iter().min_by(|a, b| a.1.total_cmp(&b.1));
+        let highest = chunk.iter().max_by(|a, b| a.1.total_cmp(&b.1));
+        if let (Some(&lo), Some(&hi)) = (lowest, highest) {
+            if lo.0 <= hi.0 {
+                out.extend([lo, hi]);
+            } else {
+                out.extend([hi, lo]);
+            }
+        }
+    }
+    out.extend(points.last().copied());
+    out
 }
 
 fn y_label(series: &[Series], units: Units) -> &'static str {
@@ -314,4 +343,22 @@ fn draw_error<E: std::error::Error + Send + Sync>(
         path.display().to_string(),
         std::io::Error::other(e.to_string()),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimation_keeps_extremes_in_time_order() {
+        let mut points: Vec<(f64, f64)> = (0..10_000).map(|k| (k as f64, 0.0)).collect();
+        points[4321].1 = 7.0;
+        points[8765].1 = -3.0;
+        let thin = decimate(&points, 100);
+        assert!(thin.len() <= 202);
+        assert!(thin.contains(&(4321.0, 7.0)) && thin.contains(&(8765.0, -3.0)));
+        assert!(thin.windows(2).all(|w| w[0].0 <= w[1].0));
+        assert_eq!(thin.first(), Some(&(0.0, 0.0)));
+        assert_eq!(thin.last(), Some(&(9999.0, 0.0)));
+    }
 }

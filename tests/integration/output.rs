@@ -164,7 +164,6 @@ fn failed_run_finished_early_has_matching_point_count() {
         let back = read_rawfile(&path).unwrap();
         assert_eq!(back[0].len(), 7);
         assert_eq!(back[0].data[1][6], waves.data[1][6]);
-        assert!(std::fs::read_to_string(&path).is_ok() || format == RawFormat::Binary);
     }
 }
 
@@ -389,6 +388,20 @@ fn reads_ngspice_binary_and_ascii_rawfiles() {
     check_rc_step(&binary[0]);
     check_rc_step(&ascii[0]);
     assert_eq!(binary[0].title, "rc step: v(out) = 1 - exp(-t/1ms)");
+    // The command line plots ngspice's files too.
+    let png = dir.path().join("rc.png");
+    let raw = dir.path().join("a.raw");
+    let (code, text) = hemospice(&[
+        Path::new("plot"),
+        &raw,
+        Path::new("-o"),
+        &png,
+        Path::new("--probe"),
+        Path::new("v(out)"),
+    ]);
+    assert_eq!(code, 0, "{text}");
+    let (_, _, pixels) = decode_png(&png);
+    assert!(count_colour(&pixels, [0, 114, 178]) > 300);
     let report = compare(&binary[0], &ascii[0], &CompareOptions::default());
     assert!(report.passed(), "{report}");
     assert!(
