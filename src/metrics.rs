@@ -173,8 +173,8 @@ const DETECT_SAMPLES: usize = 2048;
 
 /// The dominant period of a waveform, from its autocorrelation: the data is resampled onto
 /// [`DETECT_SAMPLES`] uniform points, the mean removed, and the period is the lag of the
-/// highest autocorrelation peak after it first turns negative (refined by a parabola through
-/// the peak). Needs at least two periods of data; `None` when nothing periodic is found.
+/// first autocorrelation peak, after it first turns negative, that reaches 90 % of the highest
+/// (so a multiple of the period is not taken for it), then refined by [`refine_period`]. Needs at least two periods of data; `None` when nothing periodic is found.
 pub fn detect_period(time: &[f64], values: &[f64]) -> Option<f64> {
     let (&first, &last) = (time.first()?, time.last()?);
     if time.len() != values.len() || time.len() < 4 || last <= first {
@@ -197,22 +197,59 @@ pub fn detect_period(time: &[f64], values: &[f64]) -> Option<f64> {
     }
     let r: Vec<f64> = (0..=n / 2).map(autocorr).collect();
     let negative = r.iter().position(|&x| x < 0.0)?;
-    let (peak, &best) = r
+    let highest = r
         .iter()
-        .enumerate()
         .skip(negative)
-        .max_by(|a, b| a.1.total_cmp(b.1))?;
-    if best < 0.3 * zero || peak + 1 >= r.len() {
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    if highest < 0.3 * zero {
         return None;
     }
-    let (left, right) = (*r.get(peak - 1)?, *r.get(peak + 1)?);
-    let curvature = left - 2.0 * best + right;
-    let offset = if curvature < 0.0 {
-        0.5 * (left - right) / curvature
-    } else {
-        0.0
+    // Multiples of the period peak about as high: take the first local maximum near the top.
+    let peak = (negative.max(1)..r.len().saturating_sub(1)).find(|&k| {
+        let (Some(&before), Some(&here), Some(&after)) = (r.get(k - 1), r.get(k), r.get(k + 1))
+        else {
+            return false;
+        };
+        here >= 0.9 * highest && here >= before && here >= after
+    })?;
+    let coarse = peak as f64 * dt;
+    Some(refine_period(time, values, coarse, dt).unwrap_or(coarse))
+}
+
+/// The shift `P` within `coarse ± max(4·dt, 3 %)` (the autocorrelation peak can sit a few
+/// samples off) that minimises the mean squared difference between
+/// the waveform and itself shifted by `P` (zero at the exact period of a periodic signal),
+/// by golden-section search on the original samples' interpolant.
+fn refine_period(time: &[f64], values: &[f64], coarse: f64, dt: f64) -> Option<f64> {
+    let (&first, &last) = (time.first()?, time.last()?);
+    let mismatch = |shift: f64| -> Option<f64> {
+        let n = DETECT_SAMPLES;
+        let span = last - first - shift;
+        if span <= 0.0 {
+            return None;
+        }
+        let mut sum = 0.0;
+        for i in 0..n {
+            let t = first + span * i as f64 / (n - 1) as f64;
+            let d = interpolate(time, values, t + shift)? - interpolate(time, values, t)?;
+            sum += d * d;
+        }
+        Some(sum / n as f64)
     };
-    Some((peak as f64 + offset) * dt)
+    let golden = 0.5 * (5f64.sqrt() - 1.0);
+    let reach = (4.0 * dt).max(0.03 * coarse);
+    let (mut a, mut b) = ((coarse - reach).max(dt), coarse + reach);
+    for _ in 0..40 {
+        let c = b - golden * (b - a);
+        let d = a + golden * (b - a);
+        if mismatch(c)? < mismatch(d)? {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    Some(0.5 * (a + b))
 }
 
 /// Metrics of each requested vector (by name, case-insensitive), or of every voltage and
@@ -269,6 +306,20 @@ mod tests {
         assert_eq!(interpolate(&t, &v, 0.25), Some(2.5));
         assert_eq!(interpolate(&t, &v, 1.5), None);
         assert_eq!(interpolate(&t, &v, -0.5), None);
+    }
+
+    #[test]
+    fn refinement_finds_the_exact_period_of_a_sine() {
+        let t: Vec<f64> = (0..=4000).map(|k| k as f64 * 1e-3).collect();
+        let v: Vec<f64> = t
+            .iter()
+            .map(|t| (std::f64::consts::TAU * t / 0.8).sin())
+            .collect();
+        let refined = refine_period(&t, &v, 0.8012, 4.0 / 2047.0);
+        assert!(
+            refined.is_some_and(|p| (p - 0.8).abs() < 1e-5),
+            "{refined:?}"
+        );
     }
 
     #[test]

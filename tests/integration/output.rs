@@ -732,7 +732,13 @@ fn detects_the_dominant_period() {
         .map(|t| 90.0 + 20.0 * (w * t).sin() + 5.0 * (3.0 * w * t).sin())
         .collect();
     let period = detect_period(&t, &p).unwrap();
-    assert!((period - 0.8).abs() < 2e-3, "{period}");
+    assert!((period - 0.8).abs() < 1e-4, "{period}");
+    // Five periods in the data: 1.6 s and 2.4 s correlate as well, 0.8 s must win.
+    let short: Vec<usize> = (0..t.len()).filter(|&k| t[k] <= 4.0).collect();
+    let t5: Vec<f64> = short.iter().map(|&k| t[k]).collect();
+    let p5: Vec<f64> = short.iter().map(|&k| p[k]).collect();
+    let period = detect_period(&t5, &p5).unwrap();
+    assert!((period - 0.8).abs() < 1e-4, "{period}");
     let flat = vec![1.0; t.len()];
     assert!(detect_period(&t, &flat).is_none());
 }
