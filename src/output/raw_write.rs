@@ -21,6 +21,8 @@
 //! writes the buffer, then seeks back and rewrites the `No. Points:` field, so the file on
 //! disk is a valid rawfile whose count matches its data after every flush, not only after
 //! [`OutputSink::finish`]. A later `begin` appends a further plot to the same file.
+//! Line breaks in titles become spaces, and blanks inside a vector name become `_`, since
+//! either would break the line-oriented header.
 
 use super::cformat::{format_c_e15, rawfile_date_now};
 use super::{OutputSink, VarKind, Variable};
