@@ -1,0 +1,268 @@
+#!/usr/bin/env python3
+"""Regenerate the ngspice golden references and golden/manifest.json (python3 stdlib only).
+
+Run from anywhere (paths are resolved against the repository root):
+
+    python3 golden/regen.py            # rerun ngspice on every case, rewrite .raw + manifest
+    python3 golden/regen.py rc_step    # only these cases (the manifest keeps the others)
+    python3 golden/regen.py --check    # only verify the committed hashes; writes nothing
+
+For every case this
+  1. runs `ngspice -n -b -r golden/<name>.raw <deck>` from the repository root, where <deck> is
+     the netlist itself or, for cases ngspice 39.3 cannot run correctly, its reference deck
+     golden/decks/<name>.ref.cir (same circuit, the periodic PWL written out period by period);
+  2. fails if the log shows `Error`, `Timestep too small` or `singular matrix` (ngspice's exit
+     code is unreliable);
+  3. reruns the same deck at tight settings (`.options reltol=1e-6`, TMAX = min(TSTEP, TMAX)/10)
+     and measures how far ngspice's own answer at the deck's settings is from it: per vector
+     nrms and max error relative to the reference's peak-to-peak (definitions in ngraw.py),
+     the tight run interpolated onto the reference's time points;
+  4. sets the case's tolerances from that measurement:
+        nrms   = max(measured nrms,    1e-4)
+        reltol = max(measured max_rel, 1e-3)   (max |error| <= abstol + reltol * peak-to-peak)
+        abstol = 1e-9
+     i.e. hemospice must agree with ngspice as well as ngspice agrees with its own converged
+     answer, but never tighter than 1e-4 nrms / 1e-3 max, the realistic agreement of two
+     correct simulators (see /work/shared/ngspice-notes.md).
+
+Normal test runs never write any of these files.
+"""
+
+import hashlib
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+import ngraw  # noqa: E402
+
+NRMS_FLOOR = 1e-4
+RELTOL_FLOOR = 1e-3
+ABSTOL = 1e-9
+TIGHT_RELTOL = 1e-6
+TIGHT_TMAX_DIVISOR = 10.0
+LOG_FAILURES = re.compile(r"error|timestep too small|singular matrix", re.IGNORECASE)
+MAX_RAW_BYTES = 400_000
+
+REF_DECK_NOTE = (
+    "reference produced from the reference deck (same circuit, the periodic PWL written out "
+    "period by period without r=/td=), because ngspice 39.3 {why}."
+)
+
+# name, notes, reason ngspice needs a reference deck (None: it runs the netlist itself)
+CASES = [
+    ("rc_step", "RC step, tau = 1 ms: v(out) = 1 - exp(-t/tau).", None),
+    ("rl_step", "RL step, tau = 1 ms: i(l1) = 0.1 (1 - exp(-t/tau)) A.", None),
+    ("rlc_ring_uic", "Underdamped series RLC from C ic=1 with UIC.", None),
+    ("rc_discharge_ic", ".ic v(a)=2 without UIC, plus .op (the rawfile's first plot is the "
+     "operating point; compare the transient plot).", None),
+    ("rlc_ladder_200", "200-section RLC ladder, .save of 7 vectors.", None),
+    ("bridge_rectifier", "Shockley diodes with IS, N, RS; the RS internal nodes are not in "
+     "the rawfile.", None),
+    ("zener_clamp", "Zener clamp: BV, IBV, RS, CJO, VJ, M.", None),
+    ("diode_recovery", "Reverse recovery: TT, CJO, VJ, M, FC.", None),
+    ("sidiode_rectifier", "XSPICE sidiode; ngspice reduces TRTOL to 1 when 'A' devices are "
+     "present.", None),
+    ("pwl_repeat_v", "V-source PWL with r= and td=.",
+     "places breakpoints only at the raw PWL times (not shifted by td, not repeated), so it "
+     "steps over the corners of later periods (0.45 V = 0.37 % error at the 120 V peaks)"),
+    ("isource_pwl", "I-source PWL ramp/plateau/ramp into R || C.", None),
+    ("isource_pwl_repeat", "I-source PWL with r= and td=.",
+     "rejects r= and td= on current sources ('unknown parameter (r)')"),
+    ("param_subckt_include", ".include, .param {} and '' expressions, nested subcircuits with "
+     "params, a V source inside a subcircuit.", None),
+    ("gear_rlc_tank", "Gear integration and every tolerance option.", None),
+    ("sources_mix", "SIN/PULSE/PWL/DC forms on V and I sources, .save, .print (ngspice "
+     "ignores .print when it writes a rawfile).", None),
+]
+
+
+def sha256(path):
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+def generator():
+    out = subprocess.run(["ngspice", "--version"], capture_output=True, text=True).stdout
+    m = re.search(r"(ngspice-[0-9.]+)", out)
+    name = m.group(1) if m else "ngspice (unknown version)"
+    try:
+        pkg = subprocess.run(
+            ["dpkg-query", "-W", "-f=${Version}", "ngspice"], capture_output=True, text=True
+        ).stdout.strip()
+    except FileNotFoundError:
+        pkg = ""
+    return f"{name} (Debian package {pkg})" if pkg else name
+
+
+def run_ngspice(deck_rel, raw_rel, cwd):
+    """Run ngspice in batch mode; return (argv, log text, seconds)."""
+    argv = ["ngspice", "-n", "-b", "-r", raw_rel, deck_rel]
+    env = dict(os.environ)
+    env.pop("SPICE_ASCIIRAWFILE", None)
+    start = time.monotonic()
+    proc = subprocess.run(argv, cwd=cwd, capture_output=True, text=True, env=env, timeout=600)
+    elapsed = time.monotonic() - start
+    log = proc.stdout + proc.stderr
+    bad = [line for line in log.splitlines() if LOG_FAILURES.search(line)]
+    if bad or not os.path.exists(os.path.join(cwd, raw_rel)):
+        raise SystemExit(f"ngspice failed on {deck_rel}:\n" + "\n".join(bad or [log]))
+    return argv, log, elapsed
+
+
+def tight_copy(deck_path, out_path):
+    """The deck with reltol 1e-6 and a 10x smaller TMAX (written next to the original so
+    relative .include paths still resolve)."""
+    lines = open(deck_path).read().splitlines()
+    out = []
+    for line in lines:
+        fields = line.split()
+        if fields and fields[0].lower() == ".tran":
+            args = [f for f in fields[1:] if f.lower() != "uic"]
+            uic = len(args) != len(fields) - 1
+            tstep, tstop = args[0], args[1]
+            tstart = args[2] if len(args) > 2 else "0"
+            tmax = ngraw_number(args[3]) if len(args) > 3 else ngraw_number(tstep)
+            tmax = min(tmax, ngraw_number(tstep)) / TIGHT_TMAX_DIVISOR
+            line = f".tran {tstep} {tstop} {tstart} {tmax:.6g}" + (" uic" if uic else "")
+        if fields and fields[0].lower() == ".end":
+            out.append(f".options reltol={TIGHT_RELTOL:g}")
+        out.append(line)
+    with open(out_path, "w") as f:
+        f.write("\n".join(out) + "\n")
+
+
+def ngraw_number(text):
+    suffixes = [("meg", 1e6), ("t", 1e12), ("g", 1e9), ("k", 1e3), ("m", 1e-3), ("u", 1e-6),
+                ("n", 1e-9), ("p", 1e-12), ("f", 1e-15)]
+    t = text.lower()
+    for s, scale in suffixes:
+        if t.endswith(s):
+            return float(t[: -len(s)]) * scale
+    return float(t)
+
+
+def regenerate(name, notes, why, gen):
+    netlist = f"netlists/{name}.cir"
+    ref_deck = f"golden/decks/{name}.ref.cir" if why else None
+    deck = ref_deck or netlist
+    raw = f"golden/{name}.raw"
+    argv, log, seconds = run_ngspice(deck, raw, ROOT)
+    size = os.path.getsize(os.path.join(ROOT, raw))
+    if size > MAX_RAW_BYTES:
+        raise SystemExit(f"{raw} is {size} bytes; .save fewer vectors or coarsen .tran")
+
+    deck_dir = os.path.dirname(os.path.join(ROOT, deck))
+    tmp_dir = tempfile.mkdtemp(prefix="tight-")
+    tight_deck = os.path.join(deck_dir, f".tight-{name}.cir")
+    try:
+        tight_copy(os.path.join(ROOT, deck), tight_deck)
+        tight_raw = os.path.join(tmp_dir, "tight.raw")
+        run_ngspice(tight_deck, tight_raw, ROOT)
+        ref = ngraw.transient_plot(ngraw.read_rawfile(os.path.join(ROOT, raw)))
+        tight = ngraw.transient_plot(ngraw.read_rawfile(tight_raw))
+    finally:
+        if os.path.exists(tight_deck):
+            os.remove(tight_deck)
+        shutil.rmtree(tmp_dir, ignore_errors=True)
+    metrics = ngraw.compare_plots(ref, tight)
+    worst_nrms = max(metrics, key=lambda k: metrics[k]["nrms"])
+    worst_max = max(metrics, key=lambda k: metrics[k]["max_rel"])
+    measured = {
+        "nrms": metrics[worst_nrms]["nrms"],
+        "nrms_vector": worst_nrms,
+        "max_rel": metrics[worst_max]["max_rel"],
+        "max_err": metrics[worst_max]["max_err"],
+        "max_vector": worst_max,
+        "max_time": metrics[worst_max]["t_max"],
+        "tight_settings": f"reltol={TIGHT_RELTOL:g}, TMAX = min(TSTEP, TMAX)/{TIGHT_TMAX_DIVISOR:g}",
+        "ngspice_seconds": round(seconds, 3),
+    }
+    all_notes = [notes]
+    if why:
+        all_notes.append(REF_DECK_NOTE.format(why=why))
+    if "Reducing trtol to 1" in log:
+        all_notes.append("ngspice log: 'Reducing trtol to 1 for xspice 'A' devices'.")
+    all_notes.append(
+        "tolerances: nrms = max(measured nrms, 1e-4), reltol = max(measured max_rel, 1e-3), "
+        "where 'measured' is ngspice at the deck's settings against ngspice at "
+        + measured["tight_settings"]
+        + "; scale = peak-to-peak of each reference vector; pass when nrms <= tolerances.nrms "
+        "and max|err| <= abstol + reltol * scale."
+    )
+    case = {
+        "name": name,
+        "netlist": netlist,
+        "netlist_sha256": sha256(os.path.join(ROOT, netlist)),
+        "reference": raw,
+        "plotname": ref["plotname"],
+        "vectors": ref["names"],
+        "points": len(ref["data"][0]),
+        "generator": gen,
+        "command": " ".join(argv) + "   (run from the repository root)",
+        "tolerances": {
+            "reltol": max(measured["max_rel"], RELTOL_FLOOR),
+            "abstol": ABSTOL,
+            "nrms": max(measured["nrms"], NRMS_FLOOR),
+        },
+        "measured": measured,
+        "notes": " ".join(all_notes),
+    }
+    if ref_deck:
+        case["reference_deck"] = ref_deck
+        case["reference_deck_sha256"] = sha256(os.path.join(ROOT, ref_deck))
+    return case
+
+
+def check(manifest):
+    bad = 0
+    for case in manifest["cases"]:
+        for key, hkey in (("netlist", "netlist_sha256"), ("reference_deck", "reference_deck_sha256")):
+            if key in case and sha256(os.path.join(ROOT, case[key])) != case[hkey]:
+                print(f"{case['name']}: {case[key]} changed since its reference was generated")
+                bad += 1
+    print("hashes ok" if not bad else f"{bad} stale case(s): run python3 golden/regen.py")
+    return 1 if bad else 0
+
+
+def main(args):
+    path = os.path.join(HERE, "manifest.json")
+    if args == ["--check"]:
+        with open(path) as f:
+            return check(json.load(f))
+    known = {c[0] for c in CASES}
+    unknown = [a for a in args if a not in known]
+    if unknown:
+        raise SystemExit(f"unknown case(s): {unknown}; known: {sorted(known)}")
+    old = {}
+    if args and os.path.exists(path):
+        with open(path) as f:
+            old = {c["name"]: c for c in json.load(f)["cases"]}
+    gen = generator()
+    cases = []
+    for name, notes, why in CASES:
+        if args and name not in args:
+            if name in old:
+                cases.append(old[name])
+            continue
+        case = regenerate(name, notes, why, gen)
+        m = case["measured"]
+        print(f"{name:22s} {case['points']:6d} pts  nrms {m['nrms']:.2e} ({m['nrms_vector']})  "
+              f"max_rel {m['max_rel']:.2e} ({m['max_vector']} at {m['max_time']:.4g} s)  "
+              f"{m['ngspice_seconds']:.2f} s")
+        cases.append(case)
+    with open(path, "w") as f:
+        json.dump({"cases": cases}, f, indent=2)
+        f.write("\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
