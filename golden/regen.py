@@ -183,7 +183,6 @@ def regenerate(name, notes, why, gen):
         "max_vector": worst_max,
         "max_time": metrics[worst_max]["t_max"],
         "tight_settings": f"reltol={TIGHT_RELTOL:g}, TMAX = min(TSTEP, TMAX)/{TIGHT_TMAX_DIVISOR:g}",
-        "ngspice_seconds": round(seconds, 3),
     }
     all_notes = [notes]
     if why:
@@ -215,6 +214,7 @@ def regenerate(name, notes, why, gen):
         "measured": measured,
         "notes": " ".join(all_notes),
     }
+    case["_seconds"] = seconds
     if ref_deck:
         case["reference_deck"] = ref_deck
         case["reference_deck_sha256"] = sha256(os.path.join(ROOT, ref_deck))
@@ -256,7 +256,7 @@ def main(args):
         m = case["measured"]
         print(f"{name:22s} {case['points']:6d} pts  nrms {m['nrms']:.2e} ({m['nrms_vector']})  "
               f"max_rel {m['max_rel']:.2e} ({m['max_vector']} at {m['max_time']:.4g} s)  "
-              f"{m['ngspice_seconds']:.2f} s")
+              f"{case.pop('_seconds'):.2f} s")
         cases.append(case)
     with open(path, "w") as f:
         json.dump({"cases": cases}, f, indent=2)
