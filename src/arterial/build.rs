@@ -1,0 +1,236 @@
+//! Assemble the deck: header, heart and valves, the 36 vessels (grouped, parents first), the
+//! peripheral beds, the venous/pulmonary return, models and analysis cards.
+//!
+//! Segment k of vessel `key`: `R<key>_<k>` from the input node to `<key>_<k>_m`, `L<key>_<k>`
+//! from there to the output node `<key>_<k>`, `C<key>_<k>` from the output node to ground.
+//! Segment 1's input is the parent's attachment node (or `<key>_in` behind a wall-motion
+//! source); segment k > 1 starts at `<key>_<k-1>`.
+
+use super::cards::{capacitor, comment, inductor, pwl_source, resistor};
+use super::data::{Attach, Vessel, VESSELS};
+use super::heart::{self, LV_PRESSURE, RV_PRESSURE};
+use super::lumped::{round_sig, segment_rlc};
+use super::periphery::{self as p, initial};
+use super::stenosis::{radius_scale, resolve_all, ResolvedStenosis};
+use super::{header, wall_motion, ArterialOptions};
+use crate::parse::ast::{Deck, Item, OptionEntry, OptionValue, Span, TranCard, Value};
+
+/// Names of one segment's elements and nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmentNames {
+    pub resistor: String,
+    pub inductor: String,
+    pub capacitor: String,
+    /// R–L junction node.
+    pub mid_node: String,
+    /// Output node `<key>_<k>`.
+    pub out_node: String,
+}
+
+/// Element and node names of segment `k` of vessel `key`.
+pub fn segment_names(key: &str, k: usize) -> SegmentNames {
+    SegmentNames {
+        resistor: format!("R{key}_{k}"),
+        inductor: format!("L{key}_{k}"),
+        capacitor: format!("C{key}_{k}"),
+        mid_node: format!("{key}_{k}_m"),
+        out_node: format!("{key}_{k}"),
+    }
+}
+
+/// The node a vessel's inlet hangs on.
+pub fn attach_node(attach: Attach) -> String {
+    match attach {
+        Attach::AorticRoot => "aortic_root".to_string(),
+        Attach::End(parent) => {
+            let n = super::data::vessel(parent).map_or(0, |v| v.segments);
+            format!("{parent}_{n}")
+        }
+        Attach::After(parent, k) => format!("{parent}_{k}"),
+    }
+}
+
+/// Output node of a vessel's last segment.
+pub fn end_node(v: &Vessel) -> String {
+    format!("{}_{}", v.key, v.segments)
+}
+
+/// Build the deck for `opts`.
+pub fn build(opts: &ArterialOptions) -> Result<Deck, String> {
+    opts.validate()?;
+    let stenoses = resolve_all(&opts.stenoses)?;
+    let period = opts.period();
+    let mut items = header::header(opts, &stenoses);
+    items.extend(heart_items(opts, period));
+    for v in &VESSELS {
+        items.extend(vessel_items(v, opts, &stenoses, period)?);
+    }
+    items.extend(bed_items());
+    items.extend(return_items());
+    items.extend(analysis_items(opts, period));
+    Ok(Deck {
+        title: "hemospice arterial tree: Mirzaee et al. Table 1, 135 RLC segments, closed loop"
+            .to_string(),
+        items,
+        files: Vec::new(),
+    })
+}
+
+fn section(title: &str) -> Item {
+    comment(format!(" ==== {title} ===="))
+}
+
+fn heart_items(opts: &ArterialOptions, period: f64) -> Vec<Item> {
+    let kind = opts.valves;
+    vec![
+        section("heart: ventricles (PWL pressure sources) and valves"),
+        comment(" Vlv feeds the aortic valve, Vlv_fill takes the mitral flow (same waveform)"),
+        heart::ventricle("lv", "lv", &LV_PRESSURE, period),
+        heart::ventricle("lv_fill", "lv_fill", &LV_PRESSURE, period),
+        heart::ventricle("rv", "rv", &RV_PRESSURE, period),
+        heart::ventricle("rv_fill", "rv_fill", &RV_PRESSURE, period),
+        heart::valve("aortic", "lv", "aortic_root", kind),
+        heart::valve("mitral", "la", "lv_fill", kind),
+        heart::valve("pulmonary", "rv", "pa", kind),
+        heart::valve("tricuspid", "ra", "rv_fill", kind),
+        comment(" aortic root compliance (a closed valve must not face an inductor alone)"),
+        capacitor(
+            "Caortic_root".into(),
+            "aortic_root",
+            "0",
+            p::AORTIC_ROOT_COMPLIANCE,
+            initial::ARTERIAL,
+        ),
+    ]
+}
+
+fn vessel_items(
+    v: &Vessel,
+    opts: &ArterialOptions,
+    stenoses: &[ResolvedStenosis],
+    period: f64,
+) -> Result<Vec<Item>, String> {
+    let healthy = segment_rlc(v, 1.0);
+    let mut items = vec![
+        section(&format!("{} ({})", v.key, v.name)),
+        comment(format!(
+            " Table 1 row {}: n={} segments of {} cm, r={} cm; per segment R={} L={} C={}",
+            v.row, v.segments, v.segment_length_cm, v.radius_cm, healthy.r, healthy.l, healthy.c
+        )),
+    ];
+    let mut input = attach_node(v.attach);
+    let amplitude = wall_motion::SOURCES
+        .iter()
+        .find(|(k, _)| *k == v.key)
+        .map(|(_, a)| *a);
+    if let (true, Some(amplitude)) = (opts.wall_motion, amplitude) {
+        let delay = wall_motion::delay(v.key).unwrap_or(0.0);
+        let wave = wall_motion::waveform(amplitude, delay, period)?;
+        let inlet = format!("{}_in", v.key);
+        items.push(comment(format!(
+            " wall motion: +{amplitude} mmHg peak, pulse-wave delay {:.4} s",
+            delay
+        )));
+        items.push(pwl_source(
+            format!("Vwm_{}", v.key),
+            &inlet,
+            &input,
+            &wave,
+            Some(0.0),
+        ));
+        input = inlet;
+    }
+    for k in 1..=v.segments {
+        let names = segment_names(v.key, k);
+        let stenosis = stenoses.iter().find(|s| s.key == v.key && s.segment == k);
+        let rlc = match stenosis {
+            Some(s) => {
+                let scale = radius_scale(s.percent, opts.stenosis_mode);
+                items.push(comment(format!(
+                    " stenosis {}% ({:?} grading): radius x{}",
+                    s.percent,
+                    opts.stenosis_mode,
+                    round_sig(scale, 6)
+                )));
+                segment_rlc(v, scale)
+            }
+            None => healthy,
+        };
+        items.push(resistor(names.resistor, &input, &names.mid_node, rlc.r));
+        items.push(inductor(names.inductor, &names.mid_node, &names.out_node, rlc.l));
+        items.push(capacitor(
+            names.capacitor,
+            &names.out_node,
+            "0",
+            rlc.c,
+            initial::ARTERIAL,
+        ));
+        input = names.out_node;
+    }
+    Ok(items)
+}
+
+fn bed_items() -> Vec<Item> {
+    let mut items = vec![section(
+        "peripheral beds: 3-element windkessels to the venous node (paper: Vcc3)",
+    )];
+    for bed in &p::BEDS {
+        let (rp, c, rd) = p::windkessel(bed);
+        let from = super::data::vessel(bed.vessel).map_or_else(String::new, end_node);
+        let wk = format!("{}_wk", bed.name);
+        items.push(comment(format!(
+            " {}: {}% of cardiac output (before normalisation)",
+            bed.name, bed.share_percent
+        )));
+        items.push(resistor(format!("Rprox_{}", bed.name), &from, &wk, rp));
+        items.push(capacitor(format!("Cwk_{}", bed.name), &wk, "0", c, initial::BED));
+        items.push(resistor(format!("Rdist_{}", bed.name), &wk, "venous", rd));
+    }
+    items
+}
+
+fn return_items() -> Vec<Item> {
+    vec![
+        section("venous return, right atrium"),
+        capacitor("Cvenous".into(), "venous", "0", p::VENOUS_C, initial::VENOUS),
+        resistor("Rvenous".into(), "venous", "ra", p::VENOUS_R),
+        capacitor("Cra".into(), "ra", "0", p::ATRIAL_COMPLIANCE, initial::RIGHT_ATRIUM),
+        section("pulmonary circulation, left atrium"),
+        capacitor("Cpa".into(), "pa", "0", p::PULM_ART_C, initial::PULM_ARTERY),
+        resistor("Rpa".into(), "pa", "pa_m", p::PULM_ART_R),
+        inductor("Lpa".into(), "pa_m", "pa_out", p::PULM_ART_L),
+        resistor("Rpulm_arteriole".into(), "pa_out", "pcap", p::PULM_ARTERIOLE_R),
+        resistor("Rpulm_capillary".into(), "pcap", "pv", p::PULM_CAPILLARY_R),
+        capacitor("Cpv".into(), "pv", "0", p::PULM_VEIN_C, initial::PULM_VEIN),
+        resistor("Rpv".into(), "pv", "la", p::PULM_VEIN_R),
+        capacitor("Cla".into(), "la", "0", p::ATRIAL_COMPLIANCE, initial::LEFT_ATRIUM),
+    ]
+}
+
+/// Simulated span: `cycles` beats; the last two are saved.
+pub fn tran_card(opts: &ArterialOptions, period: f64) -> TranCard {
+    let r = |x: f64| round_sig(x, 9);
+    TranCard {
+        tstep: Value::Number(1e-3),
+        tstop: Value::Number(r(opts.cycles as f64 * period)),
+        tstart: Some(Value::Number(r(opts.cycles.saturating_sub(2) as f64 * period))),
+        tmax: Some(Value::Number(1e-3)),
+        uic: true,
+        span: Span::default(),
+    }
+}
+
+fn analysis_items(opts: &ArterialOptions, period: f64) -> Vec<Item> {
+    vec![
+        section("models and analysis"),
+        heart::valve_model(opts.valves),
+        Item::Options(
+            vec![OptionEntry {
+                name: "reltol".into(),
+                value: OptionValue::Number(Value::Number(1e-4)),
+            }],
+            Span::default(),
+        ),
+        Item::Tran(tran_card(opts, period)),
+    ]
+}

@@ -1,0 +1,142 @@
+//! What Table 1 lacks: the peripheral beds, the venous and pulmonary return, the atria.
+//!
+//! Each bed is a 3-element windkessel from a leaf node to the systemic venous node `venous`
+//! (the paper's "Vcc3"): `Rprox_<bed>` to node `<bed>_wk`, `Cwk_<bed>` to ground there, then
+//! `Rdist_<bed>` to `venous`. Its total resistance is R = (MAP − P_venous) / (share·CO) with the
+//! design values below; `PROXIMAL_FRACTION` of it is proximal, and the peripheral compliance
+//! `PERIPHERAL_COMPLIANCE` (ml/mmHg) is split in proportion to the flow shares (so every bed
+//! has the same R_dist·C time constant).
+//!
+//! Return path (Korakianitis & Shi 2006 values, mmHg, ml, s): venous C 20.5 → R 0.075 → right
+//! atrium (passive C) → tricuspid → RV; RV → pulmonary valve → pulmonary artery (C 3.8, R 0.01,
+//! L 0.0017) → arteriole R 0.05 → capillary R 0.25 → pulmonary vein (C 20.5) → R 0.006 → left
+//! atrium (passive C) → mitral → LV.
+
+/// Design mean arterial pressure for sizing the beds, mmHg.
+pub const DESIGN_MAP: f64 = 90.0;
+/// Design systemic venous pressure, mmHg.
+pub const DESIGN_P_VENOUS: f64 = 8.0;
+/// Design cardiac output, ml/s (5.1 L/min).
+pub const DESIGN_CO: f64 = 85.0;
+/// Fraction of each bed's resistance placed before its compliance.
+pub const PROXIMAL_FRACTION: f64 = 0.1;
+/// Total peripheral (bed) compliance, ml/mmHg.
+pub const PERIPHERAL_COMPLIANCE: f64 = 0.2;
+
+/// A peripheral bed: its name, the vessel whose last node feeds it, and its share of cardiac
+/// output in percent before normalisation (the list sums to 102.5 %; shares are divided by it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bed {
+    pub name: &'static str,
+    pub vessel: &'static str,
+    pub share_percent: f64,
+}
+
+const fn bed(name: &'static str, vessel: &'static str, share_percent: f64) -> Bed {
+    Bed {
+        name,
+        vessel,
+        share_percent,
+    }
+}
+
+/// Resting flow shares (Williams & Leggett 1989; ADAN56): kidneys 21 %, legs 18 % (per leg:
+/// profunda 4.5, posterior tibial 2, peroneal 1.5, anterior tibial 1), coeliac 12 % plus
+/// intercostals 3 %, internal iliacs 11.5 % (at the common-iliac ends), superior mesenteric
+/// 11 %, brain (internal carotids) 11 %, arms 9 % (radial = ulnar), external carotids 5 %,
+/// inferior mesenteric 1 %.
+pub const BEDS: [Bed; 23] = [
+    bed("radial_r", "radial_r", 2.25),
+    bed("ulnar_r", "ulnar_r", 2.25),
+    bed("ext_carotid_r", "ext_carotid_r", 2.5),
+    bed("int_carotid_r", "int_carotid_r", 5.5),
+    bed("ext_carotid_l", "ext_carotid_l", 2.5),
+    bed("int_carotid_l", "int_carotid_l", 5.5),
+    bed("radial_l", "radial_l", 2.25),
+    bed("ulnar_l", "ulnar_l", 2.25),
+    bed("coeliac", "coeliac", 15.0),
+    bed("sup_mesenteric", "sup_mesenteric", 11.0),
+    bed("renal_l", "renal_l", 10.5),
+    bed("renal_r", "renal_r", 10.5),
+    bed("inf_mesenteric", "inf_mesenteric", 1.0),
+    bed("int_iliac_l", "iliac_l", 5.75),
+    bed("profunda_l", "profunda_l", 4.5),
+    bed("ant_tibial_l", "ant_tibial_l", 1.0),
+    bed("post_tibial_l", "post_tibial_l", 2.0),
+    bed("peroneal_l", "peroneal_l", 1.5),
+    bed("int_iliac_r", "iliac_r", 5.75),
+    bed("profunda_r", "profunda_r", 4.5),
+    bed("ant_tibial_r", "ant_tibial_r", 1.0),
+    bed("post_tibial_r", "post_tibial_r", 2.0),
+    bed("peroneal_r", "peroneal_r", 1.5),
+];
+
+/// Sum of the shares in [`BEDS`], percent.
+pub fn share_total() -> f64 {
+    BEDS.iter().map(|b| b.share_percent).sum()
+}
+
+/// A bed's windkessel values: (R_proximal, C, R_distal) in mmHg·s/ml and ml/mmHg.
+pub fn windkessel(bed: &Bed) -> (f64, f64, f64) {
+    let share = bed.share_percent / share_total();
+    let total = (DESIGN_MAP - DESIGN_P_VENOUS) / (share * DESIGN_CO);
+    let round = |x: f64| super::lumped::round_sig(x, super::lumped::SIGNIFICANT_DIGITS);
+    (
+        round(total * PROXIMAL_FRACTION),
+        round(PERIPHERAL_COMPLIANCE * share),
+        round(total * (1.0 - PROXIMAL_FRACTION)),
+    )
+}
+
+/// Passive atrial compliance (each atrium), ml/mmHg.
+pub const ATRIAL_COMPLIANCE: f64 = 4.0;
+/// Aortic-root compliance behind the aortic valve, ml/mmHg (about one ascending segment).
+pub const AORTIC_ROOT_COMPLIANCE: f64 = 0.006;
+/// Systemic veins: C (ml/mmHg) and R to the right atrium (mmHg·s/ml).
+pub const VENOUS_C: f64 = 20.5;
+pub const VENOUS_R: f64 = 0.075;
+/// Pulmonary artery C, R, L; arteriole R; capillary R; pulmonary vein C and R.
+pub const PULM_ART_C: f64 = 3.8;
+pub const PULM_ART_R: f64 = 0.01;
+pub const PULM_ART_L: f64 = 0.0017;
+pub const PULM_ARTERIOLE_R: f64 = 0.05;
+pub const PULM_CAPILLARY_R: f64 = 0.25;
+pub const PULM_VEIN_C: f64 = 20.5;
+pub const PULM_VEIN_R: f64 = 0.006;
+
+/// Initial capacitor voltages (mmHg, used with UIC): near the periodic state at the start of a
+/// beat (end of diastole), measured in ngspice 39.3 on the default deck.
+pub mod initial {
+    /// Every arterial segment and the aortic root.
+    pub const ARTERIAL: f64 = 70.0;
+    /// Windkessel capacitors.
+    pub const BED: f64 = 62.0;
+    pub const VENOUS: f64 = 8.0;
+    pub const RIGHT_ATRIUM: f64 = 7.5;
+    pub const PULM_ARTERY: f64 = 14.0;
+    pub const PULM_VEIN: f64 = 12.0;
+    pub const LEFT_ATRIUM: f64 = 11.5;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arterial::data::vessel;
+
+    #[test]
+    fn beds_sit_on_vessel_ends_and_total_about_one_mmhg_s_per_ml() {
+        let mut conductance = 0.0;
+        let mut compliance = 0.0;
+        for b in &BEDS {
+            assert!(vessel(b.vessel).is_some(), "{}", b.vessel);
+            let (rp, c, rd) = windkessel(b);
+            conductance += 1.0 / (rp + rd);
+            compliance += c;
+        }
+        let tpr = 1.0 / conductance;
+        let expected = (DESIGN_MAP - DESIGN_P_VENOUS) / DESIGN_CO;
+        assert!((tpr / expected - 1.0).abs() < 1e-4, "{tpr} vs {expected}");
+        assert!((0.9..1.1).contains(&tpr));
+        assert!((compliance - PERIPHERAL_COMPLIANCE).abs() < 1e-4);
+    }
+}
