@@ -113,7 +113,10 @@ pub enum Error {
     /// Bad command-line use or unreadable input (exit 2).
     Usage(String),
     /// A file could not be read or written (exit 2).
-    Io { path: String, source: std::io::Error },
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
 }
 
 impl Error {

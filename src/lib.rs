@@ -13,10 +13,10 @@ pub mod circuit;
 pub mod cli;
 pub mod device;
 pub mod error;
+pub mod metrics;
 pub mod mna;
 pub mod output;
 pub mod parse;
-pub mod metrics;
 
 use std::path::Path;
 

@@ -14,6 +14,7 @@ use super::periphery::{self as p, initial};
 use super::stenosis::{radius_scale, resolve_all, ResolvedStenosis};
 use super::{header, wall_motion, ArterialOptions};
 use crate::parse::ast::{Deck, Item, OptionEntry, OptionValue, Span, TranCard, Value};
+use crate::parse::emit::number;
 
 /// Names of one segment's elements and nodes.
 #[derive(Debug, Clone, PartialEq)]
@@ -114,8 +115,14 @@ fn vessel_items(
     let mut items = vec![
         section(&format!("{} ({})", v.key, v.name)),
         comment(format!(
-            " Table 1 row {}: n={} segments of {} cm, r={} cm; per segment R={} L={} C={}",
-            v.row, v.segments, v.segment_length_cm, v.radius_cm, healthy.r, healthy.l, healthy.c
+            " Table 1 row {}: n={} segments of {} cm, r={} cm",
+            v.row, v.segments, v.segment_length_cm, v.radius_cm
+        )),
+        comment(format!(
+            " per segment R={} L={} C={}",
+            number(healthy.r),
+            number(healthy.l),
+            number(healthy.c)
         )),
     ];
     let mut input = attach_node(v.attach);
@@ -157,7 +164,12 @@ fn vessel_items(
             None => healthy,
         };
         items.push(resistor(names.resistor, &input, &names.mid_node, rlc.r));
-        items.push(inductor(names.inductor, &names.mid_node, &names.out_node, rlc.l));
+        items.push(inductor(
+            names.inductor,
+            &names.mid_node,
+            &names.out_node,
+            rlc.l,
+        ));
         items.push(capacitor(
             names.capacitor,
             &names.out_node,
@@ -183,7 +195,13 @@ fn bed_items() -> Vec<Item> {
             bed.name, bed.share_percent
         )));
         items.push(resistor(format!("Rprox_{}", bed.name), &from, &wk, rp));
-        items.push(capacitor(format!("Cwk_{}", bed.name), &wk, "0", c, initial::BED));
+        items.push(capacitor(
+            format!("Cwk_{}", bed.name),
+            &wk,
+            "0",
+            c,
+            initial::BED,
+        ));
         items.push(resistor(format!("Rdist_{}", bed.name), &wk, "venous", rd));
     }
     items
@@ -192,18 +210,41 @@ fn bed_items() -> Vec<Item> {
 fn return_items() -> Vec<Item> {
     vec![
         section("venous return, right atrium"),
-        capacitor("Cvenous".into(), "venous", "0", p::VENOUS_C, initial::VENOUS),
+        capacitor(
+            "Cvenous".into(),
+            "venous",
+            "0",
+            p::VENOUS_C,
+            initial::VENOUS,
+        ),
         resistor("Rvenous".into(), "venous", "ra", p::VENOUS_R),
-        capacitor("Cra".into(), "ra", "0", p::ATRIAL_COMPLIANCE, initial::RIGHT_ATRIUM),
+        capacitor(
+            "Cra".into(),
+            "ra",
+            "0",
+            p::ATRIAL_COMPLIANCE,
+            initial::RIGHT_ATRIUM,
+        ),
         section("pulmonary circulation, left atrium"),
         capacitor("Cpa".into(), "pa", "0", p::PULM_ART_C, initial::PULM_ARTERY),
         resistor("Rpa".into(), "pa", "pa_m", p::PULM_ART_R),
         inductor("Lpa".into(), "pa_m", "pa_out", p::PULM_ART_L),
-        resistor("Rpulm_arteriole".into(), "pa_out", "pcap", p::PULM_ARTERIOLE_R),
+        resistor(
+            "Rpulm_arteriole".into(),
+            "pa_out",
+            "pcap",
+            p::PULM_ARTERIOLE_R,
+        ),
         resistor("Rpulm_capillary".into(), "pcap", "pv", p::PULM_CAPILLARY_R),
         capacitor("Cpv".into(), "pv", "0", p::PULM_VEIN_C, initial::PULM_VEIN),
         resistor("Rpv".into(), "pv", "la", p::PULM_VEIN_R),
-        capacitor("Cla".into(), "la", "0", p::ATRIAL_COMPLIANCE, initial::LEFT_ATRIUM),
+        capacitor(
+            "Cla".into(),
+            "la",
+            "0",
+            p::ATRIAL_COMPLIANCE,
+            initial::LEFT_ATRIUM,
+        ),
     ]
 }
 
@@ -213,7 +254,9 @@ pub fn tran_card(opts: &ArterialOptions, period: f64) -> TranCard {
     TranCard {
         tstep: Value::Number(1e-3),
         tstop: Value::Number(r(opts.cycles as f64 * period)),
-        tstart: Some(Value::Number(r(opts.cycles.saturating_sub(2) as f64 * period))),
+        tstart: Some(Value::Number(r(
+            opts.cycles.saturating_sub(2) as f64 * period
+        ))),
         tmax: Some(Value::Number(1e-3)),
         uic: true,
         span: Span::default(),

@@ -82,7 +82,13 @@ pub fn code_model(name: String, anode: &str, cathode: &str, model: &str) -> Item
 }
 
 /// `V<name> p n PWL(t v …) [r=repeat]`.
-pub fn pwl_source(name: String, p: &str, n: &str, points: &[(f64, f64)], repeat: Option<f64>) -> Item {
+pub fn pwl_source(
+    name: String,
+    p: &str,
+    n: &str,
+    points: &[(f64, f64)],
+    repeat: Option<f64>,
+) -> Item {
     element(
         name,
         ElementKind::VSource {

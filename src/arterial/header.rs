@@ -59,22 +59,24 @@ pub fn header(opts: &ArterialOptions, stenoses: &[ResolvedStenosis]) -> Vec<Item
             p::AORTIC_ROOT_COMPLIANCE
         ),
         String::new(),
+        "PERIPHERAL BEDS: 3-element windkessels to node venous (the paper's Vcc3), sized as".into(),
         format!(
-            "PERIPHERAL BEDS: 3-element windkessels to node venous (the paper's Vcc3), sized as"
-        ),
-        format!(
-            "R = (MAP - Pv)/(share*CO) with MAP {} mmHg, Pv {} mmHg, CO {} ml/s; {}% of R is",
+            "R = (MAP - Pv)/(share*CO) with MAP {} mmHg, Pv {} mmHg, CO {} ml/s; R_proximal =",
             p::DESIGN_MAP,
             p::DESIGN_P_VENOUS,
-            p::DESIGN_CO,
-            p::PROXIMAL_FRACTION * 100.0
+            p::DESIGN_CO
         ),
         format!(
-            "proximal; total bed compliance {} ml/mmHg split by share. Shares (percent, sum {}",
+            "{} x the characteristic impedance sqrt(L/C) of the feeding segment (at most {}% of R);",
+            p::PROXIMAL_IMPEDANCE_FACTOR,
+            p::MAX_PROXIMAL_FRACTION * 100.0
+        ),
+        format!(
+            "total bed compliance {} ml/mmHg split by share. Shares (percent, sum {},",
             p::PERIPHERAL_COMPLIANCE,
             p::share_total()
         ),
-        "normalised to 100): each bed's comment below.".into(),
+        "normalised to 100) in each bed's comment below.".into(),
         format!(
             "RETURN: veins C {} R {}; atria passive C {}; pulmonary artery C {} R {} L {},",
             p::VENOUS_C,
@@ -94,31 +96,22 @@ pub fn header(opts: &ArterialOptions, stenoses: &[ResolvedStenosis]) -> Vec<Item
         String::new(),
     ];
     if opts.wall_motion {
+        lines.push(
+            "WALL MOTION: series PWL sources Vwm_<key> at vessel inlets, zero-mean triangle".into(),
+        );
         lines.push(format!(
-            "WALL MOTION: series PWL sources Vwm_<key> at the inlets of {}; zero-mean",
-            wall_motion::SOURCES
-                .iter()
-                .map(|(k, _)| *k)
-                .collect::<Vec<_>>()
-                .join(", ")
-        ));
-        lines.push(format!(
-            "triangle (onset {} s + delay, rise {} s, fall {} s at 75 bpm), amplitudes (mmHg):",
+            "(onset {} s + delay, rise {} s, fall {} s at 75 bpm). Amplitude and delay per vessel:",
             wall_motion::ONSET,
             wall_motion::RISE,
             wall_motion::FALL
         ));
+        for (k, a) in wall_motion::SOURCES {
+            let d = wall_motion::delay(k).unwrap_or(0.0);
+            lines.push(format!("  {k}: {a} mmHg, delay {d:.4} s"));
+        }
         lines.push(
-            wall_motion::SOURCES
-                .iter()
-                .map(|(k, a)| {
-                    let d = wall_motion::delay(k).unwrap_or(0.0);
-                    format!("{k} {a} (delay {d:.4} s)")
-                })
-                .collect::<Vec<_>>()
-                .join(", "),
+            "Delay = LC transit time from the aortic root. Disable: --no-wall-motion.".into(),
         );
-        lines.push("Delay = LC transit time from the aortic root. Disable: --no-wall-motion.".into());
     } else {
         lines.push("WALL MOTION: off (--no-wall-motion).".into());
     }
@@ -152,7 +145,8 @@ pub fn header(opts: &ArterialOptions, stenoses: &[ResolvedStenosis]) -> Vec<Item
             "ANALYSIS: {} cycles; the last two are saved (TSTART = (cycles-2)*period) so the",
             opts.cycles
         ),
-        "cycle-to-cycle change can be checked; reltol 1e-4. Run: ngspice -n -b -r out.raw FILE".into(),
+        "cycle-to-cycle change can be checked; reltol 1e-4. Run: ngspice -n -b -r out.raw FILE"
+            .into(),
     ]);
     let mut items = vec![comment(
         " ==================================================================================",

@@ -58,12 +58,8 @@ pub const SHOCKLEY_VALVE: [(&str, f64); 3] = [("is", 1e-6), ("n", 2.0), ("rs", 1
 
 /// Ideal valve: Ron 1e-3 mmHg·s/ml, Roff 1e6 (closed leak ≤ 1e-4 ml/s), no forward drop,
 /// reverse breakdown far beyond any pressure in the deck.
-pub const IDEAL_VALVE: [(&str, f64); 4] = [
-    ("ron", 1e-3),
-    ("roff", 1e6),
-    ("vfwd", 0.0),
-    ("vrev", 1e6),
-];
+pub const IDEAL_VALVE: [(&str, f64); 4] =
+    [("ron", 1e-3), ("roff", 1e6), ("vfwd", 0.0), ("vrev", 1e6)];
 
 /// Model name used by every valve.
 pub fn valve_model_name(kind: ValveKind) -> &'static str {
@@ -105,7 +101,13 @@ pub fn scaled(shape: &[(f64, f64)], period: f64) -> Vec<(f64, f64)> {
 
 /// A ventricle source `V<name> node 0 PWL(...) r=0` with the shape scaled to `period`.
 pub fn ventricle(name: &str, node: &str, shape: &[(f64, f64)], period: f64) -> Item {
-    cards::pwl_source(format!("V{name}"), node, "0", &scaled(shape, period), Some(0.0))
+    cards::pwl_source(
+        format!("V{name}"),
+        node,
+        "0",
+        &scaled(shape, period),
+        Some(0.0),
+    )
 }
 
 #[cfg(test)]
@@ -113,9 +115,11 @@ mod tests {
     use super::*;
 
     fn extremes(shape: &[(f64, f64)]) -> (f64, f64) {
-        shape.iter().fold((f64::MAX, f64::MIN), |(lo, hi), &(_, v)| {
-            (lo.min(v), hi.max(v))
-        })
+        shape
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(lo, hi), &(_, v)| {
+                (lo.min(v), hi.max(v))
+            })
     }
 
     #[test]
@@ -134,7 +138,12 @@ mod tests {
 
     #[test]
     fn shockley_valve_drops_one_to_two_mmhg_at_peak_flow_and_barely_leaks() {
-        let get = |k: &str| SHOCKLEY_VALVE.iter().find(|p| p.0 == k).map_or(0.0, |p| p.1);
+        let get = |k: &str| {
+            SHOCKLEY_VALVE
+                .iter()
+                .find(|p| p.0 == k)
+                .map_or(0.0, |p| p.1)
+        };
         let (is, n, rs) = (get("is"), get("n"), get("rs"));
         let vt = 1.380649e-23 * 300.15 / 1.602176634e-19;
         let drop = |i: f64| n * vt * (i / is + 1.0).ln() + i * rs;

@@ -123,3 +123,162 @@ pub fn stenosis_segment_values(
         c: rlc.c,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::parse::ast::{ElementKind, Item, Value};
+
+    fn deck(opts: &ArterialOptions) -> Deck {
+        build_deck(opts).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    fn elements(d: &Deck) -> impl Iterator<Item = &crate::parse::ast::Element> {
+        d.items.iter().filter_map(|i| match i {
+            Item::Element(e) => Some(e),
+            _ => None,
+        })
+    }
+
+    fn value_of(d: &Deck, name: &str) -> Option<f64> {
+        elements(d)
+            .find(|e| e.name == name)
+            .and_then(|e| match &e.kind {
+                ElementKind::Resistor {
+                    value: Value::Number(x),
+                    ..
+                }
+                | ElementKind::Capacitor {
+                    value: Value::Number(x),
+                    ..
+                }
+                | ElementKind::Inductor {
+                    value: Value::Number(x),
+                    ..
+                } => Some(*x),
+                _ => None,
+            })
+    }
+
+    #[test]
+    fn default_deck_has_135_segments_and_the_interface_names() {
+        let d = deck(&ArterialOptions::default());
+        let segment_inductors = elements(&d)
+            .filter(|e| matches!(e.kind, ElementKind::Inductor { .. }) && e.name != "Lpa")
+            .count();
+        assert_eq!(segment_inductors, 135);
+        let text = d.to_string();
+        for node in [
+            " lv ",
+            " rv ",
+            " la ",
+            " ra ",
+            " aortic_root ",
+            " asc_aorta_27 ",
+            " thoracic_5 ",
+            " abd_upper_2 ",
+            " abd_lower_3 ",
+            " iliac_r_6 ",
+            " femoral_r_5 ",
+            " radial_r_5 ",
+        ] {
+            assert!(text.contains(node), "node{node}missing");
+        }
+        assert!(text.contains("\nVlv lv 0 PWL(") && text.contains("\nVrv rv 0 PWL("));
+        let spec = build::segment_names("thoracic", 5);
+        assert_eq!(value_of(&d, &spec.resistor), Some(1.88679e-4));
+        assert_eq!(
+            elements(&d).filter(|e| e.name.starts_with("Vwm_")).count(),
+            7
+        );
+        assert!(text.lines().all(|l| l.len() <= 100), "long line");
+    }
+
+    #[test]
+    fn stenosis_scales_only_its_segment() {
+        let opts = ArterialOptions {
+            stenoses: vec![Stenosis {
+                key: "thoracic".into(),
+                segment: None,
+                percent: 50.0,
+            }],
+            ..ArterialOptions::default()
+        };
+        let d = deck(&opts);
+        let healthy = deck(&ArterialOptions::default());
+        let ratio = |name: &str| {
+            value_of(&d, name).unwrap_or(f64::NAN) / value_of(&healthy, name).unwrap_or(f64::NAN)
+        };
+        assert!((ratio("Rthoracic_3") - 16.0).abs() < 1e-4);
+        assert!((ratio("Lthoracic_3") - 4.0).abs() < 1e-4);
+        assert!((ratio("Cthoracic_3") - 0.125).abs() < 1e-4);
+        assert_eq!(ratio("Rthoracic_2"), 1.0);
+        assert_eq!(ratio("Rthoracic_4"), 1.0);
+        let sweep = stenosis_segment_values("thoracic", 3, 50.0, StenosisMode::Diameter);
+        let sweep = sweep.unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(Some(sweep.r), value_of(&d, &sweep.resistor));
+        assert_eq!(Some(sweep.l), value_of(&d, &sweep.inductor));
+        assert_eq!(Some(sweep.c), value_of(&d, &sweep.capacitor));
+        let area = stenosis_segment_values("thoracic", 3, 50.0, StenosisMode::Area);
+        assert!(
+            area.is_ok_and(
+                |a| a.r < sweep.r && a.r > value_of(&healthy, "Rthoracic_3").unwrap_or(0.0)
+            )
+        );
+    }
+
+    #[test]
+    fn invalid_options_are_rejected_with_the_reason() {
+        let with = |f: &dyn Fn(&mut ArterialOptions)| {
+            let mut o = ArterialOptions::default();
+            f(&mut o);
+            build_deck(&o).err().unwrap_or_default()
+        };
+        assert!(with(&|o| o.cycles = 1).contains("cycles"));
+        assert!(with(&|o| o.heart_rate_bpm = 0.0).contains("heart rate"));
+        assert!(with(&|o| o.heart_rate_bpm = f64::NAN).contains("heart rate"));
+        let bad = with(&|o| {
+            o.stenoses = vec![Stenosis {
+                key: "aorta".into(),
+                segment: None,
+                percent: 10.0,
+            }]
+        });
+        assert!(
+            bad.contains("valid keys") && bad.contains("abd_lower"),
+            "{bad}"
+        );
+        assert!(stenosis_segment_values("femoral_r", 6, 10.0, StenosisMode::Diameter).is_err());
+        assert!(stenosis_segment_values("femoral_r", 5, 100.0, StenosisMode::Diameter).is_err());
+    }
+
+    #[test]
+    fn options_change_the_deck_as_documented() {
+        let no_wm = deck(&ArterialOptions {
+            wall_motion: false,
+            ..ArterialOptions::default()
+        });
+        assert_eq!(
+            elements(&no_wm)
+                .filter(|e| e.name.starts_with("Vwm_"))
+                .count(),
+            0
+        );
+        let ideal = deck(&ArterialOptions {
+            valves: ValveKind::Ideal,
+            ..ArterialOptions::default()
+        })
+        .to_string();
+        assert!(ideal.contains("\nAaortic lv aortic_root valve_ideal\n"));
+        assert!(ideal.contains(".model valve_ideal sidiode("));
+        let fast = deck(&ArterialOptions {
+            heart_rate_bpm: 120.0,
+            cycles: 6,
+            ..ArterialOptions::default()
+        })
+        .to_string();
+        // period 0.5 s: the LV waveform ends at 0.5, 6 cycles to 3 s, last two saved.
+        assert!(fast.contains(" 0.5 11) r=0"));
+        assert!(fast.contains("\n.tran 0.001 3 2 0.001 uic\n"));
+    }
+}

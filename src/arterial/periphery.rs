@@ -3,7 +3,8 @@
 //! Each bed is a 3-element windkessel from a leaf node to the systemic venous node `venous`
 //! (the paper's "Vcc3"): `Rprox_<bed>` to node `<bed>_wk`, `Cwk_<bed>` to ground there, then
 //! `Rdist_<bed>` to `venous`. Its total resistance is R = (MAP − P_venous) / (share·CO) with the
-//! design values below; `PROXIMAL_FRACTION` of it is proximal, and the peripheral compliance
+//! design values below; the proximal part is `PROXIMAL_IMPEDANCE_FACTOR` × the characteristic
+//! impedance of the feeding segment, and the peripheral compliance
 //! `PERIPHERAL_COMPLIANCE` (ml/mmHg) is split in proportion to the flow shares (so every bed
 //! has the same R_dist·C time constant).
 //!
@@ -14,12 +15,17 @@
 
 /// Design mean arterial pressure for sizing the beds, mmHg.
 pub const DESIGN_MAP: f64 = 90.0;
-/// Design systemic venous pressure, mmHg.
-pub const DESIGN_P_VENOUS: f64 = 8.0;
-/// Design cardiac output, ml/s (5.1 L/min).
-pub const DESIGN_CO: f64 = 85.0;
-/// Fraction of each bed's resistance placed before its compliance.
-pub const PROXIMAL_FRACTION: f64 = 0.1;
+/// Design systemic venous pressure, mmHg (what the venous node settles at: the tricuspid
+/// valve only drains it during RV diastole, at 7 mmHg plus the drops of R_venous and valve).
+pub const DESIGN_P_VENOUS: f64 = 15.0;
+/// Design cardiac output, ml/s (5.5 L/min; tuned in ngspice so the ascending aorta's
+/// diastolic pressure is ≈ 68 mmHg).
+pub const DESIGN_CO: f64 = 91.5;
+/// R_proximal = this × the characteristic impedance √(L/C) of the segment feeding the bed
+/// (a half-matched termination: fewer reflections than a bare RC, some left for the dicrotic
+/// wave), at most `MAX_PROXIMAL_FRACTION` of the bed's resistance.
+pub const PROXIMAL_IMPEDANCE_FACTOR: f64 = 0.5;
+pub const MAX_PROXIMAL_FRACTION: f64 = 0.9;
 /// Total peripheral (bed) compliance, ml/mmHg.
 pub const PERIPHERAL_COMPLIANCE: f64 = 0.2;
 
@@ -80,11 +86,16 @@ pub fn share_total() -> f64 {
 pub fn windkessel(bed: &Bed) -> (f64, f64, f64) {
     let share = bed.share_percent / share_total();
     let total = (DESIGN_MAP - DESIGN_P_VENOUS) / (share * DESIGN_CO);
+    let impedance = super::data::vessel(bed.vessel).map_or(0.0, |v| {
+        let rlc = super::lumped::segment_rlc(v, 1.0);
+        (rlc.l / rlc.c).sqrt()
+    });
+    let proximal = (PROXIMAL_IMPEDANCE_FACTOR * impedance).min(MAX_PROXIMAL_FRACTION * total);
     let round = |x: f64| super::lumped::round_sig(x, super::lumped::SIGNIFICANT_DIGITS);
     (
-        round(total * PROXIMAL_FRACTION),
+        round(proximal),
         round(PERIPHERAL_COMPLIANCE * share),
-        round(total * (1.0 - PROXIMAL_FRACTION)),
+        round(total - proximal),
     )
 }
 
@@ -108,14 +119,14 @@ pub const PULM_VEIN_R: f64 = 0.006;
 /// beat (end of diastole), measured in ngspice 39.3 on the default deck.
 pub mod initial {
     /// Every arterial segment and the aortic root.
-    pub const ARTERIAL: f64 = 70.0;
+    pub const ARTERIAL: f64 = 75.0;
     /// Windkessel capacitors.
-    pub const BED: f64 = 62.0;
-    pub const VENOUS: f64 = 8.0;
-    pub const RIGHT_ATRIUM: f64 = 7.5;
-    pub const PULM_ARTERY: f64 = 14.0;
+    pub const BED: f64 = 65.0;
+    pub const VENOUS: f64 = 16.0;
+    pub const RIGHT_ATRIUM: f64 = 8.0;
+    pub const PULM_ARTERY: f64 = 21.0;
     pub const PULM_VEIN: f64 = 12.0;
-    pub const LEFT_ATRIUM: f64 = 11.5;
+    pub const LEFT_ATRIUM: f64 = 12.0;
 }
 
 #[cfg(test)]
@@ -136,7 +147,7 @@ mod tests {
         let tpr = 1.0 / conductance;
         let expected = (DESIGN_MAP - DESIGN_P_VENOUS) / DESIGN_CO;
         assert!((tpr / expected - 1.0).abs() < 1e-4, "{tpr} vs {expected}");
-        assert!((0.9..1.1).contains(&tpr));
+        assert!((0.7..1.1).contains(&tpr));
         assert!((compliance - PERIPHERAL_COMPLIANCE).abs() < 1e-4);
     }
 }

@@ -106,10 +106,7 @@ pub fn resolve_all(list: &[Stenosis]) -> Result<Vec<ResolvedStenosis>, String> {
     let mut out: Vec<ResolvedStenosis> = Vec::with_capacity(list.len());
     for s in list {
         let r = s.resolve()?;
-        if out
-            .iter()
-            .any(|o| o.key == r.key && o.segment == r.segment)
-        {
+        if out.iter().any(|o| o.key == r.key && o.segment == r.segment) {
             return Err(format!(
                 "stenosis: segment {} of '{}' is given twice",
                 r.segment, r.key

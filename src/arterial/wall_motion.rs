@@ -100,6 +100,6 @@ mod tests {
 
     #[test]
     fn too_fast_a_heart_is_an_error() {
-        assert!(waveform(3.0, 0.15, 0.25).is_err());
+        assert!(waveform(3.0, 0.2, 0.25).is_err());
     }
 }

@@ -77,8 +77,9 @@ pub fn execute(args: Args) -> Result<u8, Error> {
     let deck = build_deck(&args.options()?).map_err(Error::Usage)?;
     let text = deck.to_string();
     match &args.output {
-        Some(path) => std::fs::write(path, text)
-            .map_err(|e| Error::io(path.display().to_string(), e))?,
+        Some(path) => {
+            std::fs::write(path, text).map_err(|e| Error::io(path.display().to_string(), e))?
+        }
         None => {
             let mut out = std::io::stdout().lock();
             match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {

@@ -180,9 +180,15 @@ pub enum ElementKind {
     /// XSPICE code-model instance `A… n+ n- MODEL` (only `sidiode` models are supported).
     CodeModel { nodes: Vec<String>, model: String },
     /// `V n+ n- [[DC] v] [PULSE(…)|SIN(…)|PWL(…) [r=] [td=]]`
-    VSource { nodes: [String; 2], source: SourceSpec },
+    VSource {
+        nodes: [String; 2],
+        source: SourceSpec,
+    },
     /// `I n+ n- …` (same forms as V)
-    ISource { nodes: [String; 2], source: SourceSpec },
+    ISource {
+        nodes: [String; 2],
+        source: SourceSpec,
+    },
     /// `X… nodes… SUBCKT [p=v …]`
     SubcktCall {
         nodes: Vec<String>,

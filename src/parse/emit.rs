@@ -70,7 +70,8 @@ fn element_tokens(e: &Element) -> Vec<String> {
             t.extend(nodes.iter().cloned());
             t.push(value.to_string());
         }
-        ElementKind::Capacitor { nodes, value, ic } | ElementKind::Inductor { nodes, value, ic } => {
+        ElementKind::Capacitor { nodes, value, ic }
+        | ElementKind::Inductor { nodes, value, ic } => {
             t.extend(nodes.iter().cloned());
             t.push(value.to_string());
             if let Some(ic) = ic {
@@ -128,7 +129,11 @@ fn function_tokens(name: &str, values: Vec<String>) -> Vec<String> {
         .into_iter()
         .enumerate()
         .map(|(i, v)| {
-            let open = if i == 0 { format!("{name}(") } else { String::new() };
+            let open = if i == 0 {
+                format!("{name}(")
+            } else {
+                String::new()
+            };
             let close = if i == last { ")" } else { "" };
             format!("{open}{v}{close}")
         })
@@ -143,12 +148,14 @@ fn source_tokens(s: &SourceSpec) -> Vec<String> {
     }
     match &s.transient {
         None => {}
-        Some(TranFunction::Pulse(v)) => {
-            t.extend(function_tokens("PULSE", v.iter().map(Value::to_string).collect()))
-        }
-        Some(TranFunction::Sin(v)) => {
-            t.extend(function_tokens("SIN", v.iter().map(Value::to_string).collect()))
-        }
+        Some(TranFunction::Pulse(v)) => t.extend(function_tokens(
+            "PULSE",
+            v.iter().map(Value::to_string).collect(),
+        )),
+        Some(TranFunction::Sin(v)) => t.extend(function_tokens(
+            "SIN",
+            v.iter().map(Value::to_string).collect(),
+        )),
         Some(TranFunction::Pwl {
             points,
             repeat,
@@ -170,12 +177,19 @@ fn source_tokens(s: &SourceSpec) -> Vec<String> {
 
 fn model_tokens(m: &ModelDef) -> Vec<String> {
     let mut t = vec![".model".to_string(), m.name.clone()];
-    t.extend(function_tokens(&m.kind, m.params.iter().map(assign).collect()));
+    t.extend(function_tokens(
+        &m.kind,
+        m.params.iter().map(assign).collect(),
+    ));
     t
 }
 
 fn tran_tokens(c: &TranCard) -> Vec<String> {
-    let mut t = vec![".tran".to_string(), c.tstep.to_string(), c.tstop.to_string()];
+    let mut t = vec![
+        ".tran".to_string(),
+        c.tstep.to_string(),
+        c.tstop.to_string(),
+    ];
     match (&c.tstart, &c.tmax) {
         (Some(s), Some(m)) => t.extend([s.to_string(), m.to_string()]),
         (Some(s), None) => t.push(s.to_string()),
@@ -289,7 +303,9 @@ mod tests {
 
     #[test]
     fn numbers_round_trip_exactly_without_suffixes() {
-        for x in [1.887e-4, 0.05742, 120.0, 1e-6, 1e6, -0.142857, 3.0e-12, 0.8, 7.2] {
+        for x in [
+            1.887e-4, 0.05742, 120.0, 1e-6, 1e6, -0.142857, 3.0e-12, 0.8, 7.2,
+        ] {
             let s = number(x);
             assert_eq!(s.parse::<f64>().ok(), Some(x), "{s}");
             assert!(!s.contains(['m', 'M', 'k', 'u', 'n', 'p', 'f']), "{s}");
@@ -302,7 +318,12 @@ mod tests {
     #[test]
     fn long_pwl_wraps_with_continuation_lines_keeping_pairs_together() {
         let points = (0..60)
-            .map(|i| (Value::Number(i as f64 * 0.01), Value::Number(100.0 + i as f64)))
+            .map(|i| {
+                (
+                    Value::Number(i as f64 * 0.01),
+                    Value::Number(100.0 + i as f64),
+                )
+            })
             .collect();
         let item = Item::Element(Element {
             name: "Vlv".into(),
@@ -327,10 +348,17 @@ mod tests {
         assert!(lines.iter().all(|l| l.len() <= MAX_LINE));
         assert!(text.trim_end().ends_with("0.59 159) r=0"));
         // Every pair survives intact: joining the lines gives back all 120 numbers in order.
-        let joined: String = lines.iter().map(|l| l.trim_start_matches("+ ")).collect::<Vec<_>>().join(" ");
+        let joined: String = lines
+            .iter()
+            .map(|l| l.trim_start_matches("+ "))
+            .collect::<Vec<_>>()
+            .join(" ");
         let inner = joined.split_once("PWL(").map(|x| x.1).unwrap_or("");
         let inner = inner.split_once(')').map(|x| x.0).unwrap_or("");
-        let nums: Vec<f64> = inner.split_whitespace().filter_map(|s| s.parse().ok()).collect();
+        let nums: Vec<f64> = inner
+            .split_whitespace()
+            .filter_map(|s| s.parse().ok())
+            .collect();
         assert_eq!(nums.len(), 120);
         assert_eq!(nums[119], 159.0);
     }

@@ -72,7 +72,14 @@ fn committed_netlist_elaborates_with_the_interface_names() {
     let loaded = hemospice::load(Path::new(NETLIST)).unwrap_or_else(|e| panic!("{e}"));
     let c = &loaded.circuit;
     for node in [
-        "lv", "rv", "la", "ra", "aortic_root", "asc_aorta_27", "thoracic_5", "femoral_r_5",
+        "lv",
+        "rv",
+        "la",
+        "ra",
+        "aortic_root",
+        "asc_aorta_27",
+        "thoracic_5",
+        "femoral_r_5",
     ] {
         assert!(c.nodes.iter().any(|n| n == node), "node {node} missing");
     }
@@ -80,11 +87,7 @@ fn committed_netlist_elaborates_with_the_interface_names() {
     assert!(c.vsources.iter().any(|v| v.name == "vrv"));
     assert_eq!(c.diodes.len(), 4, "four valves");
     // 135 arterial segments (R, L and C each) plus the return path and beds.
-    let segment_inductors = c
-        .inductors
-        .iter()
-        .filter(|l| l.name != "lpa")
-        .count();
+    let segment_inductors = c.inductors.iter().filter(|l| l.name != "lpa").count();
     assert_eq!(segment_inductors, 135);
 }
 
@@ -112,7 +115,9 @@ fn default_deck_shows_the_target_physiology() {
     let t_end = *time.last().unwrap_or(&0.0);
     let period = 0.8;
     let get = |name: &str| {
-        let i = waves.find(name).unwrap_or_else(|| panic!("{name} not saved"));
+        let i = waves
+            .find(name)
+            .unwrap_or_else(|| panic!("{name} not saved"));
         &waves.data[i]
     };
     let last = |name: &str| cycle_stats(time, get(name), t_end - period, t_end);
@@ -131,15 +136,38 @@ fn default_deck_shows_the_target_physiology() {
     ];
     let stats: Vec<_> = path.iter().map(|n| last(n)).collect();
     for (w, names) in stats.windows(2).zip(path.windows(2)) {
-        assert!(w[1].0 >= w[0].0 - 0.05, "SBP falls from {} to {}", names[0], names[1]);
-        assert!(w[1].2 <= w[0].2 + 0.05, "MAP rises from {} to {}", names[0], names[1]);
+        assert!(
+            w[1].0 >= w[0].0 - 0.05,
+            "SBP falls from {} to {}",
+            names[0],
+            names[1]
+        );
+        assert!(
+            w[1].2 <= w[0].2 + 0.05,
+            "MAP rises from {} to {}",
+            names[0],
+            names[1]
+        );
     }
-    assert!(stats[5].0 >= stats[0].0 + 10.0, "femoral amplification {:?}", stats);
+    assert!(
+        stats[5].0 >= stats[0].0 + 10.0,
+        "femoral amplification {:?}",
+        stats
+    );
     assert!(stats[0].2 - stats[5].2 < 10.0, "mean falls only slightly");
-    let co = cycle_stats(time, &get("i(vlv)").iter().map(|i| -i).collect::<Vec<_>>(), t_end - period, t_end).2 * 0.06;
+    let co = cycle_stats(
+        time,
+        &get("i(vlv)").iter().map(|i| -i).collect::<Vec<_>>(),
+        t_end - period,
+        t_end,
+    )
+    .2 * 0.06;
     assert!((4.5..=6.0).contains(&co), "cardiac output {co} L/min");
     for name in path {
         let (a, b) = (last(name), previous(name));
-        assert!((a.0 - b.0).abs() < 0.5 && (a.1 - b.1).abs() < 0.5, "{name} not periodic");
+        assert!(
+            (a.0 - b.0).abs() < 0.5 && (a.1 - b.1).abs() < 0.5,
+            "{name} not periodic"
+        );
     }
 }
