@@ -1,1 +1,284 @@
-//! The arterial-tree generator. SKELETON: the arterial helper replaces this.
+//! The arterial-tree generator: Table 1 of Mirzaee et al. → typed AST ([`Deck`]) → (via
+//! `Display`) a SPICE deck that runs unchanged in ngspice 39.3.
+//!
+//! Units: 1 V = 1 mmHg, 1 A = 1 ml/s, time in s (so Ω = mmHg·s/ml, F = ml/mmHg,
+//! H = mmHg·s²/ml). Each of the 135 arterial segments is `R` then `L` in series from the
+//! segment's input node to its output node `<key>_<k>` (via `<key>_<k>_m`), with a shunt `C`
+//! from `<key>_<k>` to ground. Modules: [`data`] (Table 1, geometry, topology), [`lumped`]
+//! (unit mapping, radius scaling), [`heart`] (ventricle PWL, valves), [`periphery`]
+//! (windkessels, return path), [`wall_motion`], [`stenosis`], [`build`] (the deck) and
+//! [`header`] (its provenance comment).
+
+pub mod build;
+mod cards;
+pub mod data;
+pub mod header;
+pub mod heart;
+pub mod lumped;
+pub mod periphery;
+pub mod stenosis;
+pub mod wall_motion;
+
+pub use heart::ValveKind;
+pub use stenosis::{Stenosis, StenosisMode};
+
+use crate::parse::ast::Deck;
+
+/// Everything the generator can vary. `Default` is the committed `netlists/arterial.cir`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArterialOptions {
+    /// Cardiac cycles simulated (≥ 2): TSTOP = cycles·period, and the last two cycles are
+    /// saved (TSTART = (cycles − 2)·period) so periodicity can be checked from the output.
+    pub cycles: u32,
+    /// Heart rate, beats per minute (period = 60/bpm; scales the heart waveforms' time axis
+    /// and the wall-motion pulse, not the pulse-wave delays).
+    pub heart_rate_bpm: f64,
+    pub valves: ValveKind,
+    /// Series wall-motion sources on the descending arteries.
+    pub wall_motion: bool,
+    pub stenoses: Vec<Stenosis>,
+    pub stenosis_mode: StenosisMode,
+}
+
+impl Default for ArterialOptions {
+    fn default() -> Self {
+        ArterialOptions {
+            cycles: 10,
+            heart_rate_bpm: 75.0,
+            valves: ValveKind::Shockley,
+            wall_motion: true,
+            stenoses: Vec::new(),
+            stenosis_mode: StenosisMode::Diameter,
+        }
+    }
+}
+
+impl ArterialOptions {
+    /// Cardiac period, s.
+    pub fn period(&self) -> f64 {
+        60.0 / self.heart_rate_bpm
+    }
+
+    /// Check the scalar options (stenoses are checked by [`stenosis::resolve_all`]).
+    pub fn validate(&self) -> Result<(), String> {
+        if self.cycles < 2 || self.cycles > 1000 {
+            return Err(format!(
+                "cycles must be between 2 and 1000, got {}",
+                self.cycles
+            ));
+        }
+        if !(self.heart_rate_bpm.is_finite() && (30.0..=240.0).contains(&self.heart_rate_bpm)) {
+            return Err(format!(
+                "heart rate must be between 30 and 240 bpm, got {}",
+                self.heart_rate_bpm
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Build the arterial deck for `opts`; errors name the offending option.
+pub fn build_deck(opts: &ArterialOptions) -> Result<Deck, String> {
+    build::build(opts)
+}
+
+/// Element values and names of one arterial segment, for sweeps that edit an elaborated
+/// circuit in place. Names are as written in the deck (elaboration lowercases them).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmentValues {
+    pub resistor: String,
+    pub inductor: String,
+    pub capacitor: String,
+    /// mmHg·s/ml
+    pub r: f64,
+    /// mmHg·s²/ml
+    pub l: f64,
+    /// ml/mmHg
+    pub c: f64,
+}
+
+/// The R, L, C (and their element names) of segment `segment` (1-based) of vessel `key` at
+/// `percent` stenosis graded by `mode`: exactly the values [`build_deck`] would emit.
+pub fn stenosis_segment_values(
+    key: &str,
+    segment: usize,
+    percent: f64,
+    mode: StenosisMode,
+) -> Result<SegmentValues, String> {
+    let resolved = Stenosis {
+        key: key.to_ascii_lowercase(),
+        segment: Some(segment),
+        percent,
+    }
+    .resolve()?;
+    let vessel = data::vessel(resolved.key).ok_or_else(|| format!("unknown vessel '{key}'"))?;
+    let rlc = lumped::segment_rlc(vessel, stenosis::radius_scale(percent, mode));
+    let names = build::segment_names(vessel.key, resolved.segment);
+    Ok(SegmentValues {
+        resistor: names.resistor,
+        inductor: names.inductor,
+        capacitor: names.capacitor,
+        r: rlc.r,
+        l: rlc.l,
+        c: rlc.c,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::parse::ast::{ElementKind, Item, Value};
+
+    fn deck(opts: &ArterialOptions) -> Deck {
+        build_deck(opts).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    fn elements(d: &Deck) -> impl Iterator<Item = &crate::parse::ast::Element> {
+        d.items.iter().filter_map(|i| match i {
+            Item::Element(e) => Some(e),
+            _ => None,
+        })
+    }
+
+    fn value_of(d: &Deck, name: &str) -> Option<f64> {
+        elements(d)
+            .find(|e| e.name == name)
+            .and_then(|e| match &e.kind {
+                ElementKind::Resistor {
+                    value: Value::Number(x),
+                    ..
+                }
+                | ElementKind::Capacitor {
+                    value: Value::Number(x),
+                    ..
+                }
+                | ElementKind::Inductor {
+                    value: Value::Number(x),
+                    ..
+                } => Some(*x),
+                _ => None,
+            })
+    }
+
+    #[test]
+    fn default_deck_has_135_segments_and_the_interface_names() {
+        let d = deck(&ArterialOptions::default());
+        let segment_inductors = elements(&d)
+            .filter(|e| matches!(e.kind, ElementKind::Inductor { .. }) && e.name != "Lpa")
+            .count();
+        assert_eq!(segment_inductors, 135);
+        let text = d.to_string();
+        for node in [
+            " lv ",
+            " rv ",
+            " la ",
+            " ra ",
+            " aortic_root ",
+            " asc_aorta_27 ",
+            " thoracic_5 ",
+            " abd_upper_2 ",
+            " abd_lower_3 ",
+            " iliac_r_6 ",
+            " femoral_r_5 ",
+            " radial_r_5 ",
+        ] {
+            assert!(text.contains(node), "node{node}missing");
+        }
+        assert!(text.contains("\nVlv lv 0 PWL(") && text.contains("\nVrv rv 0 PWL("));
+        let spec = build::segment_names("thoracic", 5);
+        assert_eq!(value_of(&d, &spec.resistor), Some(1.88679e-4));
+        assert_eq!(
+            elements(&d).filter(|e| e.name.starts_with("Vwm_")).count(),
+            7
+        );
+        assert!(text.lines().all(|l| l.len() <= 100), "long line");
+    }
+
+    #[test]
+    fn stenosis_scales_only_its_segment() {
+        let opts = ArterialOptions {
+            stenoses: vec![Stenosis {
+                key: "thoracic".into(),
+                segment: None,
+                percent: 50.0,
+            }],
+            ..ArterialOptions::default()
+        };
+        let d = deck(&opts);
+        let healthy = deck(&ArterialOptions::default());
+        let ratio = |name: &str| {
+            value_of(&d, name).unwrap_or(f64::NAN) / value_of(&healthy, name).unwrap_or(f64::NAN)
+        };
+        assert!((ratio("Rthoracic_3") - 16.0).abs() < 1e-4);
+        assert!((ratio("Lthoracic_3") - 4.0).abs() < 1e-4);
+        assert!((ratio("Cthoracic_3") - 0.125).abs() < 1e-4);
+        assert_eq!(ratio("Rthoracic_2"), 1.0);
+        assert_eq!(ratio("Rthoracic_4"), 1.0);
+        let sweep = stenosis_segment_values("thoracic", 3, 50.0, StenosisMode::Diameter);
+        let sweep = sweep.unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(Some(sweep.r), value_of(&d, &sweep.resistor));
+        assert_eq!(Some(sweep.l), value_of(&d, &sweep.inductor));
+        assert_eq!(Some(sweep.c), value_of(&d, &sweep.capacitor));
+        let area = stenosis_segment_values("thoracic", 3, 50.0, StenosisMode::Area);
+        assert!(
+            area.is_ok_and(
+                |a| a.r < sweep.r && a.r > value_of(&healthy, "Rthoracic_3").unwrap_or(0.0)
+            )
+        );
+    }
+
+    #[test]
+    fn invalid_options_are_rejected_with_the_reason() {
+        let with = |f: &dyn Fn(&mut ArterialOptions)| {
+            let mut o = ArterialOptions::default();
+            f(&mut o);
+            build_deck(&o).err().unwrap_or_default()
+        };
+        assert!(with(&|o| o.cycles = 1).contains("cycles"));
+        assert!(with(&|o| o.heart_rate_bpm = 0.0).contains("heart rate"));
+        assert!(with(&|o| o.heart_rate_bpm = f64::NAN).contains("heart rate"));
+        let bad = with(&|o| {
+            o.stenoses = vec![Stenosis {
+                key: "aorta".into(),
+                segment: None,
+                percent: 10.0,
+            }]
+        });
+        assert!(
+            bad.contains("valid keys") && bad.contains("abd_lower"),
+            "{bad}"
+        );
+        assert!(stenosis_segment_values("femoral_r", 6, 10.0, StenosisMode::Diameter).is_err());
+        assert!(stenosis_segment_values("femoral_r", 5, 100.0, StenosisMode::Diameter).is_err());
+    }
+
+    #[test]
+    fn options_change_the_deck_as_documented() {
+        let no_wm = deck(&ArterialOptions {
+            wall_motion: false,
+            ..ArterialOptions::default()
+        });
+        assert_eq!(
+            elements(&no_wm)
+                .filter(|e| e.name.starts_with("Vwm_"))
+                .count(),
+            0
+        );
+        let ideal = deck(&ArterialOptions {
+            valves: ValveKind::Ideal,
+            ..ArterialOptions::default()
+        })
+        .to_string();
+        assert!(ideal.contains("\nAaortic lv aortic_root valve_ideal\n"));
+        assert!(ideal.contains(".model valve_ideal sidiode("));
+        let fast = deck(&ArterialOptions {
+            heart_rate_bpm: 120.0,
+            cycles: 6,
+            ..ArterialOptions::default()
+        })
+        .to_string();
+        // period 0.5 s: the LV waveform ends at 0.5, 6 cycles to 3 s, last two saved.
+        assert!(fast.contains(" 0.5 11) r=0"));
+        assert!(fast.contains("\n.tran 0.001 3 2 0.001 uic\n"));
+    }
+}
