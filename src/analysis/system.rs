@@ -60,10 +60,8 @@ pub struct InductorStamp {
 pub struct DiodeStamp {
     /// Junction terminals: internal node (or anode) and cathode.
     pub terminals: Terminals,
-    pub model: usize,
-    pub area: f64,
-    pub vcrit: f64,
-    pub nvt: f64,
+    /// Model and area folded into the junction's constants once.
+    pub junction: diode::DiodeJunction,
     slots: ConductanceSlots,
 }
 
@@ -281,7 +279,6 @@ impl<'c> System<'c> {
                 capacitance: c.capacitance,
             })
             .collect();
-        let vt = diode::thermal_voltage();
         let diodes = circuit
             .diodes
             .iter()
@@ -290,10 +287,7 @@ impl<'c> System<'c> {
                 let model = &circuit.diode_models[d.model].1;
                 DiodeStamp {
                     terminals: *t,
-                    model: d.model,
-                    area: d.area,
-                    vcrit: diode::critical_voltage(model, d.area),
-                    nvt: model.n * vt,
+                    junction: diode::DiodeJunction::new(model, d.area),
                     slots: slots4(ids),
                 }
             })
@@ -386,11 +380,11 @@ impl<'c> System<'c> {
             let v = if self.circuit.diodes[k].off {
                 0.0
             } else {
-                d.vcrit
+                d.junction.critical_voltage()
             };
             return (v, true);
         }
-        let v = diode::limit_junction_voltage(raw, old, d.nvt, d.vcrit);
+        let v = d.junction.limit(raw, old);
         (v, v != raw)
     }
 
@@ -399,8 +393,7 @@ impl<'c> System<'c> {
     pub fn junction_current(&self, k: usize, vd: f64, a0: f64, history: &[f64]) -> [f64; 4] {
         match self.diodes.get(k) {
             Some(d) => {
-                let model = &self.circuit.diode_models[d.model].1;
-                let op = diode::evaluate(model, d.area, vd, self.circuit.options.gmin);
+                let op = d.junction.evaluate(vd, self.circuit.options.gmin);
                 let (mut i, mut g) = (op.current, op.conductance);
                 if a0 != 0.0 {
                     let states = self.capacitors.len() + self.inductors.len();
@@ -586,8 +579,7 @@ impl<'c> System<'c> {
             k += 1;
         }
         for (d, &vd) in self.diodes.iter().zip(&junctions.vd) {
-            let model = &self.circuit.diode_models[d.model].1;
-            out[k] = diode::evaluate(model, d.area, vd, 0.0).charge;
+            out[k] = d.junction.evaluate(vd, 0.0).charge;
             k += 1;
         }
     }

@@ -198,15 +198,15 @@ fn check_case(case: &Case) -> Result<(), String> {
         ));
     }
     for v in &report.vectors {
-        if v.nrms.is_nan() || v.nrms > case.tolerances.nrms {
+        if v.normalized_rms.is_nan() || v.normalized_rms > case.tolerances.nrms {
             problems.push(format!(
                 "{}: {} nrms error {:.3e} > {:.3e} (max |error| {:.3e} at t = {:.6e} s)",
                 case.name,
                 v.name,
-                v.nrms,
+                v.normalized_rms,
                 case.tolerances.nrms,
                 v.max_abs_error,
-                v.time_of_max_error
+                v.time_of_max
             ));
         }
     }
