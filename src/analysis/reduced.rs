@@ -165,10 +165,10 @@ impl ReducedNewton {
                 let (vd, was_limited) =
                     sys.limit_junction(k, candidate[k], state.junctions.vd[k], false);
                 limited |= was_limited && iteration > 0;
-                let [id, gd, i, g] = sys.junction_current(k, vd, a0, &state.history);
+                let (i, g) = sys.junction_current(k, vd, a0, &state.history);
                 state.junctions.vd[k] = vd;
-                state.junctions.current[k] = id;
-                state.junctions.conductance[k] = gd;
+                state.junctions.current[k] = i;
+                state.junctions.conductance[k] = g;
                 self.current[k] = i;
                 self.conductance[k] = g;
             }

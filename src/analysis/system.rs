@@ -77,7 +77,9 @@ pub struct IdealDiodeStamp {
 pub struct JunctionState {
     /// Junction voltage used in the last load (after limiting).
     pub vd: Vec<f64>,
-    /// Junction current and conductance at `vd` (static part only).
+    /// Junction current and conductance at `vd`, including the charge's companion
+    /// (`a0·q + hist`) in a transient: the convergence test must see the capacitive current,
+    /// or a large diffusion capacitance turns tiny voltage errors into large current errors.
     pub current: Vec<f64>,
     pub conductance: Vec<f64>,
 }
@@ -388,9 +390,9 @@ impl<'c> System<'c> {
         (v, v != raw)
     }
 
-    /// Junction `k` at voltage `vd`: (static current, static conductance, total current,
-    /// total conductance), the totals including the charge's companion `a0·q + hist`.
-    pub fn junction_current(&self, k: usize, vd: f64, a0: f64, history: &[f64]) -> [f64; 4] {
+    /// Junction `k` at voltage `vd`: current and conductance, including the charge's
+    /// companion `a0·q + hist` in a transient.
+    pub fn junction_current(&self, k: usize, vd: f64, a0: f64, history: &[f64]) -> (f64, f64) {
         match self.diodes.get(k) {
             Some(d) => {
                 let op = d.junction.evaluate(vd, self.circuit.options.gmin);
@@ -400,13 +402,13 @@ impl<'c> System<'c> {
                     i += a0 * op.charge + history[states + k];
                     g += a0 * op.capacitance;
                 }
-                [op.current, op.conductance, i, g]
+                (i, g)
             }
             None => {
                 let d = &self.ideal_diodes[k - self.diodes.len()];
                 let model = &self.circuit.sidiode_models[d.model].1;
                 let (i, g) = sidiode::evaluate(model, vd);
-                [i, g, i, g]
+                (i, g)
             }
         }
     }
@@ -499,10 +501,10 @@ impl<'c> System<'c> {
             let (vd, was_limited) =
                 self.limit_junction(k, raw, junctions.vd[k], ctx.init_junctions);
             limited |= was_limited;
-            let [id, gd, i, g] = self.junction_current(k, vd, ctx.coefficients.a0, history);
+            let (i, g) = self.junction_current(k, vd, ctx.coefficients.a0, history);
             junctions.vd[k] = vd;
-            junctions.current[k] = id;
-            junctions.conductance[k] = gd;
+            junctions.current[k] = i;
+            junctions.conductance[k] = g;
             let slots = *self.junction_slots(k);
             stamp_conductance(&mut self.values, &slots, g);
             let ieq = i - g * vd;

@@ -206,13 +206,15 @@ fn integrate(
     let mut accepted_vd = state.junctions.vd.clone();
 
     let mut t = 0.0;
-    if spec.tstart <= 0.0 {
+    // As ngspice: the operating point is the t = 0 point; a UIC run has none to write.
+    if spec.tstart <= 0.0 && !spec.uic {
         plan.fill(0.0, &state.x, &mut row);
         sink.push(&row).map_err(|e| io_error(&e))?;
     }
     let mut next_bp = breakpoints.next_after(t);
-    let mut h = quantize((tstop / 100.0).min(spec.tstep) / 10.0, tmax);
-    h = quantize(h.min(0.1 * next_bp), tmax);
+    // t = 0 counts as a breakpoint: the first step is a tenth of the usual start.
+    let first = (tstop / 100.0).min(spec.tstep) / 10.0;
+    let mut h = quantize(0.1 * first.min(next_bp), tmax);
     let mut h_prev = h;
     let mut order = 1;
     let mut last_culprit: Option<String> = None;

@@ -234,7 +234,9 @@ fn diode_operating_point_matches_bisection() {
 /// A run stopped by its flag still delivers the points computed so far.
 #[test]
 fn stop_flag_ends_the_run_and_keeps_points() {
-    let c = rc_step(1e-3);
+    // Not UIC: the operating point is written as the t = 0 point before the first step.
+    let mut c = rc_step(1e-3);
+    c.tran = tran(1e-5, 5e-3, None, false);
     let stop = std::sync::atomic::AtomicBool::new(true);
     let mut w = Waveforms::default();
     let result = hemospice::analysis::transient_until(&c, &mut w, &stop);
