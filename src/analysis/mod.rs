@@ -46,3 +46,44 @@ pub fn transient_until(
 ) -> Result<TranStats, SimError> {
     tran::run(circuit, sink, stop)
 }
+
+/// A circuit assembled once (numbering, sparsity pattern, symbolic factorisation) and run
+/// many times with changed element values — e.g. the points of a stenosis sweep. Indices are
+/// those of `circuit.resistors`, `circuit.capacitors` and `circuit.inductors`.
+#[derive(Debug)]
+pub struct Prepared<'c> {
+    system: system::System<'c>,
+}
+
+impl<'c> Prepared<'c> {
+    pub fn new(circuit: &'c Circuit) -> Result<Self, SimError> {
+        let system = system::System::new(circuit).map_err(|message| SimError {
+            message,
+            time: None,
+            step: None,
+            element: None,
+        })?;
+        Ok(Prepared { system })
+    }
+
+    pub fn set_resistance(&mut self, index: usize, ohms: f64) {
+        self.system.set_resistance(index, ohms);
+    }
+
+    pub fn set_capacitance(&mut self, index: usize, farads: f64) {
+        self.system.set_capacitance(index, farads);
+    }
+
+    pub fn set_inductance(&mut self, index: usize, henries: f64) {
+        self.system.set_inductance(index, henries);
+    }
+
+    /// Run the circuit's `.tran` with the current values (see [`transient_until`]).
+    pub fn transient(
+        &mut self,
+        sink: &mut dyn OutputSink,
+        stop: &AtomicBool,
+    ) -> Result<TranStats, SimError> {
+        tran::run_system(&mut self.system, sink, stop)
+    }
+}

@@ -44,9 +44,17 @@ pub struct Terminals {
 }
 
 #[derive(Debug, Clone)]
+pub struct ResistorStamp {
+    pub conductance: f64,
+    slots: ConductanceSlots,
+}
+
+#[derive(Debug, Clone)]
 pub struct CapacitorStamp {
     pub terminals: Terminals,
     pub capacitance: f64,
+    /// Slots of its a0-proportional stamp.
+    slots: ConductanceSlots,
 }
 
 #[derive(Debug, Clone)]
@@ -54,6 +62,8 @@ pub struct InductorStamp {
     pub terminals: Terminals,
     pub branch: usize,
     pub inductance: f64,
+    /// Slot of the −L entry on its branch row's diagonal.
+    slot: usize,
 }
 
 #[derive(Debug, Clone)]
@@ -106,6 +116,7 @@ pub struct System<'c> {
     pub node_count: usize,
     /// First branch unknown (voltage sources first, then inductors).
     pub branch_base: usize,
+    pub resistors: Vec<ResistorStamp>,
     pub capacitors: Vec<CapacitorStamp>,
     pub inductors: Vec<InductorStamp>,
     pub vsource_branch: Vec<usize>,
@@ -170,14 +181,19 @@ impl<'c> System<'c> {
             out.push((ids[2], -g));
             out.push((ids[3], -g));
         };
-        for r in &circuit.resistors {
-            conductance(
-                &mut builder,
-                term(&r.nodes),
-                1.0 / r.resistance,
-                &mut constant_stamps,
-            );
-        }
+        let resistor_ids: Vec<[EntryId; 4]> = circuit
+            .resistors
+            .iter()
+            .map(|r| {
+                let t = term(&r.nodes);
+                let ids = reserve_conductance(&mut builder, t.a, t.b);
+                let g = 1.0 / r.resistance;
+                for (id, sign) in ids.into_iter().zip([1.0, 1.0, -1.0, -1.0]) {
+                    constant_stamps.push((id, sign * g));
+                }
+                ids
+            })
+            .collect();
         let capacitor_ids: Vec<_> = circuit
             .capacitors
             .iter()
@@ -187,7 +203,7 @@ impl<'c> System<'c> {
                 for (id, sign) in ids.into_iter().zip([1.0, 1.0, -1.0, -1.0]) {
                     reactive_stamps.push((id, sign * c.capacitance));
                 }
-                t
+                (t, ids)
             })
             .collect();
         let incidence = |b: &mut PatternBuilder, t: Terminals, j: usize, out: &mut Vec<_>| {
@@ -204,7 +220,7 @@ impl<'c> System<'c> {
         for (t, &j) in vsource_terms.iter().zip(&vsource_branch) {
             incidence(&mut builder, *t, j, &mut constant_stamps);
         }
-        let inductors: Vec<InductorStamp> = circuit
+        let inductor_ids: Vec<(Terminals, usize, EntryId)> = circuit
             .inductors
             .iter()
             .enumerate()
@@ -212,12 +228,9 @@ impl<'c> System<'c> {
                 let t = term(&l.nodes);
                 let j = branch_base + circuit.vsources.len() + k;
                 incidence(&mut builder, t, j, &mut constant_stamps);
-                reactive_stamps.push((builder.entry(j, j), -l.inductance));
-                InductorStamp {
-                    terminals: t,
-                    branch: j,
-                    inductance: l.inductance,
-                }
+                let diagonal = builder.entry(j, j);
+                reactive_stamps.push((diagonal, -l.inductance));
+                (t, j, diagonal)
             })
             .collect();
         let diode_ids: Vec<_> = circuit
@@ -272,13 +285,34 @@ impl<'c> System<'c> {
         let sink = pattern.values_len() - 1;
         constant[sink] = 0.0;
         reactive[sink] = 0.0;
+        let resistors = circuit
+            .resistors
+            .iter()
+            .zip(&resistor_ids)
+            .map(|(r, ids)| ResistorStamp {
+                conductance: 1.0 / r.resistance,
+                slots: slots4(ids),
+            })
+            .collect();
+        let inductors = circuit
+            .inductors
+            .iter()
+            .zip(&inductor_ids)
+            .map(|(l, &(t, j, diagonal))| InductorStamp {
+                terminals: t,
+                branch: j,
+                inductance: l.inductance,
+                slot: pattern.slot(diagonal),
+            })
+            .collect();
         let capacitors = circuit
             .capacitors
             .iter()
             .zip(&capacitor_ids)
-            .map(|(c, t)| CapacitorStamp {
+            .map(|(c, (t, ids))| CapacitorStamp {
                 terminals: *t,
                 capacitance: c.capacitance,
+                slots: slots4(ids),
             })
             .collect();
         let diodes = circuit
@@ -314,6 +348,7 @@ impl<'c> System<'c> {
             size,
             node_count,
             branch_base,
+            resistors,
             capacitors,
             inductors,
             vsource_branch,
@@ -334,6 +369,38 @@ impl<'c> System<'c> {
                 .filter_map(|(d, inner)| inner.map(|_| d))
                 .collect(),
         })
+    }
+
+    /// Change resistor `k` (index into `circuit.resistors`) in place: the pattern and the
+    /// symbolic factorisation stay, cached numeric factorisations are dropped.
+    pub fn set_resistance(&mut self, k: usize, ohms: f64) {
+        let r = &mut self.resistors[k];
+        stamp_conductance(&mut self.constant, &r.slots, 1.0 / ohms - r.conductance);
+        r.conductance = 1.0 / ohms;
+        self.values_changed();
+    }
+
+    /// Change capacitor `k` in place (see [`set_resistance`](Self::set_resistance)).
+    pub fn set_capacitance(&mut self, k: usize, farads: f64) {
+        let c = &mut self.capacitors[k];
+        stamp_conductance(&mut self.reactive, &c.slots, farads - c.capacitance);
+        c.capacitance = farads;
+        self.values_changed();
+    }
+
+    /// Change inductor `k` in place (see [`set_resistance`](Self::set_resistance)).
+    pub fn set_inductance(&mut self, k: usize, henries: f64) {
+        let l = &mut self.inductors[k];
+        self.reactive[l.slot] -= henries - l.inductance;
+        l.inductance = henries;
+        self.values_changed();
+    }
+
+    fn values_changed(&mut self) {
+        let sink = self.constant.len() - 1;
+        self.constant[sink] = 0.0;
+        self.reactive[sink] = 0.0;
+        self.lu.forget_factorisations();
     }
 
     /// True when no element depends on the solution: one solve per time point suffices.

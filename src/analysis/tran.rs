@@ -111,6 +111,23 @@ pub fn run(
     sink: &mut dyn OutputSink,
     stop: &AtomicBool,
 ) -> Result<TranStats, SimError> {
+    let mut sys = System::new(circuit).map_err(|m| SimError {
+        message: m,
+        time: None,
+        step: None,
+        element: None,
+    })?;
+    run_system(&mut sys, sink, stop)
+}
+
+/// Run the transient analysis on an already assembled system (its element values possibly
+/// changed since it was built).
+pub fn run_system(
+    sys: &mut System,
+    sink: &mut dyn OutputSink,
+    stop: &AtomicBool,
+) -> Result<TranStats, SimError> {
+    let circuit = sys.circuit;
     let spec = circuit.tran.clone().ok_or_else(|| SimError {
         message: "the deck has no .tran card".into(),
         time: None,
@@ -118,16 +135,10 @@ pub fn run(
         element: None,
     })?;
     let options = circuit.options.clone();
-    let mut sys = System::new(circuit).map_err(|m| SimError {
-        message: m,
-        time: None,
-        step: None,
-        element: None,
-    })?;
-    let plan = OutputPlan::new(&sys);
+    let plan = OutputPlan::new(sys);
     sink.begin(&circuit.title, "Transient Analysis", plan.variables())
         .map_err(|e| io_error(&e))?;
-    let result = integrate(&mut sys, &spec, &options, &plan, sink, stop);
+    let result = integrate(sys, &spec, &options, &plan, sink, stop);
     let finished = sink.finish().map_err(|e| io_error(&e));
     let stats = result?;
     finished?;

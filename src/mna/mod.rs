@@ -217,6 +217,12 @@ impl SparseLu {
         self.factor_into(slot, values)
     }
 
+    /// Drop every cached factorisation (the matrix values changed under the same keys).
+    pub fn forget_factorisations(&mut self) {
+        self.slots.iter_mut().for_each(|s| s.key = None);
+        self.active = None;
+    }
+
     /// Make the factorisation made for `key` active again; false when it is not cached.
     pub fn activate(&mut self, key: FactorKey) -> bool {
         self.clock += 1;

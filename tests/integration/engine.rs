@@ -294,3 +294,24 @@ fn reduced_newton_matches_full_newton() {
     let end = *vf.last().unwrap();
     assert!((3.0..4.5).contains(&end), "{end}");
 }
+
+/// Changing a value on a prepared system gives the same waveform as building the circuit
+/// with those values (RC step with R doubled and C halved: same τ, half the current).
+#[test]
+fn prepared_system_value_change_matches_a_fresh_circuit() {
+    let base = rc_step(1e-3);
+    let mut doubled = base.clone();
+    doubled.resistors[0].resistance = 2e3;
+    doubled.capacitors[0].capacitance = 0.5e-6;
+    let fresh = run(&doubled);
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let mut prepared = hemospice::analysis::Prepared::new(&base).unwrap();
+    let mut first = Waveforms::default();
+    prepared.transient(&mut first, &stop).unwrap();
+    prepared.set_resistance(0, 2e3);
+    prepared.set_capacitance(0, 0.5e-6);
+    let mut changed = Waveforms::default();
+    prepared.transient(&mut changed, &stop).unwrap();
+    assert_eq!(changed.data, fresh.data);
+    assert_ne!(changed.data, first.data);
+}
