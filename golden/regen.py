@@ -13,16 +13,18 @@ For every case this
      golden/decks/<name>.ref.cir (same circuit, the periodic PWL written out period by period);
   2. fails if the log shows `Error`, `Timestep too small` or `singular matrix` (ngspice's exit
      code is unreliable);
-  3. reruns the same deck at tight settings (`.options reltol=1e-6`, TMAX = min(TSTEP, TMAX)/10)
-     and measures how far ngspice's own answer at the deck's settings is from it: per vector
+  3. reruns the same deck at tight settings (`.options reltol=1e-6`, TMAX = min(TSTEP, TMAX)/10),
+     keeps that run as golden/<name>.tight.raw (the accuracy oracle of the test), and
+     measures how far ngspice's own answer at the deck's settings is from it: per vector
      nrms and max error relative to the reference's peak-to-peak (definitions in ngraw.py),
      the tight run interpolated onto the reference's time points;
   4. sets the case's tolerances from that measurement:
-        nrms   = max(measured nrms,    1e-4)
-        reltol = max(measured max_rel, 1e-3)   (max |error| <= abstol + reltol * peak-to-peak)
+        nrms   = max(1.05 * measured nrms,    1e-4)
+        reltol = max(1.05 * measured max_rel, 1e-3)   (max |error| <= abstol + reltol * p-p)
         abstol = 1e-9
-     i.e. hemospice must agree with ngspice as well as ngspice agrees with its own converged
-     answer, but never tighter than 1e-4 nrms / 1e-3 max, the realistic agreement of two
+     i.e. hemospice, compared with the tight run at its own time points, must be as close to
+     the converged answer as ngspice is at the deck's settings (1.05: the tight run's own
+     error), but never held tighter than 1e-4 nrms / 1e-3 max, the realistic agreement of two
      correct simulators (see /work/shared/ngspice-notes.md).
 
 Normal test runs never write any of these files.
@@ -32,10 +34,8 @@ import hashlib
 import json
 import os
 import re
-import shutil
 import subprocess
 import sys
-import tempfile
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -45,6 +45,10 @@ import ngraw  # noqa: E402
 
 NRMS_FLOOR = 1e-4
 RELTOL_FLOOR = 1e-3
+# The tight run is itself off by about 1 % of ngspice's default-settings error (its steps are
+# 10x smaller, its trapezoidal error ~100x): "as accurate as ngspice" is judged with that
+# measurement uncertainty.
+MEASUREMENT_MARGIN = 1.05
 ABSTOL = 1e-9
 TIGHT_RELTOL = 1e-6
 TIGHT_TMAX_DIVISOR = 10.0
@@ -149,6 +153,9 @@ def ngraw_number(text):
     return float(t)
 
 
+TIGHT_RELTOL_NOTE = "'.options reltol=1e-6' appended and TMAX divided by 10"
+
+
 def regenerate(name, notes, why, gen):
     netlist = f"netlists/{name}.cir"
     ref_deck = f"golden/decks/{name}.ref.cir" if why else None
@@ -160,18 +167,16 @@ def regenerate(name, notes, why, gen):
         raise SystemExit(f"{raw} is {size} bytes; .save fewer vectors or coarsen .tran")
 
     deck_dir = os.path.dirname(os.path.join(ROOT, deck))
-    tmp_dir = tempfile.mkdtemp(prefix="tight-")
     tight_deck = os.path.join(deck_dir, f".tight-{name}.cir")
+    tight_raw = f"golden/{name}.tight.raw"
     try:
         tight_copy(os.path.join(ROOT, deck), tight_deck)
-        tight_raw = os.path.join(tmp_dir, "tight.raw")
-        run_ngspice(tight_deck, tight_raw, ROOT)
+        tight_argv, _, _ = run_ngspice(os.path.relpath(tight_deck, ROOT), tight_raw, ROOT)
         ref = ngraw.transient_plot(ngraw.read_rawfile(os.path.join(ROOT, raw)))
-        tight = ngraw.transient_plot(ngraw.read_rawfile(tight_raw))
+        tight = ngraw.transient_plot(ngraw.read_rawfile(os.path.join(ROOT, tight_raw)))
     finally:
         if os.path.exists(tight_deck):
             os.remove(tight_deck)
-        shutil.rmtree(tmp_dir, ignore_errors=True)
     metrics = ngraw.compare_plots(ref, tight)
     worst_nrms = max(metrics, key=lambda k: metrics[k]["nrms"])
     worst_max = max(metrics, key=lambda k: metrics[k]["max_rel"])
@@ -190,7 +195,8 @@ def regenerate(name, notes, why, gen):
     if "Reducing trtol to 1" in log:
         all_notes.append("ngspice log: 'Reducing trtol to 1 for xspice 'A' devices'.")
     all_notes.append(
-        "tolerances: nrms = max(measured nrms, 1e-4), reltol = max(measured max_rel, 1e-3), "
+        "tolerances: nrms = max(1.05 * measured nrms, 1e-4), reltol = max(1.05 * measured "
+        "max_rel, 1e-3) (1.05: the tight run's own error), "
         "where 'measured' is ngspice at the deck's settings against ngspice at "
         + measured["tight_settings"]
         + "; scale = peak-to-peak of each reference vector; pass when nrms <= tolerances.nrms "
@@ -201,15 +207,18 @@ def regenerate(name, notes, why, gen):
         "netlist": netlist,
         "netlist_sha256": sha256(os.path.join(ROOT, netlist)),
         "reference": raw,
+        "tight_reference": tight_raw,
+        "tight_command": " ".join(tight_argv)
+        + f"   (on the deck with {TIGHT_RELTOL_NOTE})",
         "plotname": ref["plotname"],
         "vectors": ref["names"],
         "points": len(ref["data"][0]),
         "generator": gen,
         "command": " ".join(argv) + "   (run from the repository root)",
         "tolerances": {
-            "reltol": max(measured["max_rel"], RELTOL_FLOOR),
+            "reltol": max(MEASUREMENT_MARGIN * measured["max_rel"], RELTOL_FLOOR),
             "abstol": ABSTOL,
-            "nrms": max(measured["nrms"], NRMS_FLOOR),
+            "nrms": max(MEASUREMENT_MARGIN * measured["nrms"], NRMS_FLOOR),
         },
         "measured": measured,
         "notes": " ".join(all_notes),

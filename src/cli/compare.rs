@@ -3,7 +3,7 @@
 //! Tolerances and their defaults are explained in [`crate::output::compare`].
 
 use crate::error::Error;
-use crate::output::{compare, read_results, select_plot, CompareOptions};
+use crate::output::{compare, read_results, select_plot, CompareOptions, Grid};
 use std::path::PathBuf;
 
 #[derive(Debug, clap::Args)]
@@ -24,6 +24,16 @@ pub struct Args {
     /// Plot number in multi-plot rawfiles, from 1 (default: the first transient plot)
     #[arg(long, value_name = "N")]
     pub plot: Option<usize>,
+    /// Whose time points to measure at: `reference` (OTHER is interpolated) or `other`
+    /// (REF is interpolated; right when REF is a much denser, tight-tolerance run)
+    #[arg(long, value_enum, default_value = "reference")]
+    pub grid: GridArg,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum GridArg {
+    Reference,
+    Other,
 }
 
 pub fn execute(args: Args) -> Result<u8, Error> {
@@ -40,6 +50,10 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         probes: args.probes,
         reltol: args.reltol,
         abstol: args.abstol,
+        grid: match args.grid {
+            GridArg::Reference => Grid::Reference,
+            GridArg::Other => Grid::Other,
+        },
     };
     let report = compare(&reference, &other, &opts);
     println!("{report}");

@@ -2,7 +2,8 @@
 //!
 //! Vectors are matched by name, case-insensitively. The other file's values are linearly
 //! interpolated onto the reference's time points that lie in the common time range (times
-//! never match between two simulators: each picks its own steps). Per vector, with
+//! never match between two simulators: each picks its own steps) — or, with
+//! [`Grid::Other`], the reference is interpolated onto the other's points. Per vector, with
 //! `e_k = other(t_k) − ref(t_k)`:
 //! - `max |e|` and the time where it occurs;
 //! - normalised RMS error `sqrt(mean e_k²) / scale`, where `scale` is the reference's
@@ -31,6 +32,20 @@ pub struct CompareOptions {
     pub probes: Vec<String>,
     pub reltol: f64,
     pub abstol: f64,
+    /// Whose time points the errors are measured at.
+    pub grid: Grid,
+}
+
+/// The time points a comparison samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Grid {
+    /// The reference's points; the other result is interpolated (default).
+    #[default]
+    Reference,
+    /// The other result's points; the reference is interpolated. Right when the reference is
+    /// much denser (a tight-tolerance run): the interpolation error of the coarser result's
+    /// own grid then stays out of the figures.
+    Other,
 }
 
 impl Default for CompareOptions {
@@ -39,6 +54,7 @@ impl Default for CompareOptions {
             probes: Vec::new(),
             reltol: 1e-3,
             abstol: 1e-6,
+            grid: Grid::Reference,
         }
     }
 }
@@ -108,9 +124,13 @@ pub fn compare(reference: &Waveforms, other: &Waveforms, opts: &CompareOptions) 
     };
     report.common_range = range;
     let slack = 1e-12 * (end - start).abs().max(f64::MIN_POSITIVE);
-    let compared: Vec<usize> = (0..ref_time.len())
+    let sample_time = match opts.grid {
+        Grid::Reference => ref_time,
+        Grid::Other => other_time,
+    };
+    let compared: Vec<usize> = (0..sample_time.len())
         .filter(|&k| {
-            ref_time
+            sample_time
                 .get(k)
                 .is_some_and(|&t| t >= start - slack && t <= end + slack)
         })
@@ -123,11 +143,24 @@ pub fn compare(reference: &Waveforms, other: &Waveforms, opts: &CompareOptions) 
         ) else {
             continue;
         };
-        let interpolated = Interpolator::new(other_time, other_values);
         let mut samples = Vec::with_capacity(compared.len());
-        for &k in &compared {
-            if let (Some(&t), Some(&r)) = (ref_time.get(k), ref_values.get(k)) {
-                samples.push((t, r, interpolated.at(t) - r));
+        match opts.grid {
+            Grid::Reference => {
+                let interpolated = Interpolator::new(other_time, other_values);
+                for &k in &compared {
+                    if let (Some(&t), Some(&r)) = (ref_time.get(k), ref_values.get(k)) {
+                        samples.push((t, r, interpolated.at(t) - r));
+                    }
+                }
+            }
+            Grid::Other => {
+                let interpolated = Interpolator::new(ref_time, ref_values);
+                for &k in &compared {
+                    if let (Some(&t), Some(&o)) = (other_time.get(k), other_values.get(k)) {
+                        let r = interpolated.at(t);
+                        samples.push((t, r, o - r));
+                    }
+                }
             }
         }
         report

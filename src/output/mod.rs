@@ -10,7 +10,7 @@ pub mod plot;
 pub mod raw_read;
 pub mod raw_write;
 
-pub use compare::{compare, CompareOptions, CompareReport};
+pub use compare::{compare, CompareOptions, CompareReport, Grid};
 pub use csv::{read_csv, CsvWriter};
 pub use plot::{plot_panels, plot_png, Panel, PlotOptions, Units};
 pub use raw_read::read_rawfile;

@@ -11,8 +11,10 @@
 //! - `every_netlist_has_a_golden_case`: a deck added without a reference fails here.
 //! - `references_match_hand_derived_values`: the ngspice references themselves agree with the
 //!   analytic answers written in the decks' headers (guards against a bad regeneration).
-//! - `golden_cases_match_ngspice`: hemospice simulates each deck; every reference vector must
-//!   agree within the case's tolerances (nrms, and max |error| <= abstol + reltol * peak-to-peak).
+//! - `golden_cases_match_ngspice`: hemospice simulates each deck; every vector must agree with
+//!   ngspice's tight-tolerance run (`tight_reference`) within the case's tolerances — ngspice's
+//!   own error at the deck's settings against that run, floored at 1e-4 nrms / 1e-3 max
+//!   (nrms, and max |error| <= abstol + reltol * peak-to-peak).
 
 use hemospice::output::compare::{compare, CompareOptions};
 use hemospice::output::{read_rawfile, Waveforms};
@@ -31,6 +33,8 @@ struct Case {
     netlist: String,
     netlist_sha256: String,
     reference: String,
+    /// The same deck run by ngspice at reltol 1e-6 and TMAX/10: the oracle for accuracy.
+    tight_reference: String,
     plotname: String,
     vectors: Vec<String>,
     generator: String,
@@ -92,6 +96,12 @@ fn golden_hashes_match_manifest() {
             case.command.contains(deck),
             "{}: command does not run {deck}",
             case.name
+        );
+        assert!(
+            root().join(&case.tight_reference).is_file(),
+            "{}: tight reference {} missing",
+            case.name,
+            case.tight_reference
         );
         assert!(
             root().join(&case.reference).is_file(),
@@ -158,12 +168,14 @@ fn check_case(case: &Case) -> Result<(), String> {
     let netlist = root().join(&case.netlist);
     let ours = hemospice::simulate_file(&netlist)
         .map_err(|e| format!("{}: hemospice failed on {}: {e}", case.name, case.netlist))?;
-    let plots = read_rawfile(&root().join(&case.reference))
-        .map_err(|e| format!("{}: cannot read {}: {e}", case.name, case.reference))?;
+    // Accuracy is judged against ngspice's tight run: our error must not exceed ngspice's own
+    // error at the deck's settings (the measured tolerances), as the engine issue asks.
+    let plots = read_rawfile(&root().join(&case.tight_reference))
+        .map_err(|e| format!("{}: cannot read {}: {e}", case.name, case.tight_reference))?;
     let reference = pick_plot(plots, &case.plotname).ok_or_else(|| {
         format!(
             "{}: no {:?} plot in {}",
-            case.name, case.plotname, case.reference
+            case.name, case.plotname, case.tight_reference
         )
     })?;
 
@@ -188,6 +200,8 @@ fn check_case(case: &Case) -> Result<(), String> {
     let opts = CompareOptions {
         reltol: case.tolerances.reltol,
         abstol: case.tolerances.abstol,
+        // The tight run is ten times denser: sample at our points, interpolate it.
+        grid: hemospice::output::Grid::Other,
         ..CompareOptions::default()
     };
     let report = compare(&reference, &ours, &opts);
