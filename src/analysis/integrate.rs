@@ -135,22 +135,38 @@ pub fn truncation_limit(
     let inv = spans.map(|v| 1.0 / v);
     let factor = error_factor(method, order);
     let [s0, s1, s2, s3] = window.s;
-    let mut worst = f64::INFINITY;
-    for k in 0..s0.len() {
-        let d01 = (s0[k] - s1[k]) * inv[0];
-        let d12 = (s1[k] - s2[k]) * inv[1];
-        let dd = if order == 1 {
-            (d01 - d12) * inv[3]
-        } else {
-            let d23 = (s2[k] - s3[k]) * inv[2];
-            ((d01 - d12) * inv[3] - (d12 - d23) * inv[4]) * inv[5]
-        };
+    let charge_scale = tol.reltol / h;
+    // Tolerance of state k (the numerator of its step ratio).
+    let allowed = |k: usize| {
         let current_tol =
             tol.abstol + tol.reltol * window.d_new[k].abs().max(window.d_old[k].abs());
-        let charge_tol = tol.reltol * s0[k].abs().max(s1[k].abs()).max(tol.chgtol) / h;
-        let ratio = tol.trtol * current_tol.max(charge_tol) / (factor * dd.abs()).max(tol.abstol);
-        worst = worst.min(ratio);
+        let charge_tol = charge_scale * s0[k].abs().max(s1[k].abs()).max(tol.chgtol);
+        current_tol.max(charge_tol)
+    };
+    // The smallest allowed/estimate ratio, found by cross-multiplying (one division at the end).
+    let (mut best_num, mut best_den) = (f64::INFINITY, 1.0);
+    let mut consider = |num: f64, dd: f64| {
+        let den = (factor * dd.abs()).max(tol.abstol);
+        if num * best_den < best_num * den {
+            best_num = num;
+            best_den = den;
+        }
+    };
+    if order == 1 {
+        for k in 0..s0.len() {
+            let d01 = (s0[k] - s1[k]) * inv[0];
+            let d12 = (s1[k] - s2[k]) * inv[1];
+            consider(allowed(k), (d01 - d12) * inv[3]);
+        }
+    } else {
+        for k in 0..s0.len() {
+            let d01 = (s0[k] - s1[k]) * inv[0];
+            let d12 = (s1[k] - s2[k]) * inv[1];
+            let d23 = (s2[k] - s3[k]) * inv[2];
+            consider(allowed(k), ((d01 - d12) * inv[3] - (d12 - d23) * inv[4]) * inv[5]);
+        }
     }
+    let worst = tol.trtol * best_num / best_den;
     if order == 1 {
         worst
     } else {

@@ -7,7 +7,8 @@
 //!   most). Non-convergence cuts the step ×1/8 and drops to order 1.
 //! - Accepted Newton: the truncation-error step `h'` over every charge/flux state
 //!   (`integrate`); the step is rejected when `h' < 0.9·h` and retried with `h'`. Accepted
-//!   steps grow at most 2× and never exceed TMAX.
+//!   steps double only when `h' ≥ 3·h` (hysteresis against grow-reject cycles) and never
+//!   exceed TMAX.
 //! - Breakpoints (every source corner, repeated PWL periods included, and TSTOP) are hit
 //!   exactly; after one the order drops to 1 and the next step is at most a tenth of the
 //!   smaller of the previous step and the gap to the following breakpoint.
@@ -295,7 +296,13 @@ fn integrate(
             options.method,
             &tolerances,
         );
-        let h_next = h_lte.min(2.0 * h);
+        // Double only with margin (hysteresis): a step that barely fits its bound is often
+        // rejected next time, which costs a whole solve.
+        let h_next = if h_lte >= GROWTH_MARGIN * 2.0 * h {
+            2.0 * h
+        } else {
+            h_lte.min(h)
+        };
         if h_next < 0.9 * h && h > delmin {
             stats.rejected_steps += 1;
             state.x.copy_from_slice(&accepted_x);
@@ -332,6 +339,9 @@ fn integrate(
     }
     Ok(stats)
 }
+
+/// A step doubles only when the truncation error allows this much more than the double.
+const GROWTH_MARGIN: f64 = 1.5;
 
 /// The largest step of the form TMAX/2ᵏ not above `h` (k ≥ 0).
 ///
