@@ -163,7 +163,10 @@ pub fn truncation_limit(
             let d01 = (s0[k] - s1[k]) * inv[0];
             let d12 = (s1[k] - s2[k]) * inv[1];
             let d23 = (s2[k] - s3[k]) * inv[2];
-            consider(allowed(k), ((d01 - d12) * inv[3] - (d12 - d23) * inv[4]) * inv[5]);
+            consider(
+                allowed(k),
+                ((d01 - d12) * inv[3] - (d12 - d23) * inv[4]) * inv[5],
+            );
         }
     }
     let worst = tol.trtol * best_num / best_den;

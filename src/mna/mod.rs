@@ -10,11 +10,13 @@
 //! pattern; each numeric factorisation pivots rows partially, which MNA's zero diagonals
 //! (voltage-source branch rows) need.
 
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::sparse::linalg::lu::{LuRef, LuSymbolicParams, NumericLu, SymbolicLu};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::lu::simplicial::{
+    factorize_simplicial_numeric_lu, factorize_simplicial_numeric_lu_scratch, SimplicialLu,
+};
+use faer::sparse::linalg::lu::{LuSymbolicParams, SymbolicLu};
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{Conj, MatMut, Par};
 
 /// Collects the (row, column) positions devices will stamp, then fixes the pattern.
 #[derive(Debug)]
@@ -144,10 +146,14 @@ pub type FactorKey = (u64, u64);
 /// How many keyed factorisations are kept (least recently used is replaced).
 const CACHED_FACTORS: usize = 6;
 
-/// One numeric factorisation and the key it was made for (`None`: not reusable).
+/// One numeric factorisation `P·A·Q = L·U` (row pivots P found while factoring, Q the
+/// fixed column ordering) and the key it was made for (`None`: not reusable).
 struct NumericSlot {
     key: Option<FactorKey>,
-    numeric: NumericLu<usize, f64>,
+    lu: SimplicialLu<usize, f64>,
+    /// Row pivoting: permuted row i is original row `row_perm[i]`.
+    row_perm: Vec<usize>,
+    row_perm_inv: Vec<usize>,
     last_used: u64,
 }
 
@@ -162,6 +168,10 @@ pub struct SparseLu {
     active: Option<usize>,
     clock: u64,
     memory: MemBuffer,
+    /// Column ordering Q: permuted column j is original column `col_perm[j]`.
+    col_perm: Vec<usize>,
+    /// Solve workspace (permuted right-hand side).
+    work: Vec<f64>,
 }
 
 impl std::fmt::Debug for SparseLu {
@@ -191,11 +201,10 @@ impl SparseLu {
             faer::sparse::linalg::lu::factorize_symbolic_lu(structure, params)
                 .map_err(|_| Singular { unknown: None })?
         };
-        let scratch = StackReq::any_of(&[
-            symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
-            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
-        ]);
+        let n = pattern.size;
+        let scratch = factorize_simplicial_numeric_lu_scratch::<usize, f64>(n, n);
         let memory = MemBuffer::try_new(scratch).map_err(|_| Singular { unknown: None })?;
+        let col_perm = symbolic.col_perm().arrays().0.to_vec();
         Ok(SparseLu {
             pattern,
             symbolic,
@@ -203,6 +212,8 @@ impl SparseLu {
             active: None,
             clock: 0,
             memory,
+            col_perm,
+            work: vec![0.0; n],
         })
     }
 
@@ -258,9 +269,12 @@ impl SparseLu {
                 .map(|(i, _)| i)
         };
         let i = wanted.unwrap_or_else(|| {
+            let n = self.pattern.size;
             self.slots.push(NumericSlot {
                 key: None,
-                numeric: NumericLu::new(),
+                lu: SimplicialLu::new(),
+                row_perm: vec![0; n],
+                row_perm_inv: vec![0; n],
                 last_used: 0,
             });
             self.slots.len() - 1
@@ -282,12 +296,14 @@ impl SparseLu {
         );
         let matrix = SparseColMatRef::new(structure, &values[..nnz]);
         let stack = MemStack::new(&mut self.memory);
-        let outcome = self.symbolic.factorize_numeric_lu(
-            &mut self.slots[slot].numeric,
+        let numeric = &mut self.slots[slot];
+        let outcome = factorize_simplicial_numeric_lu(
+            &mut numeric.row_perm,
+            &mut numeric.row_perm_inv,
+            &mut numeric.lu,
             matrix,
-            Par::Seq,
+            self.symbolic.col_perm(),
             stack,
-            Default::default(),
         );
         match outcome {
             Ok(_) => {
@@ -307,17 +323,46 @@ impl SparseLu {
         }
     }
 
-    /// Solve A·x = rhs in place using the last factorisation. `rhs` has the pattern's size
-    /// plus the ground sink at the end (left untouched apart from being zeroed).
+    /// Solve A·x = rhs in place using the active factorisation. `rhs` has the pattern's size
+    /// plus the ground sink at the end (left zero).
+    ///
+    /// x = Q·U⁻¹·L⁻¹·P·b, written out over the factors' compressed columns (faer keeps each
+    /// L column's unit diagonal first and each U column's diagonal last).
     pub fn solve(&mut self, rhs: &mut [f64]) -> Result<(), Singular> {
         let Some(active) = self.active else {
             return Err(Singular { unknown: None });
         };
         let n = self.pattern.size;
-        let lu = LuRef::new_unchecked(&self.symbolic, &self.slots[active].numeric);
-        let stack = MemStack::new(&mut self.memory);
-        let column = MatMut::from_column_major_slice_mut(&mut rhs[..n], n, 1);
-        lu.solve_in_place_with_conj(Conj::No, column, Par::Seq, stack);
+        let slot = &self.slots[active];
+        let y = &mut self.work;
+        for (yi, &row) in y.iter_mut().zip(&slot.row_perm) {
+            *yi = rhs[row];
+        }
+        let l = slot.lu.l_factor_unsorted();
+        let (l_ptr, l_idx, l_val) = (l.col_ptr(), l.row_idx(), l.val());
+        for j in 0..n {
+            let xj = y[j];
+            if xj != 0.0 {
+                for p in l_ptr[j] + 1..l_ptr[j + 1] {
+                    y[l_idx[p]] -= l_val[p] * xj;
+                }
+            }
+        }
+        let u = slot.lu.u_factor_unsorted();
+        let (u_ptr, u_idx, u_val) = (u.col_ptr(), u.row_idx(), u.val());
+        for j in (0..n).rev() {
+            let last = u_ptr[j + 1] - 1;
+            let xj = y[j] / u_val[last];
+            y[j] = xj;
+            if xj != 0.0 {
+                for p in u_ptr[j]..last {
+                    y[u_idx[p]] -= u_val[p] * xj;
+                }
+            }
+        }
+        for (&col, &yj) in self.col_perm.iter().zip(y.iter()) {
+            rhs[col] = yj;
+        }
         if let Some(sink) = rhs.get_mut(n) {
             *sink = 0.0;
         }
@@ -381,6 +426,71 @@ mod tests {
         }
         // v(n1) = 1 V · 2k/(1k+2k)
         assert!((rhs[1] - 2.0 / 3.0).abs() < 1e-12);
+    }
+
+    /// Random resistor networks with voltage-source branches (zero diagonals, so rows must
+    /// pivot) solve as the dense reference does, and repeated keyed factorisations reuse.
+    #[test]
+    fn random_mna_systems_match_dense_solutions() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for trial in 0..40 {
+            let nodes = 3 + trial % 17;
+            let sources = 1 + trial % 3;
+            let n = nodes + sources;
+            let mut stamps: Vec<(usize, usize, f64)> = Vec::new();
+            let mut conductance = |a: usize, b: usize, g: f64, out: &mut Vec<_>| {
+                out.push((a, a, g));
+                out.push((b, b, g));
+                out.push((a, b, -g));
+                out.push((b, a, -g));
+            };
+            for i in 0..nodes {
+                // A chain to ground keeps the network connected, plus random extra links.
+                let g = 10f64.powf(next() * 6.0 - 3.0);
+                conductance(i, if i == 0 { n } else { i - 1 }, g, &mut stamps);
+                let j = (next() * nodes as f64) as usize;
+                if j != i {
+                    conductance(i, j, 10f64.powf(next() * 6.0 - 3.0), &mut stamps);
+                }
+            }
+            for k in 0..sources {
+                let (a, branch) = (k, nodes + k);
+                stamps.push((a, branch, 1.0));
+                stamps.push((branch, a, 1.0));
+            }
+            let mut b = PatternBuilder::new(n);
+            let ids: Vec<_> = stamps.iter().map(|&(r, c, _)| b.entry(r, c)).collect();
+            let pattern = b.build();
+            let mut values = vec![0.0; pattern.values_len()];
+            for (id, &(_, _, v)) in ids.iter().zip(&stamps) {
+                values[pattern.slot(*id)] += v;
+            }
+            let rhs_in: Vec<f64> = (0..n).map(|_| next() * 2.0 - 1.0).collect();
+            let dense: Vec<_> = stamps
+                .iter()
+                .filter(|s| s.0 < n && s.1 < n)
+                .copied()
+                .collect();
+            let expect = dense_solve(n, &dense, &rhs_in);
+            let mut lu = SparseLu::new(pattern).unwrap();
+            lu.factor_keyed((1, 0), &values).unwrap();
+            for _ in 0..2 {
+                assert!(lu.activate((1, 0)));
+                let mut rhs = rhs_in.clone();
+                rhs.push(0.0);
+                lu.solve(&mut rhs).unwrap();
+                let scale = expect.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+                for (x, e) in rhs.iter().zip(&expect) {
+                    assert!((x - e).abs() <= 1e-9 * scale, "trial {trial}: {x} vs {e}");
+                }
+            }
+        }
     }
 
     #[test]
