@@ -444,7 +444,7 @@ mod tests {
             let sources = 1 + trial % 3;
             let n = nodes + sources;
             let mut stamps: Vec<(usize, usize, f64)> = Vec::new();
-            let mut conductance = |a: usize, b: usize, g: f64, out: &mut Vec<_>| {
+            let conductance = |a: usize, b: usize, g: f64, out: &mut Vec<_>| {
                 out.push((a, a, g));
                 out.push((b, b, g));
                 out.push((a, b, -g));
