@@ -228,6 +228,15 @@ impl SparseLu {
         self.factor_into(slot, values)
     }
 
+    /// Stored entries of L and U in the active factorisation (fill-in diagnostics).
+    pub fn factor_nonzeros(&self) -> Option<(usize, usize)> {
+        let slot = &self.slots[self.active?];
+        Some((
+            slot.lu.l_factor_unsorted().val().len(),
+            slot.lu.u_factor_unsorted().val().len(),
+        ))
+    }
+
     /// Drop every cached factorisation (the matrix values changed under the same keys).
     pub fn forget_factorisations(&mut self) {
         self.slots.iter_mut().for_each(|s| s.key = None);
@@ -343,8 +352,9 @@ impl SparseLu {
         for j in 0..n {
             let xj = y[j];
             if xj != 0.0 {
-                for p in l_ptr[j] + 1..l_ptr[j + 1] {
-                    y[l_idx[p]] -= l_val[p] * xj;
+                let column = l_ptr[j] + 1..l_ptr[j + 1];
+                for (&i, &v) in l_idx[column.clone()].iter().zip(&l_val[column]) {
+                    y[i] -= v * xj;
                 }
             }
         }
@@ -355,8 +365,9 @@ impl SparseLu {
             let xj = y[j] / u_val[last];
             y[j] = xj;
             if xj != 0.0 {
-                for p in u_ptr[j]..last {
-                    y[u_idx[p]] -= u_val[p] * xj;
+                let column = u_ptr[j]..last;
+                for (&i, &v) in u_idx[column.clone()].iter().zip(&u_val[column]) {
+                    y[i] -= v * xj;
                 }
             }
         }
