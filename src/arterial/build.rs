@@ -7,6 +7,7 @@
 //! source); segment k > 1 starts at `<key>_<k-1>`.
 
 use super::cards::{capacitor, comment, inductor, pwl_source, resistor};
+use super::damping::{damping_name, damping_resistance};
 use super::data::{Attach, Vessel, VESSELS};
 use super::heart::{self, LV_PRESSURE, RV_PRESSURE};
 use super::lumped::{round_sig, segment_rlc};
@@ -125,6 +126,13 @@ fn vessel_items(
             number(healthy.c)
         )),
     ];
+    if let Some(r) = damping_resistance(v) {
+        items.push(comment(format!(
+            " damping: Rdamp_{}_<k> = sqrt(L/C) = {} in parallel with each L (see header)",
+            v.key,
+            number(r)
+        )));
+    }
     let mut input = attach_node(v.attach);
     let amplitude = wall_motion::SOURCES
         .iter()
@@ -170,6 +178,14 @@ fn vessel_items(
             &names.out_node,
             rlc.l,
         ));
+        if let Some(r) = damping_resistance(v) {
+            items.push(resistor(
+                damping_name(v.key, k),
+                &names.mid_node,
+                &names.out_node,
+                r,
+            ));
+        }
         items.push(capacitor(
             names.capacitor,
             &names.out_node,

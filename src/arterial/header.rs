@@ -58,6 +58,11 @@ pub fn header(opts: &ArterialOptions, stenoses: &[ResolvedStenosis]) -> Vec<Item
             "AORTIC ROOT: C {} ml/mmHg behind the aortic valve.",
             p::AORTIC_ROOT_COMPLIANCE
         ),
+        "DAMPING: each ascending-aorta L has Rdamp = sqrt(L/C) in parallel: the 27 nearly".into(),
+        "lossless 2 mm segments otherwise ring at ~250 Hz (ladder modes excited by the LV".into(),
+        "waveform's corners; a real aorta's frequency-dependent viscous loss removes them).".into(),
+        "R || L is L below 1/sqrt(LC) (~280 Hz) and R above: the heart's harmonics (<20 Hz)".into(),
+        "see < 5e-3 mmHg*s/ml extra. No other vessel is damped.".into(),
         String::new(),
         "PERIPHERAL BEDS: 3-element windkessels to node venous (the paper's Vcc3), sized as".into(),
         format!(

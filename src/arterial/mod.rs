@@ -5,12 +5,13 @@
 //! H = mmHg·s²/ml). Each of the 135 arterial segments is `R` then `L` in series from the
 //! segment's input node to its output node `<key>_<k>` (via `<key>_<k>_m`), with a shunt `C`
 //! from `<key>_<k>` to ground. Modules: [`data`] (Table 1, geometry, topology), [`lumped`]
-//! (unit mapping, radius scaling), [`heart`] (ventricle PWL, valves), [`periphery`]
+//! (unit mapping, radius scaling), [`damping`] (ascending-aorta R ∥ L), [`heart`] (ventricle PWL, valves), [`periphery`]
 //! (windkessels, return path), [`wall_motion`], [`stenosis`], [`build`] (the deck) and
 //! [`header`] (its provenance comment).
 
 pub mod build;
 mod cards;
+pub mod damping;
 pub mod data;
 pub mod header;
 pub mod heart;

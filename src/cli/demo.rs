@@ -1,11 +1,224 @@
-//! `hemospice demo`. SKELETON: replaced by the owner of this subcommand.
+//! `hemospice demo [--out DIR]`: the README's main job. Generates the default arterial deck,
+//! simulates it with our engine and writes `arterial.cir`, `arterial.raw`, `metrics.json`,
+//! `pressures.png` (one panel per site, like the paper's Figs 5–13) and `flows.png` (valve
+//! and aortic flows) to DIR, then prints SBP/DBP/MAP per site and the cardiac output.
 
+use crate::arterial::{build_deck, ArterialOptions};
 use crate::error::Error;
+use crate::metrics::{waveform_metrics, VectorMetrics};
+use crate::output::{
+    plot_panels, OutputSink, Panel, PlotOptions, RawFormat, RawWriter, Units, VarKind, Variable,
+    Waveforms,
+};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Directory for the deck, rawfile, metrics and plots (created if missing)
+    #[arg(long, value_name = "DIR", default_value = "demo-output")]
+    pub out: PathBuf,
+}
+
+/// Pressure panels: title and the node voltages drawn in it.
+const PRESSURE_PANELS: [(&str, &[&str]); 8] = [
+    ("Left and right ventricle", &["v(lv)", "v(rv)"]),
+    ("Ascending aorta", &["v(asc_aorta_27)"]),
+    ("Thoracic aorta", &["v(thoracic_5)"]),
+    ("Abdominal aorta", &["v(abd_upper_2)", "v(abd_lower_3)"]),
+    ("Right common iliac", &["v(iliac_r_6)"]),
+    ("Right femoral", &["v(femoral_r_5)"]),
+    ("Right radial", &["v(radial_r_5)"]),
+    ("Right internal carotid", &["v(int_carotid_r_5)"]),
+];
+
+/// Sites of the printed table: label and vector.
+const SITES: [(&str, &str); 10] = [
+    ("left ventricle", "v(lv)"),
+    ("right ventricle", "v(rv)"),
+    ("ascending aorta", "v(asc_aorta_27)"),
+    ("thoracic aorta", "v(thoracic_5)"),
+    ("abdominal aorta (upper)", "v(abd_upper_2)"),
+    ("abdominal aorta (lower)", "v(abd_lower_3)"),
+    ("common iliac (R)", "v(iliac_r_6)"),
+    ("femoral (R)", "v(femoral_r_5)"),
+    ("radial (R)", "v(radial_r_5)"),
+    ("internal carotid (R)", "v(int_carotid_r_5)"),
+];
+
+/// Flows into a vessel or through a valve: label and the source current, whose sign is
+/// reversed (a source's current runs from its + node through it, i.e. against the flow).
+const FLOWS: [(&str, &str); 6] = [
+    ("aortic valve", "i(vlv)"),
+    ("pulmonary valve", "i(vrv)"),
+    ("thoracic aorta inlet", "i(vwm_thoracic)"),
+    ("lower abdominal inlet", "i(vwm_abd_lower)"),
+    ("R iliac inlet", "i(vwm_iliac_r)"),
+    ("R femoral inlet", "i(vwm_femoral_r)"),
+];
+
+#[derive(Serialize)]
+struct Report<'a> {
+    period_s: f64,
+    /// Mean aortic-valve flow over the last cycle.
+    cardiac_output_l_per_min: f64,
+    /// Last-cycle metrics of every site and flow vector (flows as the source currents).
+    vectors: &'a [VectorMetrics],
+}
 
 pub fn execute(args: Args) -> Result<u8, Error> {
-    let _ = args;
-    Err(Error::Usage("'demo' is not implemented yet".into()))
+    let opts = ArterialOptions::default();
+    let deck = build_deck(&opts).map_err(Error::Usage)?;
+    let dir = &args.out;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display().to_string(), e))?;
+    let deck_path = dir.join("arterial.cir");
+    write(&deck_path, deck.to_string().as_bytes())?;
+    let (circuit, _warnings) = crate::circuit::elaborate::elaborate(&deck)?;
+    eprintln!("simulating {} cycles of the default model ...", opts.cycles);
+    let mut waves = Waveforms::default();
+    crate::analysis::transient(&circuit, &mut waves)?;
+    let raw_path = dir.join("arterial.raw");
+    write_raw(&waves, &raw_path)?;
+
+    let period = opts.period();
+    let probes: Vec<String> = SITES
+        .iter()
+        .map(|s| s.1)
+        .chain(FLOWS.iter().map(|f| f.1))
+        .map(String::from)
+        .collect();
+    let vectors = waveform_metrics(&waves, &probes, period).map_err(Error::Usage)?;
+    let find = |name: &str| vectors.iter().find(|v| v.name.eq_ignore_ascii_case(name));
+    let co = find("i(vlv)")
+        .and_then(|v| v.mean_l_per_min)
+        .map_or(f64::NAN, |x| -x);
+    let report = Report {
+        period_s: period,
+        cardiac_output_l_per_min: co,
+        vectors: &vectors,
+    };
+    let json = serde_json::to_string_pretty(&report)
+        .map_err(|e| Error::Usage(format!("metrics.json: {e}")))?;
+    write(&dir.join("metrics.json"), json.as_bytes())?;
+
+    plot_pressures(&waves, &dir.join("pressures.png"))?;
+    plot_flows(&waves, &dir.join("flows.png"))?;
+
+    println!("last cycle of {} (period {period} s):", deck_path.display());
+    println!(
+        "{:<26}{:>9}{:>9}{:>9}{:>10}",
+        "site", "SBP", "DBP", "MAP", "ΔSBP"
+    );
+    for (label, name) in SITES {
+        if let Some(v) = find(name) {
+            let c = &v.cycles;
+            println!(
+                "{label:<26}{:>9.1}{:>9.1}{:>9.1}{:>10.3}",
+                c.last.max,
+                c.last.min,
+                c.last.mean,
+                c.change.map_or(f64::NAN, |d| d.max)
+            );
+        }
+    }
+    println!("cardiac output {co:.2} L/min (mean aortic-valve flow); pressures in mmHg");
+    for f in ["arterial.raw", "metrics.json", "pressures.png", "flows.png"] {
+        println!("wrote {}", dir.join(f).display());
+    }
+    Ok(0)
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    std::fs::write(path, bytes).map_err(|e| Error::io(path.display().to_string(), e))
+}
+
+fn write_raw(waves: &Waveforms, path: &Path) -> Result<(), Error> {
+    let mut raw = RawWriter::create(path, RawFormat::Binary)?;
+    let io = |e| Error::io(path.display().to_string(), e);
+    raw.begin(&waves.title, &waves.plotname, &waves.vars)
+        .map_err(io)?;
+    let mut point = vec![0.0; waves.vars.len()];
+    for i in 0..waves.len() {
+        for (slot, column) in point.iter_mut().zip(&waves.data) {
+            *slot = column[i];
+        }
+        raw.push(&point).map_err(io)?;
+    }
+    raw.finish().map_err(io)
+}
+
+fn indices(waves: &Waveforms, names: &[&str]) -> Result<Vec<usize>, Error> {
+    names
+        .iter()
+        .map(|n| {
+            waves
+                .find(n)
+                .ok_or_else(|| Error::Usage(format!("demo: the run saved no vector {n}")))
+        })
+        .collect()
+}
+
+fn plot_pressures(waves: &Waveforms, path: &Path) -> Result<(), Error> {
+    let panels = PRESSURE_PANELS
+        .iter()
+        .map(|(title, names)| {
+            Ok(Panel {
+                title: title.to_string(),
+                waves,
+                vectors: indices(waves, names)?,
+            })
+        })
+        .collect::<Result<Vec<_>, Error>>()?;
+    let opts = PlotOptions {
+        title: Some("Arterial pressures, last two cycles (hemospice demo)".into()),
+        units: Units::Arterial,
+        width: 1400,
+        height: 1600,
+        columns: 2,
+        ..PlotOptions::default()
+    };
+    plot_panels(&panels, path, &opts)
+}
+
+/// Flows as positive-forward vectors named after the site, then one panel per pair.
+fn plot_flows(waves: &Waveforms, path: &Path) -> Result<(), Error> {
+    let time = waves.data.first().cloned().unwrap_or_default();
+    let mut flows = Waveforms {
+        title: waves.title.clone(),
+        plotname: waves.plotname.clone(),
+        vars: vec![Variable {
+            name: "time".into(),
+            kind: VarKind::Time,
+        }],
+        data: vec![time],
+    };
+    for (label, name) in FLOWS {
+        let i = indices(waves, &[name])?[0];
+        flows.vars.push(Variable {
+            name: label.to_string(),
+            kind: VarKind::Current,
+        });
+        flows.data.push(waves.data[i].iter().map(|x| -x).collect());
+    }
+    let panels = [
+        ("Valve flows", vec![1, 2]),
+        ("Aortic flows", vec![3, 4]),
+        ("Leg flows (right)", vec![5, 6]),
+    ]
+    .into_iter()
+    .map(|(title, vectors)| Panel {
+        title: title.to_string(),
+        waves: &flows,
+        vectors,
+    })
+    .collect::<Vec<_>>();
+    let opts = PlotOptions {
+        title: Some("Flows, last two cycles (hemospice demo)".into()),
+        units: Units::Arterial,
+        width: 1200,
+        height: 1200,
+        columns: 1,
+        ..PlotOptions::default()
+    };
+    plot_panels(&panels, path, &opts)
 }
