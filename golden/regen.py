@@ -81,6 +81,11 @@ CASES = [
     ("gear_rlc_tank", "Gear integration and every tolerance option.", None),
     ("sources_mix", "SIN/PULSE/PWL/DC forms on V and I sources, .save, .print (ngspice "
      "ignores .print when it writes a rawfile).", None),
+    ("arterial", "The generated arterial tree (hemospice arterial): 135 RLC segments, Shockley "
+     "valves, PWL heart and wall-motion sources with r=0, the last two of ten 0.8 s cycles; "
+     "12 vectors saved (aorta, periphery, i(vlv)). Reference deck made by golden/expand_deck.py.",
+     "does not repeat the PWL breakpoints in later periods (r=), so it steps over the heart "
+     "waveform's corners (0.05 mmHg in the mean pressure)"),
 ]
 
 
@@ -117,9 +122,15 @@ def run_ngspice(deck_rel, raw_rel, cwd):
     return argv, log, elapsed
 
 
-def tight_copy(deck_path, out_path):
-    """The deck with reltol 1e-6 and a 10x smaller TMAX (written next to the original so
-    relative .include paths still resolve)."""
+# Cases whose tight run also divides TSTEP by TIGHT_TMAX_DIVISOR: with TSTEP 1 ms and TMAX
+# 0.1 ms, ngspice 39.3 stops the arterial deck at t = 1e-5 s ("Timestep too small", node
+# abd_upper_in); with TSTEP = TMAX = 0.1 ms it runs.
+TIGHT_TSTEP_TOO = {"arterial"}
+
+
+def tight_copy(deck_path, out_path, shrink_tstep=False):
+    """The deck with reltol 1e-6 and a 10x smaller TMAX (and TSTEP, when `shrink_tstep`),
+    written next to the original so relative .include paths still resolve."""
     lines = open(deck_path).read().splitlines()
     out = []
     for line in lines:
@@ -131,6 +142,8 @@ def tight_copy(deck_path, out_path):
             tstart = args[2] if len(args) > 2 else "0"
             tmax = ngraw_number(args[3]) if len(args) > 3 else ngraw_number(tstep)
             tmax = min(tmax, ngraw_number(tstep)) / TIGHT_TMAX_DIVISOR
+            if shrink_tstep:
+                tstep = f"{tmax:.6g}"
             line = f".tran {tstep} {tstop} {tstart} {tmax:.6g}" + (" uic" if uic else "")
         if fields and fields[0].lower() == ".end":
             out.append(f".options reltol={TIGHT_RELTOL:g}")
@@ -163,7 +176,7 @@ def regenerate(name, notes, why, gen):
     tmp_dir = tempfile.mkdtemp(prefix="tight-")
     tight_deck = os.path.join(deck_dir, f".tight-{name}.cir")
     try:
-        tight_copy(os.path.join(ROOT, deck), tight_deck)
+        tight_copy(os.path.join(ROOT, deck), tight_deck, name in TIGHT_TSTEP_TOO)
         tight_raw = os.path.join(tmp_dir, "tight.raw")
         run_ngspice(tight_deck, tight_raw, ROOT)
         ref = ngraw.transient_plot(ngraw.read_rawfile(os.path.join(ROOT, raw)))
@@ -182,7 +195,8 @@ def regenerate(name, notes, why, gen):
         "max_err": metrics[worst_max]["max_err"],
         "max_vector": worst_max,
         "max_time": metrics[worst_max]["t_max"],
-        "tight_settings": f"reltol={TIGHT_RELTOL:g}, TMAX = min(TSTEP, TMAX)/{TIGHT_TMAX_DIVISOR:g}",
+        "tight_settings": f"reltol={TIGHT_RELTOL:g}, TMAX = min(TSTEP, TMAX)/{TIGHT_TMAX_DIVISOR:g}"
+        + (" (TSTEP too)" if name in TIGHT_TSTEP_TOO else ""),
     }
     all_notes = [notes]
     if why:
