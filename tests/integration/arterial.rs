@@ -368,3 +368,39 @@ fn ngspice_gives_the_same_aortic_pressures() {
         );
     }
 }
+
+/// `hemospice demo --out DIR` writes the deck, rawfile, metrics and two readable PNGs.
+#[test]
+fn demo_writes_its_files() {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let out = dir.path().join("demo");
+    let run = Command::new(env!("CARGO_BIN_EXE_hemospice"))
+        .arg("demo")
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap_or_else(|e| panic!("{e}"));
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(stdout.contains("ascending aorta") && stdout.contains("cardiac output"));
+    let deck = std::fs::read_to_string(out.join("arterial.cir")).unwrap_or_default();
+    assert_eq!(deck, deck_text(&ArterialOptions::default()));
+    let raw = hemospice::output::read_rawfile(&out.join("arterial.raw"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(raw[0].find("v(femoral_r_5)").is_some());
+    let json = std::fs::read_to_string(out.join("metrics.json")).unwrap_or_default();
+    let metrics: serde_json::Value = serde_json::from_str(&json).unwrap_or_else(|e| panic!("{e}"));
+    let co = metrics["cardiac_output_l_per_min"].as_f64().unwrap_or(0.0);
+    assert!((4.5..=6.0).contains(&co), "{co}");
+    for (png, (w, h)) in [("pressures.png", (1400, 1600)), ("flows.png", (1200, 1200))] {
+        let file = std::fs::File::open(out.join(png)).unwrap_or_else(|e| panic!("{png}: {e}"));
+        let reader = png::Decoder::new(file)
+            .read_info()
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!((reader.info().width, reader.info().height), (w, h), "{png}");
+    }
+}
