@@ -28,7 +28,7 @@ use nalgebra::{DMatrix, DVector};
 pub const MAX_JUNCTIONS: usize = 24;
 
 /// Influence matrices kept, one per cached linear factorisation.
-const INFLUENCE_CACHE: usize = 6;
+const INFLUENCE_CACHE: usize = crate::mna::CACHED_FACTORS;
 
 /// Iteration limit in the reduced space (each iteration costs microseconds).
 const REDUCED_ITERATIONS: usize = 50;

@@ -143,8 +143,13 @@ pub struct Singular {
 /// size): callers derive it from everything the values depend on.
 pub type FactorKey = (u64, u64);
 
-/// How many keyed factorisations are kept (least recently used is replaced).
-const CACHED_FACTORS: usize = 6;
+/// How many keyed factorisations are kept at most (least recently used is replaced): enough
+/// for every rung of the step-size ladder at both integration orders …
+pub const CACHED_FACTORS: usize = 32;
+
+/// … unless their L and U together would hold more values than this (≈ 64 MB), as for very
+/// large circuits, where fewer are kept.
+const CACHE_VALUE_BUDGET: usize = 8_000_000;
 
 /// One numeric factorisation `P·A·Q = L·U` (row pivots P found while factoring, Q the
 /// fixed column ordering) and the key it was made for (`None`: not reusable).
@@ -267,7 +272,7 @@ impl SparseLu {
         self.clock += 1;
         let wanted = if key.is_none() {
             self.slots.iter().position(|s| s.key.is_none())
-        } else if self.slots.iter().filter(|s| s.key.is_some()).count() < CACHED_FACTORS {
+        } else if self.slots.iter().filter(|s| s.key.is_some()).count() < self.cache_capacity() {
             None
         } else {
             self.slots
@@ -291,6 +296,18 @@ impl SparseLu {
         self.slots[i].key = key;
         self.slots[i].last_used = self.clock;
         i
+    }
+
+    /// Keyed factorisations kept: [`CACHED_FACTORS`], fewer when each one is large.
+    fn cache_capacity(&self) -> usize {
+        let per_factor = self
+            .slots
+            .iter()
+            .find(|s| s.lu.nrows() > 0)
+            .map_or(0, |s| {
+                s.lu.l_factor_unsorted().val().len() + s.lu.u_factor_unsorted().val().len()
+            });
+        (CACHE_VALUE_BUDGET / per_factor.max(1)).clamp(1, CACHED_FACTORS)
     }
 
     fn factor_into(&mut self, slot: usize, values: &[f64]) -> Result<(), Singular> {
