@@ -3,6 +3,7 @@
 mod arterial;
 mod cli;
 mod devices;
+mod differential;
 mod elaborate;
 mod engine;
 mod golden;
