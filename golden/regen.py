@@ -79,6 +79,8 @@ CASES = [
     ("param_subckt_include", ".include, .param {} and '' expressions, nested subcircuits with "
      "params, a V source inside a subcircuit.", None),
     ("gear_rlc_tank", "Gear integration and every tolerance option.", None),
+    ("regress_diode_tt_chain", "Regression from the differential test (seed 20, shrunk): SIN "
+     "I source into an R/L chain with TT diodes.", None),
     ("sources_mix", "SIN/PULSE/PWL/DC forms on V and I sources, .save, .print (ngspice "
      "ignores .print when it writes a rawfile).", None),
 ]
