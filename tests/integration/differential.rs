@@ -19,7 +19,8 @@
 //! TMAX/10: the converged answer) and hemospice. Decks ngspice itself cannot run (its log shows
 //! `Error`, `Timestep too small` or `singular matrix`) are skipped and counted. ngspice's own
 //! error is the deck-settings run against the tight run; ours is hemospice against the tight
-//! run (the tight run interpolated onto each one's time points, `output::compare`). Per
+//! run (the tight run interpolated onto each one's time points, `output::compare`, skipping
+//! points inside a jump of the tight run, see [`errors`]). Per
 //! vector, with `scale` = peak-to-peak (max |v| when flat), hemospice passes when
 //!
 //! - `max |err| <= ABSTOL + LEVEL_TOL · max|v| + max(2 · own max_rel, MAX_FLOOR) · scale` and
@@ -29,11 +30,11 @@
 //! answer as ngspice is at the same settings, within a factor OWN_FACTOR = 2: the two
 //! simulators place their steps differently, and on seeds 1–240 either one is the more
 //! accurate by up to 1.6× deck by deck (with a factor 1, 61 of 240 decks fail at ratios
-//! 1.0–1.6). The floors are measured (see `docs/diff.md`):
-//! they cover the error of the tight run itself and the step-placement luck of a simulator
-//! on decks where ngspice happens to land close. ABSTOL is VNTOL (1 µV) for voltages and 1 nA
-//! for currents (hemospice converges currents to reltol·|i| + 1 pA like ngspice, but a branch
-//! current of a mA-scale DC source whose swing is tiny would otherwise demand more than that).
+//! 1.0–1.6). The floors are the uncertainty of the reference itself: the tight run against
+//! an even tighter one (reltol 1e-7, TMAX/100) on 29 of the decks differs by median 2.5e-5
+//! nrms / 1.3e-4 max, but by more than 2e-4 / 2e-3 on 7 of them (24 %); below the floors
+//! the "converged answer" is not converged enough to rank two simulators. ABSTOL is VNTOL
+//! (1 µV) for voltages and 1 nA for currents; LEVEL_TOL covers a small swing on a large value.
 //!
 //! A failing deck is shrunk ([`shrink`]: drop elements while the same kind of failure
 //! remains and ngspice still runs it) and printed in full, ready to become
