@@ -130,8 +130,9 @@ def run_ngspice(deck_rel, raw_rel, cwd):
 
 # Cases whose tight run also divides TSTEP by TIGHT_TMAX_DIVISOR: with TSTEP 1 ms and TMAX
 # 0.1 ms, ngspice 39.3 stops the arterial deck at t = 1e-5 s ("Timestep too small", node
-# abd_upper_in); with TSTEP = TMAX = 0.1 ms it runs.
-TIGHT_TSTEP_TOO = {"arterial"}
+# abd_upper_in); with TSTEP = TMAX = 0.1 ms it runs. In regress_diode_tt_chain the first
+# step (TSTEP/100) would not resolve the fast start-up transient of the TT diodes.
+TIGHT_TSTEP_TOO = {"arterial", "regress_diode_tt_chain"}
 
 
 def tight_copy(deck_path, out_path, shrink_tstep=False):

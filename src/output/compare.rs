@@ -3,7 +3,8 @@
 //! Vectors are matched by name, case-insensitively. The other file's values are linearly
 //! interpolated onto the reference's time points that lie in the common time range (times
 //! never match between two simulators: each picks its own steps) — or, with
-//! [`Grid::Other`], the reference is interpolated onto the other's points. Per vector, with
+//! [`Grid::Other`], the reference is interpolated onto the other's points, skipping points
+//! inside a reference interval that jumps by more than 5 % of its swing (unresolved there). Per vector, with
 //! `e_k = other(t_k) − ref(t_k)`:
 //! - `max |e|` and the time where it occurs;
 //! - normalised RMS error `sqrt(mean e_k²) / scale`, where `scale` is the reference's
@@ -155,8 +156,12 @@ pub fn compare(reference: &Waveforms, other: &Waveforms, opts: &CompareOptions) 
             }
             Grid::Other => {
                 let interpolated = Interpolator::new(ref_time, ref_values);
+                let swing = peak_to_peak(ref_values);
                 for &k in &compared {
                     if let (Some(&t), Some(&o)) = (other_time.get(k), other_values.get(k)) {
+                        if interpolated.step_across(t) > UNRESOLVED_JUMP * swing {
+                            continue;
+                        }
                         let r = interpolated.at(t);
                         samples.push((t, r, o - r));
                     }
@@ -214,6 +219,23 @@ fn common_range(a: &[f64], b: &[f64]) -> Option<(f64, f64)> {
 }
 
 /// Linear interpolation on a non-decreasing time scale (queries may come in any order).
+/// With [`Grid::Other`], a point falling inside a reference interval across which the
+/// reference changes by more than this fraction of its swing is not judged: the reference
+/// does not resolve what happens there (a jump at a source corner), so interpolating it
+/// would charge its own coarseness to the other result.
+const UNRESOLVED_JUMP: f64 = 0.05;
+
+fn peak_to_peak(values: &[f64]) -> f64 {
+    let (lo, hi) = values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    if hi >= lo {
+        hi - lo
+    } else {
+        0.0
+    }
+}
+
 struct Interpolator<'a> {
     time: &'a [f64],
     values: &'a [f64],
@@ -225,6 +247,18 @@ impl<'a> Interpolator<'a> {
         Interpolator {
             time: time.get(..n).unwrap_or_default(),
             values: values.get(..n).unwrap_or_default(),
+        }
+    }
+
+    /// |change| across the reference interval that contains `t` (0 at a sample point).
+    fn step_across(&self, t: f64) -> f64 {
+        let upper = self.time.partition_point(|&x| x < t);
+        if upper == 0 || self.time.get(upper) == Some(&t) {
+            return 0.0;
+        }
+        match (self.values.get(upper - 1), self.values.get(upper)) {
+            (Some(v0), Some(v1)) => (v1 - v0).abs(),
+            _ => 0.0,
         }
     }
 
