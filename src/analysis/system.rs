@@ -126,6 +126,8 @@ pub struct System<'c> {
     pub ideal_diodes: Vec<IdealDiodeStamp>,
     /// Slots of node diagonals (for gshunt and `.ic` forcing).
     node_diagonals: Vec<usize>,
+    /// Constant stamps other than resistors, fixed at construction.
+    fixed_constant: Vec<f64>,
     constant: Vec<f64>,
     reactive: Vec<f64>,
     pub values: Vec<f64>,
@@ -202,7 +204,6 @@ impl<'c> System<'c> {
         };
         let mut builder = PatternBuilder::new(size);
         let mut constant_stamps: Vec<(EntryId, f64)> = Vec::new();
-        let mut reactive_stamps: Vec<(EntryId, f64)> = Vec::new();
         let conductance = |b: &mut PatternBuilder, t: Terminals, g: f64, out: &mut Vec<_>| {
             let ids = reserve_conductance(b, t.a, t.b);
             out.push((ids[0], g));
@@ -215,12 +216,8 @@ impl<'c> System<'c> {
             .iter()
             .map(|r| {
                 let t = term(&r.nodes);
-                let ids = reserve_conductance(&mut builder, t.a, t.b);
-                let g = 1.0 / r.resistance;
-                for (id, sign) in ids.into_iter().zip([1.0, 1.0, -1.0, -1.0]) {
-                    constant_stamps.push((id, sign * g));
-                }
-                ids
+                let _ = r;
+                reserve_conductance(&mut builder, t.a, t.b)
             })
             .collect();
         let capacitor_ids: Vec<_> = circuit
@@ -228,11 +225,8 @@ impl<'c> System<'c> {
             .iter()
             .map(|c| {
                 let t = term(&c.nodes);
-                let ids = reserve_conductance(&mut builder, t.a, t.b);
-                for (id, sign) in ids.into_iter().zip([1.0, 1.0, -1.0, -1.0]) {
-                    reactive_stamps.push((id, sign * c.capacitance));
-                }
-                (t, ids)
+                let _ = c;
+                (t, reserve_conductance(&mut builder, t.a, t.b))
             })
             .collect();
         let incidence = |b: &mut PatternBuilder, t: Terminals, j: usize, out: &mut Vec<_>| {
@@ -257,9 +251,7 @@ impl<'c> System<'c> {
                 let t = term(&l.nodes);
                 let j = branch_base + circuit.vsources.len() + k;
                 incidence(&mut builder, t, j, &mut constant_stamps);
-                let diagonal = builder.entry(j, j);
-                reactive_stamps.push((diagonal, -l.inductance));
-                (t, j, diagonal)
+                (t, j, builder.entry(j, j))
             })
             .collect();
         let diode_ids: Vec<_> = circuit
@@ -304,17 +296,11 @@ impl<'c> System<'c> {
         }
         let pattern = builder.build();
         let slots4 = |ids: &[EntryId; 4]| ids.map(|id| pattern.slot(id));
-        let mut constant = vec![0.0; pattern.values_len()];
-        let mut reactive = vec![0.0; pattern.values_len()];
+        // Everything constant except the resistors (incidences, diode RS, GMIN).
+        let mut fixed_constant = vec![0.0; pattern.values_len()];
         for (id, v) in constant_stamps {
-            constant[pattern.slot(id)] += v;
+            fixed_constant[pattern.slot(id)] += v;
         }
-        for (id, v) in reactive_stamps {
-            reactive[pattern.slot(id)] += v;
-        }
-        let sink = pattern.values_len() - 1;
-        constant[sink] = 0.0;
-        reactive[sink] = 0.0;
         let resistors = circuit
             .resistors
             .iter()
@@ -373,7 +359,7 @@ impl<'c> System<'c> {
         let lu = SparseLu::new(pattern)
             .map_err(|_| "the circuit matrix is structurally singular".to_string())?;
         let ic_hold = circuit.initial_conditions.clone();
-        Ok(System {
+        let mut system = System {
             circuit,
             size,
             node_count,
@@ -387,8 +373,9 @@ impl<'c> System<'c> {
             diodes,
             ideal_diodes,
             node_diagonals,
-            constant,
-            reactive,
+            constant: fixed_constant.clone(),
+            reactive: vec![0.0; fixed_constant.len()],
+            fixed_constant,
             values,
             lu,
             ic_hold,
@@ -398,38 +385,52 @@ impl<'c> System<'c> {
                 .enumerate()
                 .filter_map(|(d, inner)| inner.map(|_| d))
                 .collect(),
-        })
+        };
+        system.rebuild_values();
+        Ok(system)
+    }
+
+    /// Recompute the constant and a0-proportional value arrays from the element values, in
+    /// one fixed order: a system whose values were changed is bit-identical to one built
+    /// with those values.
+    fn rebuild_values(&mut self) {
+        self.constant.copy_from_slice(&self.fixed_constant);
+        for r in &self.resistors {
+            stamp_conductance(&mut self.constant, &r.slots, r.conductance);
+        }
+        self.reactive.iter_mut().for_each(|v| *v = 0.0);
+        for c in &self.capacitors {
+            stamp_conductance(&mut self.reactive, &c.slots, c.capacitance);
+        }
+        for l in &self.inductors {
+            self.reactive[l.slot] -= l.inductance;
+        }
+        let sink = self.constant.len() - 1;
+        self.constant[sink] = 0.0;
+        self.reactive[sink] = 0.0;
     }
 
     /// Change resistor `k` (index into `circuit.resistors`) in place: the pattern and the
     /// symbolic factorisation stay, cached numeric factorisations are dropped.
     pub fn set_resistance(&mut self, k: usize, ohms: f64) {
-        let r = &mut self.resistors[k];
-        stamp_conductance(&mut self.constant, &r.slots, 1.0 / ohms - r.conductance);
-        r.conductance = 1.0 / ohms;
+        self.resistors[k].conductance = 1.0 / ohms;
         self.values_changed();
     }
 
     /// Change capacitor `k` in place (see [`set_resistance`](Self::set_resistance)).
     pub fn set_capacitance(&mut self, k: usize, farads: f64) {
-        let c = &mut self.capacitors[k];
-        stamp_conductance(&mut self.reactive, &c.slots, farads - c.capacitance);
-        c.capacitance = farads;
+        self.capacitors[k].capacitance = farads;
         self.values_changed();
     }
 
     /// Change inductor `k` in place (see [`set_resistance`](Self::set_resistance)).
     pub fn set_inductance(&mut self, k: usize, henries: f64) {
-        let l = &mut self.inductors[k];
-        self.reactive[l.slot] -= henries - l.inductance;
-        l.inductance = henries;
+        self.inductors[k].inductance = henries;
         self.values_changed();
     }
 
     fn values_changed(&mut self) {
-        let sink = self.constant.len() - 1;
-        self.constant[sink] = 0.0;
-        self.reactive[sink] = 0.0;
+        self.rebuild_values();
         self.lu.forget_factorisations();
     }
 

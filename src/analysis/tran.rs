@@ -423,9 +423,16 @@ fn apply_uic(sys: &System, state: &mut NewtonState) {
 
 /// UIC: capacitor charges from their `ic=` where given.
 fn seed_uic_states(sys: &System, states: &mut [f64]) {
-    for (k, c) in sys.circuit.capacitors.iter().enumerate() {
+    for ((c, stamp), state) in sys
+        .circuit
+        .capacitors
+        .iter()
+        .zip(&sys.capacitors)
+        .zip(states)
+    {
         if let Some(v) = c.ic {
-            states[k] = c.capacitance * v;
+            // The stamp holds the current value (a prepared system may have changed it).
+            *state = stamp.capacitance * v;
         }
     }
 }

@@ -300,13 +300,9 @@ impl SparseLu {
 
     /// Keyed factorisations kept: [`CACHED_FACTORS`], fewer when each one is large.
     fn cache_capacity(&self) -> usize {
-        let per_factor = self
-            .slots
-            .iter()
-            .find(|s| s.lu.nrows() > 0)
-            .map_or(0, |s| {
-                s.lu.l_factor_unsorted().val().len() + s.lu.u_factor_unsorted().val().len()
-            });
+        let per_factor = self.slots.iter().find(|s| s.lu.nrows() > 0).map_or(0, |s| {
+            s.lu.l_factor_unsorted().val().len() + s.lu.u_factor_unsorted().val().len()
+        });
         (CACHE_VALUE_BUDGET / per_factor.max(1)).clamp(1, CACHED_FACTORS)
     }
 

@@ -228,7 +228,9 @@ const UNRESOLVED_JUMP: f64 = 0.05;
 fn peak_to_peak(values: &[f64]) -> f64 {
     let (lo, hi) = values
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        });
     if hi >= lo {
         hi - lo
     } else {

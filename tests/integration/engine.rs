@@ -315,3 +315,39 @@ fn prepared_system_value_change_matches_a_fresh_circuit() {
     assert_eq!(changed.data, fresh.data);
     assert_ne!(changed.data, first.data);
 }
+
+/// A prepared system whose values were changed and restored is bit-identical to a fresh one,
+/// and a changed capacitance also changes the UIC charge (`ic=` times the new C).
+#[test]
+fn prepared_values_restore_exactly_and_seed_uic_charge() {
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let base = rc_step(1e-3);
+    let mut prepared = hemospice::analysis::Prepared::new(&base).unwrap();
+    let mut first = Waveforms::default();
+    prepared.transient(&mut first, &stop).unwrap();
+    prepared.set_resistance(0, 1234.5);
+    prepared.set_capacitance(0, 3.3e-6);
+    prepared.set_resistance(0, 1e3);
+    prepared.set_capacitance(0, 1e-6);
+    let mut again = Waveforms::default();
+    prepared.transient(&mut again, &stop).unwrap();
+    assert_eq!(first.data, again.data);
+
+    // C charged to 1 V discharging into R: q0 = C·ic follows the changed C.
+    let mut discharge = rc_step(1e-3);
+    discharge.vsources.clear();
+    discharge.nodes = vec!["out".into()];
+    discharge.resistors[0].nodes = [Some(0), None];
+    discharge.capacitors[0].nodes = [Some(0), None];
+    discharge.capacitors[0].ic = Some(1.0);
+    let mut expected_circuit = discharge.clone();
+    expected_circuit.capacitors[0].capacitance = 2e-6;
+    let expected = run(&expected_circuit);
+    let mut p = hemospice::analysis::Prepared::new(&discharge).unwrap();
+    p.set_capacitance(0, 2e-6);
+    let mut got = Waveforms::default();
+    p.transient(&mut got, &stop).unwrap();
+    assert_eq!(got.data, expected.data);
+    let v = column(&got, "v(out)");
+    assert!((v[1] - 1.0).abs() < 1e-2, "starts near 1 V: {}", v[1]);
+}
