@@ -17,6 +17,7 @@ pub mod metrics;
 pub mod mna;
 pub mod output;
 pub mod parse;
+pub mod sweep;
 
 use std::path::Path;
 

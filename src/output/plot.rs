@@ -320,7 +320,7 @@ fn draw_chart<DB: DrawingBackend>(
 }
 
 /// Register the bundled DejaVu Sans as plotters' `sans-serif` (once per process).
-fn register_dejavu(path: &Path) -> Result<(), Error> {
+pub(crate) fn register_dejavu(path: &Path) -> Result<(), Error> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular()).is_ok()
@@ -335,7 +335,7 @@ fn register_dejavu(path: &Path) -> Result<(), Error> {
     }
 }
 
-fn draw_error<E: std::error::Error + Send + Sync>(
+pub(crate) fn draw_error<E: std::error::Error + Send + Sync>(
     path: &Path,
     e: DrawingAreaErrorKind<E>,
 ) -> Error {
