@@ -13,7 +13,7 @@ fn default_sweep(jobs: usize) {
     }
 }
 
-#[divan::bench(args = [1, 2], sample_count = 2, sample_size = 1)]
+#[divan::bench(args = [1, 2], sample_count = 1, sample_size = 1)]
 fn sweep_default(jobs: usize) {
     default_sweep(jobs);
 }
