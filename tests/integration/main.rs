@@ -9,3 +9,4 @@ mod engine;
 mod golden;
 mod output;
 mod parse;
+mod sweep;
