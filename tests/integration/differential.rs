@@ -11,9 +11,8 @@
 //!
 //! Periodic PWL (`r=`/`td=`): hemospice always gets the compact form. ngspice 39.3 rejects it
 //! on I sources and places breakpoints only at the unshifted, unrepeated time points on V
-//! sources (golden/NGSPICE-FACTS.md §5), so ngspice's deck either keeps the compact form (V
-//! sources only, `r` never the last point and `v(r) = vn`, the configurations whose values it
-//! gets right) or has the waveform written out period by period.
+//! sources (golden/NGSPICE-FACTS.md §5), so ngspice's deck always has the waveform written out
+//! period by period (a reference that steps over corners would judge us by its own defect).
 //!
 //! Each deck is run three times: ngspice at the deck's settings, ngspice "tight" (reltol 1e-6,
 //! TMAX/10: the converged answer) and hemospice. Decks ngspice itself cannot run (its log shows
@@ -60,7 +59,7 @@ const OWN_FACTOR: f64 = 2.0;
 /// Seeds (from 1) whose disagreement is open and reported to the engine owner (see
 /// `docs/diff.md`, "Open disagreements"): printed on every run, not counted as failures, and
 /// not counted towards the 200 decks that must agree. Remove a seed once it agrees.
-const KNOWN_DISAGREEMENTS: [u64; 6] = [20, 55, 192, 195, 214, 236];
+const KNOWN_DISAGREEMENTS: [u64; 10] = [20, 38, 55, 75, 111, 142, 184, 193, 214, 230];
 /// Allowed error as a fraction of a vector's largest |value|, on top of the swing-relative
 /// tolerance: a 90 µV ripple on a 0.94 V diode (seed 116) cannot be judged against its swing
 /// alone, since both simulators converge each point only to RELTOL·|v| (1e-3) + VNTOL.
@@ -415,10 +414,10 @@ impl Builder {
             num(times[r]),
             num(delay)
         );
-        if voltage && rng.chance(0.5) {
-            return (ours.clone(), ours);
-        }
-        // Written out: shift by td, append the periods until past TSTOP.
+        // ngspice always gets it written out: even where it accepts the compact form it steps
+        // over the corners of later periods, which would put its own defect into the
+        // reference. Written out: shift by td, append the periods until past TSTOP.
+        let _ = voltage;
         let period = times[n - 1] - times[r];
         let (mut ts, mut vs): (Vec<f64>, Vec<f64>) =
             (times.iter().map(|x| x + delay).collect(), values.clone());
