@@ -8,17 +8,13 @@
 //!    capacitor voltage and inductor current, with UIC) are that final state and whose
 //!    `.tran` runs `cycles` periods. The heart and wall-motion waveforms are periodic from
 //!    t = 0 and the baseline ends on a whole period, so the restart is in phase.
-//! 4. The points run in parallel on a rayon pool of `jobs` threads. Each point copies the
-//!    elaborated circuit (a few hundred flat elements, no re-parsing or re-elaboration),
-//!    writes the segment's three values into the copy and assembles a [`Prepared`] system
-//!    of it (≈ 0.4 ms, against ≈ 130 ms of transient). Why not one system per worker with
-//!    `Prepared::set_*` and the healthy values restored after each point:
-//!    - the engine seeds UIC capacitor charges from the circuit's capacitance, not the
-//!      changed one, so a changed capacitor with `ic=` starts with the wrong charge (and
-//!      trapezoidal integration then rings at that node for the whole run);
-//!    - the engine restores a value by adding the opposite delta, which is not exact in
-//!      floating point, so a reused system's result would depend on which points ran on it
-//!      before, and shard + merge could not equal the unsharded run exactly.
+//! 4. The points run in parallel on a rayon pool of `jobs` threads. Each worker assembles
+//!    one [`Prepared`] system of the circuit (numbering, sparsity pattern, symbolic
+//!    factorisation) and reuses it for all its points: a point sets the stenosed segment's
+//!    R, L and C with `Prepared::set_*`, runs, and restores the healthy values. The engine
+//!    rebuilds its value arrays in a fixed order, so a restored system is bit-identical to a
+//!    fresh one and results do not depend on which points a worker ran before (shard + merge
+//!    equals the unsharded run exactly).
 
 use super::plan::{Point, Shard, Start, SweepSettings, VesselSweep};
 use super::probe::ProbeSink;
@@ -185,17 +181,23 @@ pub fn run_sweep(
         .collect();
     let results: Vec<Vec<Row>> = pool.install(|| {
         jobs.par_iter()
-            .map(|job| {
-                let rows = match *job {
-                    Some((vessel, percent)) => {
-                        run_point(base, &targets[vessel], percent, mode, period)
-                    }
-                    None => run_baseline(&circuit, &targets, false)
-                        .and_then(|sink| baseline_rows(&targets, &sink, period)),
-                };
-                progress();
-                rows
-            })
+            .map_init(
+                || Prepared::new(base),
+                |prepared, job| {
+                    let rows = match *job {
+                        Some((vessel, percent)) => match prepared {
+                            Ok(prepared) => {
+                                run_point(prepared, base, &targets[vessel], percent, mode, period)
+                            }
+                            Err(e) => Err(Error::Sim(e.clone())),
+                        },
+                        None => run_baseline(&circuit, &targets, false)
+                            .and_then(|sink| baseline_rows(&targets, &sink, period)),
+                    };
+                    progress();
+                    rows
+                },
+            )
             .collect::<Result<_, Error>>()
     })?;
     rows.extend(results.into_iter().flatten());
@@ -235,8 +237,9 @@ fn baseline_rows(targets: &[Target], sink: &ProbeSink, period: f64) -> Result<Ve
     Ok(rows)
 }
 
-/// One stenosed point on a freshly assembled system of `base`.
+/// One stenosed point on a worker's system of `base`: set the segment, run, restore.
 fn run_point(
+    prepared: &mut Prepared,
     base: &Circuit,
     target: &Target,
     percent: f64,
@@ -246,17 +249,20 @@ fn run_point(
     let key = &target.sweep.key;
     let values =
         stenosis_segment_values(key, target.sweep.segment, percent, mode).map_err(Error::Usage)?;
-    let mut circuit = base.clone();
-    circuit.resistors[target.resistor].resistance = values.r;
-    circuit.inductors[target.inductor].inductance = values.l;
-    circuit.capacitors[target.capacitor].capacitance = values.c;
-    let mut prepared = Prepared::new(&circuit)?;
+    prepared.set_resistance(target.resistor, values.r);
+    prepared.set_inductance(target.inductor, values.l);
+    prepared.set_capacitance(target.capacitor, values.c);
     let names = target.probes.iter().map(|(_, n)| n.clone()).collect();
     let mut sink = ProbeSink::new(names, false);
     let what = format!("{key} segment {} at {percent}%", target.sweep.segment);
-    prepared
-        .transient(&mut sink, &AtomicBool::new(false))
-        .map_err(|e| point_error(e, &what))?;
+    let outcome = prepared.transient(&mut sink, &AtomicBool::new(false));
+    prepared.set_resistance(target.resistor, base.resistors[target.resistor].resistance);
+    prepared.set_inductance(target.inductor, base.inductors[target.inductor].inductance);
+    prepared.set_capacitance(
+        target.capacitor,
+        base.capacitors[target.capacitor].capacitance,
+    );
+    outcome.map_err(|e| point_error(e, &what))?;
     point_rows(target, percent, &sink, period).map_err(Error::Sim)
 }
 
