@@ -68,7 +68,7 @@ pub struct SimError {
     pub time: Option<f64>,
     /// Last step size tried, seconds.
     pub step: Option<f64>,
-    /// Element judged responsible ("trouble element"), lowercase name.
+    /// What failed to converge: an element name (`d1`) or `node <name>`.
     pub element: Option<String>,
 }
 
@@ -82,7 +82,7 @@ impl fmt::Display for SimError {
             write!(f, ", step {h:e} s")?;
         }
         if let Some(e) = &self.element {
-            write!(f, ", trouble element {e}")?;
+            write!(f, ", trouble with {e}")?;
         }
         Ok(())
     }

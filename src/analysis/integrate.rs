@@ -14,7 +14,8 @@
 //! Step control follows the classic SPICE rule: the (order+1)-th divided difference of `s`
 //! over the last order+2 points estimates the truncation error; a step is allowed when
 //! `factor·|dd|·hᵒʳᵈᵉʳ ≤ TRTOL·tol`, with `tol = max(ABSTOL + RELTOL·max|ṡ|,
-//! RELTOL·max(max|s|, CHGTOL)/h)`. Error constants: trapezoidal ½ (order 1) and 1/12
+//! RELTOL·max(max|s|, CHGTOL)/h)` (without SPICE's ABSTOL floor under `factor·|dd|`, which
+//! would cap steps near √TRTOL s on slow decks). Error constants: trapezoidal ½ (order 1) and 1/12
 //! (order 2), gear ½ and 2/9.
 
 use crate::circuit::Method;
@@ -145,8 +146,12 @@ pub fn truncation_limit(
     };
     // The smallest allowed/estimate ratio, found by cross-multiplying (one division at the end).
     let (mut best_num, mut best_den) = (f64::INFINITY, 1.0);
+    // No ABSTOL floor under the error estimate (SPICE has one): it mixes units (a current
+    // against charge/s^(order+1)) and caps the step near sqrt(TRTOL) seconds once a state
+    // settles, so slow decks (hours of simulated time) would crawl. A state whose estimate is
+    // zero imposes no limit; TMAX and the 2× growth still do.
     let mut consider = |num: f64, dd: f64| {
-        let den = (factor * dd.abs()).max(tol.abstol);
+        let den = (factor * dd.abs()).max(f64::MIN_POSITIVE);
         if num * best_den < best_num * den {
             best_num = num;
             best_den = den;

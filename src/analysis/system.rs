@@ -684,16 +684,17 @@ impl<'c> System<'c> {
         }
     }
 
-    /// Human-readable name of unknown `i` (node name, `<diode>#internal` or branch owner).
+    /// Human-readable name of unknown `i`: `node <name>`, `node <diode>#internal`, or the
+    /// element owning a branch current.
     pub fn unknown_name(&self, i: usize) -> String {
         let c = self.circuit;
         if i < self.node_count {
-            return c.nodes[i].clone();
+            return format!("node {}", c.nodes[i]);
         }
         if i < self.branch_base {
             let owner = self.internal_owner.get(i - self.node_count);
             return match owner.and_then(|&d| c.diodes.get(d)) {
-                Some(d) => format!("{}#internal", d.name),
+                Some(d) => format!("node {}#internal", d.name),
                 None => format!("internal node {i}"),
             };
         }

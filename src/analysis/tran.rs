@@ -89,17 +89,11 @@ impl Breakpoints<'_> {
             .iter()
             .chain(&self.circuit.isources)
             .filter_map(|s| s.waveform.as_ref());
+        // Corners closer than `min_gap` are merged into the step (one query per source, however
+        // dense its corners are relative to TMAX).
         for w in waveforms {
-            let mut probe = t;
-            while let Some(bp) = w.next_breakpoint(probe) {
-                if bp > t + self.min_gap {
-                    next = next.min(bp);
-                    break;
-                }
-                if bp <= probe {
-                    break;
-                }
-                probe = bp;
+            if let Some(bp) = w.next_breakpoint(t + self.min_gap) {
+                next = next.min(bp);
             }
         }
         next
@@ -241,6 +235,15 @@ fn integrate(
         if t + h >= next_bp - delmin {
             h = next_bp - t;
             at_breakpoint = true;
+        }
+        if t + h <= t {
+            // The step is below the resolution of t itself: no progress is possible.
+            return Err(sim_error(
+                "timestep too small (below the floating-point resolution of the time)",
+                t,
+                h,
+                last_culprit,
+            ));
         }
         let coefficients = Coefficients::new(options.method, order, h, h_prev);
         for (k, hist) in state.history.iter_mut().enumerate() {
