@@ -10,7 +10,8 @@
 //!
 //! Top-level names are only lowercased. The walk uses an explicit stack of frames (no
 //! recursion), bounded at [`MAX_DEPTH`] levels; a subckt that (indirectly) instantiates
-//! itself is reported with its chain. Definitions (`.subckt`, `.model`) and parameters are
+//! itself is reported with its chain, and the expansion is capped at [`MAX_FLAT_NAMES`]
+//! elements and instances. Definitions (`.subckt`, `.model`) and parameters are
 //! looked up from the innermost instance outwards, as ngspice does.
 
 use super::diag::error_at;
@@ -23,6 +24,11 @@ use std::collections::HashMap;
 
 /// Deepest allowed subcircuit nesting.
 pub(crate) const MAX_DEPTH: usize = 100;
+
+/// Most flat elements plus instances one deck may expand to: a few nested subckts that each
+/// instantiate the previous one ten times would otherwise expand exponentially (a "subckt
+/// bomb") and exhaust memory instead of failing.
+pub(crate) const MAX_FLAT_NAMES: usize = 5_000_000;
 
 /// One flat element, ready to be turned into a device.
 pub(crate) struct Leaf<'d> {
@@ -322,6 +328,16 @@ fn register(
     span: Span,
     what: &str,
 ) -> Result<(), ElabError> {
+    if names.len() >= MAX_FLAT_NAMES {
+        return Err(error_at(
+            deck,
+            span,
+            format!(
+                "{what} {name}: the deck expands to more than {MAX_FLAT_NAMES} elements and \
+                 subckt instances (nested subckts multiply their contents)"
+            ),
+        ));
+    }
     if let Some(prev) = names.insert(name.to_string(), span) {
         return Err(error_at(
             deck,

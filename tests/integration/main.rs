@@ -8,3 +8,4 @@ mod engine;
 mod golden;
 mod output;
 mod parse;
+mod robustness;
