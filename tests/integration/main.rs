@@ -9,4 +9,5 @@ mod engine;
 mod golden;
 mod output;
 mod parse;
+mod robustness;
 mod sweep;
