@@ -148,10 +148,15 @@ pub fn truncation_limit(
     let (mut best_num, mut best_den) = (f64::INFINITY, 1.0);
     // No ABSTOL floor under the error estimate (SPICE has one): it mixes units (a current
     // against charge/s^(order+1)) and caps the step near sqrt(TRTOL) seconds once a state
-    // settles, so slow decks (hours of simulated time) would crawl. A state whose estimate is
-    // zero imposes no limit; TMAX and the 2× growth still do.
+    // settles, so slow decks (hours of simulated time) would crawl. Instead a state whose
+    // estimate allows more than 4h — beyond what one step may grow to — is not a limit at
+    // all (this also keeps the cross-multiplication below clear of subnormal numbers).
+    let unconstrained = (4.0 * h).powi(order as i32);
     let mut consider = |num: f64, dd: f64| {
-        let den = (factor * dd.abs()).max(f64::MIN_POSITIVE);
+        let den = factor * dd.abs();
+        if den * unconstrained <= tol.trtol * num {
+            return;
+        }
         if num * best_den < best_num * den {
             best_num = num;
             best_den = den;
