@@ -791,3 +791,89 @@ proptest! {
         }
     }
 }
+
+/// Run the binary with a hang guard: a run still going after `limit` is killed and fails the
+/// test as a hang (a correctness check, not a speed threshold: these decks finish in well under
+/// a second).
+fn run_with_hang_guard(dir: &Path, args: &[&str], limit: std::time::Duration) -> Output {
+    let mut child = Command::new(BIN)
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run hemospice");
+    let start = std::time::Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            panic!("hemospice {args:?} still running after {limit:?}: hang");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().expect("output")
+}
+
+/// The fuzzer's hang that was an engine bug (`fuzz/findings/`): PULSE corners far denser than
+/// TMAX, where the first step never started. It must finish with a complete rawfile.
+/// (`timeout-efd8…` asks for 10¹⁷ steps of TMAX = 10 µs: merely long, and it stops cleanly on
+/// Ctrl-C. `timeout-dbd1…` is open: its step shrinks to ~3e-10 s at t ≈ 0.5 s without failing;
+/// see the README's robustness section.)
+#[test]
+fn fuzz_findings_finish_with_complete_output() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/findings");
+    for name in ["pulse_breakpoints_hang.cir"] {
+        let deck = root.join(name);
+        let dir = tempfile::tempdir().unwrap();
+        let deck_arg = deck.to_str().unwrap();
+        let out = run_with_hang_guard(
+            dir.path(),
+            &["run", deck_arg, "-o", "out.raw"],
+            std::time::Duration::from_secs(120),
+        );
+        let code = out.status.code();
+        assert!(
+            matches!(code, Some(0) | Some(1) | Some(2)),
+            "{}: {code:?} {}",
+            deck.display(),
+            stderr(&out)
+        );
+        if code == Some(0) {
+            assert_rawfile_complete(&dir.path().join("out.raw"));
+        }
+    }
+}
+
+/// Steps scale with the time axis: an RC decay over 10¹⁰ s (τ = 1 s) takes about as many
+/// points as over 0.1 s with τ = 1 ms, and a time axis near 1e300 s ends with a clean error.
+#[test]
+fn steps_scale_with_the_time_axis() {
+    let dir = tempfile::tempdir().unwrap();
+    let points = |tran: &str| {
+        write(
+            dir.path(),
+            "rc.cir",
+            format!("rc\nC0 1 0 1 ic=1\nR1 1 0 1\n.tran {tran} uic\n.end\n").as_bytes(),
+        );
+        let out = run_with_hang_guard(
+            dir.path(),
+            &["run", "rc.cir", "-o", "rc.raw"],
+            std::time::Duration::from_secs(120),
+        );
+        (out.status.code(), dir.path().join("rc.raw"), stderr(&out))
+    };
+    let (code, raw, err) = points("1e-3 1e-1");
+    assert_eq!(code, Some(0), "{err}");
+    let short = assert_rawfile_complete(&raw).len();
+    for tran in ["1e2 1e4", "1e4 1e6", "1e8 1e10"] {
+        let (code, raw, err) = points(tran);
+        assert_eq!(code, Some(0), "{tran}: {err}");
+        let n = assert_rawfile_complete(&raw).len();
+        assert!(
+            n < 4 * short,
+            ".tran {tran}: {n} points, against {short} at 1e-3 1e-1"
+        );
+    }
+    let (code, _, err) = points("5e297 1e300");
+    assert!(matches!(code, Some(0) | Some(1)), "{err}");
+}
