@@ -822,8 +822,8 @@ fn run_with_hang_guard(dir: &Path, args: &[&str], limit: std::time::Duration) ->
 #[test]
 fn fuzz_findings_finish_with_complete_output() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/findings");
-    for name in ["pulse_breakpoints_hang.cir"] {
-        let deck = root.join(name);
+    {
+        let deck = root.join("pulse_breakpoints_hang.cir");
         let dir = tempfile::tempdir().unwrap();
         let deck_arg = deck.to_str().unwrap();
         let out = run_with_hang_guard(
