@@ -820,28 +820,19 @@ fn run_with_hang_guard(dir: &Path, args: &[&str], limit: std::time::Duration) ->
 /// Ctrl-C. `timeout-dbd1…` is open: its step shrinks to ~3e-10 s at t ≈ 0.5 s without failing;
 /// see the README's robustness section.)
 #[test]
-fn fuzz_findings_finish_with_complete_output() {
+fn fuzz_breakpoint_hang_finishes_with_complete_output() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/findings");
-    {
-        let deck = root.join("pulse_breakpoints_hang.cir");
-        let dir = tempfile::tempdir().unwrap();
-        let deck_arg = deck.to_str().unwrap();
-        let out = run_with_hang_guard(
-            dir.path(),
-            &["run", deck_arg, "-o", "out.raw"],
-            std::time::Duration::from_secs(120),
-        );
-        let code = out.status.code();
-        assert!(
-            matches!(code, Some(0) | Some(1) | Some(2)),
-            "{}: {code:?} {}",
-            deck.display(),
-            stderr(&out)
-        );
-        if code == Some(0) {
-            assert_rawfile_complete(&dir.path().join("out.raw"));
-        }
-    }
+    let deck = root.join("pulse_breakpoints_hang.cir");
+    let dir = tempfile::tempdir().unwrap();
+    let deck_arg = deck.to_str().unwrap();
+    let out = run_with_hang_guard(
+        dir.path(),
+        &["run", deck_arg, "-o", "out.raw"],
+        std::time::Duration::from_secs(120),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let time = assert_rawfile_complete(&dir.path().join("out.raw"));
+    assert_eq!(time.last().copied(), Some(1e12), "runs to TSTOP");
 }
 
 /// Steps scale with the time axis: an RC decay over 10¹⁰ s (τ = 1 s) takes about as many
