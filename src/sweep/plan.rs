@@ -20,7 +20,7 @@ pub struct VesselSweep {
 
 /// How each stenosed point's transient starts. Cold is the default: a stenosis shifts a slow
 /// mode of the closed loop, so a warm restart is still ~2 mmHg off downstream after 8 cycles
-/// at 80 % (measured; see `docs/sweep.md`), while cold runs of 10 and 20 cycles agree within
+/// at 80 % (measured; see the README, "Stenosis sweeps"), while cold runs of 10 and 20 cycles agree within
 /// 0.12 mmHg.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

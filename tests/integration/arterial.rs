@@ -302,10 +302,10 @@ fn thoracic_stenosis_lowers_downstream_systolic_pressure() {
     assert!(s.max < h.max, "distal SBP {} vs healthy {}", s.max, h.max);
 }
 
-/// Known failure, see docs/demo.md: upstream SBP of a 50 % thoracic stenosis is 1 mmHg
+/// Known failure, see the README, "Known open point: upstream SBP of a stenosis": upstream SBP of a 50 % thoracic stenosis is 1 mmHg
 /// *below* the healthy value (interference with the distal reflections the stenosis shields).
 #[test]
-#[ignore = "model gap: upstream SBP dips for 30-50 % stenosis (docs/demo.md, issue 4)"]
+#[ignore = "model gap: upstream SBP dips for 30-50 % stenosis (README, arterial model; issue 4)"]
 fn thoracic_stenosis_raises_upstream_systolic_pressure() {
     let healthy = simulate(&ArterialOptions::default());
     let stenosed = simulate(&ArterialOptions {

@@ -651,7 +651,7 @@ fn uneven_grid() -> Vec<f64> {
     let mut t = vec![0.0];
     let mut k = 0u64;
     while *t.last().unwrap() < 8.0 - 1e-12 {
-        let step: f64 = if k % 3 == 0 { 1.6e-3 } else { 0.4e-3 };
+        let step: f64 = if k.is_multiple_of(3) { 1.6e-3 } else { 0.4e-3 };
         k += 1;
         t.push((*t.last().unwrap() + step).min(8.0));
     }

@@ -697,8 +697,8 @@ fn value() -> impl Strategy<Value = String> {
     ]
 }
 
-/// `.tran` values on laboratory time scales. Spans of 10⁸ s and more are left out: the engine
-/// does not finish them (see docs/robust.md, "Known engine issues").
+/// `.tran` values on laboratory time scales (long time axes are covered by
+/// `steps_scale_with_the_time_axis`).
 fn tran_value() -> impl Strategy<Value = String> {
     prop::sample::select(vec!["1n", "1u", "10u", "1m", "10m", "1", "0", "-1"])
         .prop_map(str::to_string)

@@ -71,7 +71,7 @@ fn default_sweep_covers_the_papers_five_vessels_with_a_baseline() {
 }
 
 #[test]
-#[ignore = "model gap: upstream SBP of thoracic, iliac_r and femoral_r does not rise monotonically (docs/sweep.md, issue 5)"]
+#[ignore = "model gap: upstream SBP of thoracic, iliac_r and femoral_r does not rise monotonically (README: Stenosis sweeps; issue 5)"]
 fn upstream_sbp_rises_and_downstream_falls_with_percent() {
     let result = default_sweep();
     let mut failures = Vec::new();
