@@ -17,23 +17,6 @@ use crate::error::{ElabError, Warning};
 use crate::parse::ast::{Deck, ModelDef, Span};
 use std::collections::HashMap;
 
-/// `D` parameters hemospice models, with ngspice's aliases mapped to the canonical name.
-fn diode_param(name: &str) -> Option<&'static str> {
-    Some(match name {
-        "is" => "is",
-        "n" => "n",
-        "rs" => "rs",
-        "cjo" | "cj0" | "cj" => "cjo",
-        "vj" | "pb" => "vj",
-        "m" | "mj" => "m",
-        "fc" => "fc",
-        "tt" => "tt",
-        "bv" => "bv",
-        "ibv" => "ibv",
-        _ => return None,
-    })
-}
-
 /// `sidiode` parameters (XSPICE names). LTspice accepts the same names on its `D` model for
 /// an ideal diode; ngspice's `D` model ignores them.
 const SIDIODE_PARAMS: [&str; 9] = [
@@ -187,7 +170,7 @@ fn diode_model(
     let mut model = DiodeModel::default();
     let mut ltspice = Vec::new();
     for (pname, value) in evaluated(env, owner, def, name)? {
-        if let Some(canonical) = diode_param(&pname) {
+        if let Some(canonical) = crate::device::diode::canonical_param(&pname) {
             model.set_param(canonical, value).map_err(|e| {
                 error_at(
                     env.deck,

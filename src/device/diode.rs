@@ -99,29 +99,33 @@ impl Default for DiodeModel {
 /// Parameter names `set_param` accepts (aliases included), for error messages.
 const KNOWN_PARAMETERS: &str = "is (js), n, rs, cjo (cj0, cj), vj (pb), m (mj), fc, tt, bv, ibv";
 
+/// The canonical name of a supported `.model … D(…)` parameter (ngspice's aliases `js`,
+/// `cj0`/`cj`, `pb`, `mj` mapped), or `None` when hemospice does not model it.
+pub fn canonical_param(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "is" | "js" => "is",
+        "n" => "n",
+        "rs" => "rs",
+        "cjo" | "cj0" | "cj" => "cjo",
+        "vj" | "pb" => "vj",
+        "m" | "mj" => "m",
+        "fc" => "fc",
+        "tt" => "tt",
+        "bv" => "bv",
+        "ibv" => "ibv",
+        _ => return None,
+    })
+}
+
 impl DiodeModel {
     /// Set one `.model` parameter by lowercase name. Unknown names and invalid values are errors.
     ///
     /// Unknown names give an error starting with `unknown parameter`, so the elaborator can
     /// tell them from invalid values (and choose to warn instead).
     pub fn set_param(&mut self, name: &str, value: f64) -> Result<(), String> {
-        let canonical = match name {
-            "is" | "js" => "is",
-            "n" => "n",
-            "rs" => "rs",
-            "cjo" | "cj0" | "cj" => "cjo",
-            "vj" | "pb" => "vj",
-            "m" | "mj" => "m",
-            "fc" => "fc",
-            "tt" => "tt",
-            "bv" => "bv",
-            "ibv" => "ibv",
-            _ => {
-                return Err(format!(
-                    "unknown parameter '{name}' for a diode model (known: {KNOWN_PARAMETERS})"
-                ))
-            }
-        };
+        let canonical = canonical_param(name).ok_or_else(|| {
+            format!("unknown parameter '{name}' for a diode model (known: {KNOWN_PARAMETERS})")
+        })?;
         check_parameter(canonical, value)?;
         let slot = match canonical {
             "is" => &mut self.is,

@@ -273,9 +273,8 @@ fn wall_motion_raises_distal_systolic_pressure() {
     }
 }
 
-/// A 50 % thoracic stenosis (segment 3): pressure downstream falls below the healthy value.
-#[test]
-fn thoracic_stenosis_lowers_downstream_systolic_pressure() {
+/// The default deck and the same deck with a 50 % thoracic stenosis (segment 3), simulated.
+fn healthy_and_thoracic_50() -> (Waveforms, Waveforms) {
     let healthy = simulate(&ArterialOptions::default());
     let stenosed = simulate(&ArterialOptions {
         stenoses: vec![Stenosis {
@@ -285,6 +284,13 @@ fn thoracic_stenosis_lowers_downstream_systolic_pressure() {
         }],
         ..ArterialOptions::default()
     });
+    (healthy, stenosed)
+}
+
+/// A 50 % thoracic stenosis (segment 3): pressure downstream falls below the healthy value.
+#[test]
+fn thoracic_stenosis_lowers_downstream_systolic_pressure() {
+    let (healthy, stenosed) = healthy_and_thoracic_50();
     let (h, s) = (
         last(&healthy, "v(thoracic_3)"),
         last(&stenosed, "v(thoracic_3)"),
@@ -307,15 +313,7 @@ fn thoracic_stenosis_lowers_downstream_systolic_pressure() {
 #[test]
 #[ignore = "model gap: upstream SBP dips for 30-50 % stenosis (README, arterial model; issue 4)"]
 fn thoracic_stenosis_raises_upstream_systolic_pressure() {
-    let healthy = simulate(&ArterialOptions::default());
-    let stenosed = simulate(&ArterialOptions {
-        stenoses: vec![Stenosis {
-            key: "thoracic".into(),
-            segment: None,
-            percent: 50.0,
-        }],
-        ..ArterialOptions::default()
-    });
+    let (healthy, stenosed) = healthy_and_thoracic_50();
     let (h, s) = (
         last(&healthy, "v(thoracic_2)"),
         last(&stenosed, "v(thoracic_2)"),
