@@ -26,18 +26,28 @@ impl fmt::Display for ParseError {
         if !self.source_line.is_empty() {
             let gutter = self.line.to_string();
             let pad = " ".repeat(gutter.len());
-            // Keep tabs so the caret lines up under tab-indented text.
+            // Keep tabs so the caret lines up under tab-indented text; a column past the end
+            // of the line (a missing field) puts the caret after it.
             let lead: String = self
                 .source_line
                 .chars()
-                .take(self.col.saturating_sub(1))
                 .map(|c| if c == '\t' { '\t' } else { ' ' })
+                .chain(std::iter::repeat(' '))
+                .take(self.col.saturating_sub(1))
                 .collect();
-            write!(
-                f,
-                "\n{pad} |\n{gutter} | {}\n{pad} | {lead}^",
-                self.source_line
-            )?;
+            // Control characters (a binary file) would garble the terminal: shown as U+FFFD.
+            let shown: String = self
+                .source_line
+                .chars()
+                .map(|c| {
+                    if c.is_control() && c != '\t' {
+                        '\u{fffd}'
+                    } else {
+                        c
+                    }
+                })
+                .collect();
+            write!(f, "\n{pad} |\n{gutter} | {shown}\n{pad} | {lead}^")?;
         }
         Ok(())
     }
@@ -162,5 +172,32 @@ impl From<ElabError> for Error {
 impl From<SimError> for Error {
     fn from(e: SimError) -> Self {
         Error::Sim(e)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn caret_column(col: usize, source_line: &str) -> usize {
+        let e = ParseError {
+            file: "f.cir".into(),
+            line: 3,
+            col,
+            message: "m".into(),
+            source_line: source_line.into(),
+        };
+        let text = e.to_string();
+        let last = text.lines().last().unwrap_or_default();
+        // "  | " is the gutter before the line's first column.
+        last.find('^').map_or(0, |i| i + 1 - "  | ".len())
+    }
+
+    #[test]
+    fn caret_sits_under_the_column() {
+        assert_eq!(caret_column(1, "R1 a b"), 1);
+        assert_eq!(caret_column(6, "R1 a b"), 6);
+        // A missing field: the column is past the end of the line.
+        assert_eq!(caret_column(8, "R1 a b"), 8);
     }
 }

@@ -24,6 +24,7 @@ use super::reduced::{ReducedFailure, ReducedNewton};
 use super::system::{LoadContext, System};
 use super::TranStats;
 use crate::circuit::{Circuit, Method};
+use crate::device::source::Waveform;
 use crate::error::SimError;
 use crate::output::OutputSink;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -90,8 +91,11 @@ impl Breakpoints<'_> {
             .chain(&self.circuit.isources)
             .filter_map(|s| s.waveform.as_ref());
         // Corners closer than `min_gap` are merged into the step (one query per source, however
-        // dense its corners are relative to TMAX).
-        for w in waveforms {
+        // dense its corners are relative to TMAX). A source repeating faster than `min_gap`
+        // would still force a landing every `min_gap`, forever: it is sampled instead
+        // (elaboration warns about it).
+        let resolvable = |w: &&Waveform| w.repeat_period().is_none_or(|p| p >= self.min_gap);
+        for w in waveforms.filter(resolvable) {
             if let Some(bp) = w.next_breakpoint(t + self.min_gap) {
                 next = next.min(bp);
             }
@@ -159,15 +163,12 @@ fn integrate(
 ) -> Result<TranStats, SimError> {
     let circuit = sys.circuit;
     let tstop = spec.tstop;
-    let tmax = spec
-        .tmax
-        .filter(|&m| m > 0.0)
-        .unwrap_or_else(|| spec.tstep.min((tstop - spec.tstart) / 50.0));
+    let tmax = spec.max_step();
     let delmin = 1e-11 * tmax;
     let breakpoints = Breakpoints {
         circuit,
         tstop,
-        min_gap: 5e-5 * tmax,
+        min_gap: spec.breakpoint_resolution(),
     };
     // As ngspice: XSPICE devices (the ideal diode) run with TRTOL reduced to 1.
     let trtol = if circuit.ideal_diodes.is_empty() {

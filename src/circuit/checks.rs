@@ -9,10 +9,18 @@
 //!   sidiode branches (capacitors and current sources carry no DC path). The engine's GMIN
 //!   to ground keeps such nodes defined; nothing is added here.
 //! - **Dangling nodes** (warning): a node with only one element terminal on it.
+//! - **Runs of more than [`STEP_COUNT_WARNING`] steps** at the largest step (warning): usually
+//!   a scale-factor slip in `.tran` (`1t` is 1e12 s), and the run can be stopped with Ctrl-C.
+//! - **Sources repeating faster than the breakpoint resolution** (warning, one per source):
+//!   the engine cannot step on corners closer than `TranSpec::breakpoint_resolution`, so it
+//!   samples such a waveform at its own steps instead.
 
 use super::{Circuit, Node};
 use crate::error::{ElabError, Warning};
 use std::collections::VecDeque;
+
+/// A `.tran` needing more steps than this, at the largest step, gets a warning.
+const STEP_COUNT_WARNING: f64 = 1e8;
 
 /// How many node names a warning lists before "and N more".
 const LIST_LIMIT: usize = 10;
@@ -67,6 +75,8 @@ pub(crate) fn check(
     let mut warnings = Vec::new();
     warnings.extend(floating_nodes(circuit));
     warnings.extend(dangling_nodes(circuit));
+    warnings.extend(unresolvable_sources(circuit, locate));
+    warnings.extend(huge_step_count(circuit));
     Ok(warnings)
 }
 
@@ -229,6 +239,47 @@ fn dangling_nodes(circuit: &Circuit) -> Option<Warning> {
             "{} node(s) have only one element connected (dangling): {}",
             dangling.len(),
             listed(&dangling)
+        ),
+        location: None,
+    })
+}
+
+fn unresolvable_sources(
+    circuit: &Circuit,
+    locate: &dyn Fn(&str) -> Option<String>,
+) -> Vec<Warning> {
+    let Some(resolution) = circuit.tran.as_ref().map(|t| t.breakpoint_resolution()) else {
+        return Vec::new();
+    };
+    circuit
+        .vsources
+        .iter()
+        .chain(&circuit.isources)
+        .filter_map(|s| {
+            let period = s.waveform.as_ref()?.repeat_period()?;
+            (period < resolution).then(|| Warning {
+                message: format!(
+                    "{} repeats every {period:e} s, faster than the breakpoint resolution \
+                     ({resolution:e} s = 5e-5 × the largest step): its corners are not stepped \
+                     on and the waveform is only sampled at the time steps (aliased); lower \
+                     TMAX in .tran, or check the period's scale factor",
+                    s.name
+                ),
+                location: locate(&s.name),
+            })
+        })
+        .collect()
+}
+
+fn huge_step_count(circuit: &Circuit) -> Option<Warning> {
+    let tran = circuit.tran.as_ref()?;
+    let steps = (tran.tstop - tran.tstart) / tran.max_step();
+    (steps > STEP_COUNT_WARNING).then(|| Warning {
+        message: format!(
+            ".tran to {:e} s with a largest step of {:e} s takes at least {steps:.1e} \
+             steps: check the scale factors (Ctrl-C stops the run and keeps what it computed)",
+            tran.tstop,
+            tran.max_step()
         ),
         location: None,
     })

@@ -130,8 +130,8 @@ impl Default for SimOptions {
     }
 }
 
-/// `.tran TSTEP TSTOP [TSTART [TMAX]] [UIC]`, evaluated. `tmax` is resolved by the engine
-/// (default min(TSTEP, (TSTOP−TSTART)/50)) when `None`.
+/// `.tran TSTEP TSTOP [TSTART [TMAX]] [UIC]`, evaluated. `tmax` is resolved by
+/// [`TranSpec::max_step`] (default min(TSTEP, (TSTOP−TSTART)/50)) when `None`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TranSpec {
     pub tstep: f64,
@@ -139,6 +139,21 @@ pub struct TranSpec {
     pub tstart: f64,
     pub tmax: Option<f64>,
     pub uic: bool,
+}
+
+impl TranSpec {
+    /// The largest time step: TMAX when given, else min(TSTEP, (TSTOP − TSTART)/50).
+    pub fn max_step(&self) -> f64 {
+        self.tmax
+            .filter(|&m| m > 0.0)
+            .unwrap_or_else(|| self.tstep.min((self.tstop - self.tstart) / 50.0))
+    }
+
+    /// Source corners closer together than this (5e-5 × the largest step) are merged into
+    /// one step; a source that repeats faster than this has its corners ignored.
+    pub fn breakpoint_resolution(&self) -> f64 {
+        5e-5 * self.max_step()
+    }
 }
 
 /// A flat, evaluated circuit.

@@ -204,6 +204,18 @@ impl Waveform {
         self.value(0.0)
     }
 
+    /// The period of a waveform that repeats without end (PULSE with PER and no NP, PWL with
+    /// `r=`); `None` for anything else.
+    pub fn repeat_period(&self) -> Option<f64> {
+        match self {
+            Waveform::Pulse(p) => {
+                (p.count.is_none() && p.period.is_finite() && p.period > 0.0).then_some(p.period)
+            }
+            Waveform::Pwl(p) => p.repeat().map(|(_, period)| period),
+            Waveform::Dc(_) | Waveform::Sin(_) => None,
+        }
+    }
+
     /// First breakpoint (waveform corner) strictly after `t`, if any (see the module doc for
     /// "strictly").
     pub fn next_breakpoint(&self, t: f64) -> Option<f64> {

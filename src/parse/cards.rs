@@ -327,10 +327,15 @@ impl Reader {
             .push(path.parent().map(Path::to_path_buf).unwrap_or_default());
         let text: Rc<str> = match decode(&bytes) {
             Ok(text) => Rc::from(text),
-            Err((line, col)) => {
+            Err(not_text) => {
                 self.texts
                     .push(Some(Rc::from(String::from_utf8_lossy(&bytes).as_ref())));
-                return Err(Diag::new(index, line, col, invalid_utf8_message()));
+                return Err(Diag::new(
+                    index,
+                    not_text.line,
+                    not_text.col,
+                    not_text.message,
+                ));
             }
         };
         self.texts.push(Some(text.clone()));
@@ -342,20 +347,49 @@ impl Reader {
     }
 }
 
-/// The text of a file, or the line and column of its first invalid UTF-8 byte.
-pub(crate) fn decode(bytes: &[u8]) -> Result<&str, (u32, u32)> {
-    std::str::from_utf8(bytes).map_err(|e| {
-        let valid = bytes.get(..e.valid_up_to()).unwrap_or_default();
-        // The prefix is valid UTF-8 by construction.
-        let prefix = std::str::from_utf8(valid).unwrap_or_default();
-        let line_start = prefix.rfind('\n').map_or(0, |i| i + 1);
-        let line = prefix.matches('\n').count() + 1;
-        let col = prefix[line_start..].chars().count() + 1;
-        (to_u32(line), to_u32(col))
-    })
+/// Why a file's bytes are not netlist text, and where (1-based line and column).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct NotText {
+    pub line: u32,
+    pub col: u32,
+    pub message: String,
 }
 
-pub(crate) fn invalid_utf8_message() -> String {
+/// The text of a file, or where it stops being text: the first invalid UTF-8 byte, or the
+/// first control character other than tab, newline, carriage return and form feed (a NUL
+/// inside a word would otherwise be read as part of a node name or number).
+pub(crate) fn decode(bytes: &[u8]) -> Result<&str, NotText> {
+    let at = |valid: &str, message: String| {
+        let line_start = valid.rfind('\n').map_or(0, |i| i + 1);
+        NotText {
+            line: to_u32(valid.matches('\n').count() + 1),
+            col: to_u32(valid[line_start..].chars().count() + 1),
+            message,
+        }
+    };
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        let valid = bytes.get(..e.valid_up_to()).unwrap_or_default();
+        // The prefix is valid UTF-8 by construction.
+        at(
+            std::str::from_utf8(valid).unwrap_or_default(),
+            invalid_utf8_message(),
+        )
+    })?;
+    let is_stray_control = |c: char| c.is_control() && !matches!(c, '\t' | '\n' | '\r' | '\x0c');
+    match text.char_indices().find(|&(_, c)| is_stray_control(c)) {
+        None => Ok(text),
+        Some((i, c)) => Err(at(
+            &text[..i],
+            format!(
+                "control character U+{:04X} in the text (binary data or a corrupted file): \
+                 netlists must be plain text",
+                u32::from(c)
+            ),
+        )),
+    }
+}
+
+fn invalid_utf8_message() -> String {
     "invalid UTF-8 (binary data, or a file in another encoding): netlists must be UTF-8 text".into()
 }
 
@@ -504,7 +538,11 @@ mod tests {
 
     #[test]
     fn invalid_utf8_position() {
-        assert_eq!(decode(b"title\nR1 a \xff b"), Err((2, 6)));
-        assert_eq!(decode(b"ok"), Ok("ok"));
+        fn at(bytes: &[u8]) -> Result<&str, (u32, u32)> {
+            decode(bytes).map_err(|e| (e.line, e.col))
+        }
+        assert_eq!(at(b"title\nR1 a \xff b"), Err((2, 6)));
+        assert_eq!(at(b"title\nR1 a\0\0 b 1k"), Err((2, 5)));
+        assert_eq!(at(b"t\r\n\tR1 a b 1k\x0c\n"), Ok("t\r\n\tR1 a b 1k\x0c\n"));
     }
 }

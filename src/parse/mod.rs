@@ -51,13 +51,14 @@ pub fn parse_file(path: &Path) -> Result<Parsed, ParseError> {
     parse_bytes(&bytes, &name)
 }
 
-/// Parse deck bytes: text must be UTF-8, and the first invalid byte is reported by position.
+/// Parse deck bytes: text must be UTF-8 without stray control characters; the first offending
+/// byte is reported by position.
 pub fn parse_bytes(bytes: &[u8], file_name: &str) -> Result<Parsed, ParseError> {
     match cards::decode(bytes) {
         Ok(text) => parse_str(text, file_name),
-        Err((line, col)) => {
+        Err(not_text) => {
             let lossy = String::from_utf8_lossy(bytes);
-            Err(Diag::new(0, line, col, cards::invalid_utf8_message())
+            Err(Diag::new(0, not_text.line, not_text.col, not_text.message)
                 .into_parse_error(file_name, Some(&lossy)))
         }
     }

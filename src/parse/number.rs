@@ -22,12 +22,22 @@ pub(crate) enum Trap {
     MilliOhm,
 }
 
+/// Unit words that may follow a number (and its scale factor) without being reported as
+/// ignored: other letters (`1x`, `1pppm`, `2meter`) are ignored by ngspice too, but are more
+/// likely a typo than a unit.
+const UNIT_WORDS: &[&str] = &[
+    "ohm", "ohms", "mho", "f", "farad", "farads", "h", "henry", "henries", "v", "volt", "volts",
+    "a", "amp", "amps", "ampere", "amperes", "s", "sec", "secs", "second", "seconds", "hz", "deg",
+    "degree", "degrees", "w", "watt", "watts",
+];
+
 /// A number read from text: the scaled value and the trap its suffix may hide.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Scanned<'a> {
     pub value: f64,
     pub trap: Option<Trap>,
-    /// Characters after the number and its letters, which ngspice ignores (`5` in `1k5`).
+    /// What ngspice ignores after the number, its scale factor and a unit word: `5` in
+    /// `1k5`, `x` in `1x`, `pppm` in `1pppm`.
     pub ignored: Option<&'a str>,
 }
 
@@ -118,10 +128,19 @@ pub(crate) fn parse_word(word: &str) -> Result<Scanned<'_>, NumberError> {
     if !value.is_finite() {
         return Err(NumberError::NotFinite);
     }
+    let lower = letters.to_ascii_lowercase();
+    let ignored = if is_unit(&lower) || is_unit(after_scale(&lower)) {
+        rest
+    } else {
+        // Not a unit: everything after the scale factor is ignored (ASCII, so lengths match).
+        let unit_start = letters.len() - after_scale(&lower).len();
+        word.get(word.len() - rest.len() - letters.len() + unit_start..)
+            .unwrap_or(rest)
+    };
     Ok(Scanned {
         value,
         trap: trap(letters),
-        ignored: (!rest.is_empty()).then_some(rest),
+        ignored: (!ignored.is_empty()).then_some(ignored),
     })
 }
 
@@ -156,6 +175,23 @@ fn trap(letters: &str) -> Option<Trap> {
     } else {
         None
     }
+}
+
+/// Whether lowercase `letters` are empty or a unit word.
+fn is_unit(letters: &str) -> bool {
+    letters.is_empty() || UNIT_WORDS.contains(&letters)
+}
+
+/// Lowercase `letters` without their leading scale factor (unchanged when there is none).
+fn after_scale(letters: &str) -> &str {
+    let scale_len = if letters.starts_with("meg") || letters.starts_with("mil") {
+        3
+    } else if letters.starts_with(['t', 'g', 'k', 'm', 'u', 'n', 'p', 'f']) {
+        1
+    } else {
+        0
+    };
+    letters.get(scale_len..).unwrap_or_default()
 }
 
 #[cfg(test)]
@@ -246,6 +282,16 @@ mod tests {
         assert_eq!(k5, Ok((1e3, Some("5"))));
         assert_eq!(parse_word("1.2.3").map(|s| s.ignored), Ok(Some(".3")));
         assert_eq!(parse_word("1k").map(|s| s.ignored), Ok(None));
+        let ignored = |w| parse_word(w).map(|s| s.ignored);
+        for quiet in [
+            "10uF", "2kOhm", "5V", "1e3Hz", "0.5ms", "1Meg", "3mil", "1mA", "1ohm",
+        ] {
+            assert_eq!(ignored(quiet), Ok(None), "{quiet}");
+        }
+        assert_eq!(ignored("1x"), Ok(Some("x")));
+        assert_eq!(ignored("1pppm"), Ok(Some("ppm")));
+        assert_eq!(ignored("2meter"), Ok(Some("eter")));
+        assert_eq!(ignored("1the0"), Ok(Some("he0")));
         assert_eq!(parse_word("abc"), Err(NumberError::Malformed));
         assert_eq!(parse_word("1e999"), Err(NumberError::NotFinite));
         assert_eq!(parse_word("1e308T"), Err(NumberError::NotFinite));

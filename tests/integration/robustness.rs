@@ -350,8 +350,9 @@ fn every_catalogued_bad_deck_exits_2_with_a_located_message() {
                 if !err.contains(&format!("{line} | {source}")) {
                     problems.push("source line not shown".into());
                 }
-                // A column past the end of the line puts the caret just after it.
-                let lead = (col - 1).min(source.chars().count());
+                // The caret is under the reported column, also past the end of the line
+                // (where a missing field would go).
+                let lead = col - 1;
                 let caret = format!("| {}^", " ".repeat(lead));
                 if !err.lines().any(|l| l.trim_start().starts_with(&caret)) {
                     problems.push(format!("no caret under column {col}"));
@@ -388,6 +389,48 @@ fn binary_garbage_is_rejected_not_crashed_on() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("deck.cir:1:"), "{err}");
     assert!(err.contains("invalid UTF-8"), "{err}");
+}
+
+#[test]
+fn control_characters_are_located_and_not_echoed() {
+    // A NUL inside a word would otherwise become part of a node name or number.
+    let (code, err) = check(b"title\nR1 a\0\0b 0 1k\n.tran 1u 1m\n");
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("deck.cir:2:5: error: control character U+0000"),
+        "{err}"
+    );
+    assert!(
+        !err.contains('\0'),
+        "the source line is shown without its NULs: {err:?}"
+    );
+    // Tabs, CRLF line ends and form feeds are text.
+    let (code, err) = check(b"title\r\n\tR1 a 0 1k\x0c\r\n.tran 1u 1m\r\n");
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn letters_after_a_number_that_are_no_unit_are_reported() {
+    let (code, err) =
+        check(b"t\nR1 a 0 1x\nR2 a 0 1kq\nC1 a 0 10uF\nR3 a 0 2kOhm\nV1 a 0 1V\n.tran 1us 1ms\n");
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("deck.cir:2:8: warning: '1x' is read as 1e0: 'x'"),
+        "{err}"
+    );
+    assert!(err.contains("'1kq' is read as 1e3: 'q'"), "{err}");
+    assert_eq!(
+        err.matches("warning").count(),
+        2,
+        "units are not reported: {err}"
+    );
+}
+
+#[test]
+fn a_tran_of_absurdly_many_steps_is_warned_about() {
+    let (code, err) = check(b"t\nR1 a 0 1k\nV1 a 0 SIN(0 1 1k)\n.tran 10u 1t\n");
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("takes at least 1.0e17 steps"), "{err}");
 }
 
 #[test]
@@ -814,11 +857,58 @@ fn run_with_hang_guard(dir: &Path, args: &[&str], limit: std::time::Duration) ->
     child.wait_with_output().expect("output")
 }
 
+/// The fuzzer's `timeout-*` findings (`fuzz/findings/`) carry control characters: they are
+/// now refused at once, at the first one.
+#[test]
+fn fuzz_timeout_findings_are_refused_as_binary() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/findings");
+    let dir = tempfile::tempdir().unwrap();
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&root).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if !name.starts_with("timeout-") {
+            continue;
+        }
+        seen += 1;
+        let out = run_with_hang_guard(
+            dir.path(),
+            &["run", path.to_str().unwrap(), "-o", "out.raw"],
+            std::time::Duration::from_secs(60),
+        );
+        assert_eq!(out.status.code(), Some(2), "{name}: {}", stderr(&out));
+        assert!(stderr(&out).contains("error: control character"), "{name}");
+    }
+    assert!(seen >= 2, "the findings are in fuzz/findings");
+}
+
+/// The engine half of `timeout-dbd1…`, without its NULs: a PULSE repeating every 1 ps made
+/// every landing on another source's corner schedule the next landing 5e-10 s later, to TSTOP
+/// (10⁹ steps). Such a source is sampled now, with a warning naming it.
+#[test]
+fn a_source_repeating_faster_than_the_breakpoint_resolution_is_sampled() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/findings");
+    let deck = root.join("fast_pulse_flood.cir");
+    let dir = tempfile::tempdir().unwrap();
+    let out = run_with_hang_guard(
+        dir.path(),
+        &["run", deck.to_str().unwrap(), "-o", "out.raw"],
+        std::time::Duration::from_secs(120),
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("vp repeats every 1e-12 s, faster than the breakpoint resolution"),
+        "{}",
+        stderr(&out)
+    );
+    let time = assert_rawfile_complete(&dir.path().join("out.raw"));
+    // TSTOP / TMAX = 60,000 steps; Ib's corners add a few hundred.
+    assert!(time.len() < 70_000, "{} points", time.len());
+    assert_eq!(time.last().copied(), Some(0.6), "runs to TSTOP");
+}
+
 /// The fuzzer's hang that was an engine bug (`fuzz/findings/`): PULSE corners far denser than
 /// TMAX, where the first step never started. It must finish with a complete rawfile.
-/// (`timeout-efd8…` asks for 10¹⁷ steps of TMAX = 10 µs: merely long, and it stops cleanly on
-/// Ctrl-C. `timeout-dbd1…` is open: its step shrinks to ~3e-10 s at t ≈ 0.5 s without failing;
-/// see the README's robustness section.)
 #[test]
 fn fuzz_breakpoint_hang_finishes_with_complete_output() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/findings");
