@@ -159,6 +159,9 @@ struct NumericSlot {
     /// Row pivoting: permuted row i is original row `row_perm[i]`.
     row_perm: Vec<usize>,
     row_perm_inv: Vec<usize>,
+    /// 1 / U's diagonal, so the back substitution multiplies: a division on the solve's
+    /// critical path (each column waits for the previous) cost a third of its time.
+    u_diagonal_recip: Vec<f64>,
     last_used: u64,
 }
 
@@ -289,6 +292,7 @@ impl SparseLu {
                 lu: SimplicialLu::new(),
                 row_perm: vec![0; n],
                 row_perm_inv: vec![0; n],
+                u_diagonal_recip: vec![0.0; n],
                 last_used: 0,
             });
             self.slots.len() - 1
@@ -329,6 +333,12 @@ impl SparseLu {
         );
         match outcome {
             Ok(_) => {
+                let u = numeric.lu.u_factor_unsorted();
+                let (u_ptr, u_val) = (u.col_ptr(), u.val());
+                // faer keeps each U column's diagonal entry last.
+                for (recip, end) in numeric.u_diagonal_recip.iter_mut().zip(&u_ptr[1..]) {
+                    *recip = 1.0 / u_val[end - 1];
+                }
                 self.active = Some(slot);
                 Ok(())
             }
@@ -375,7 +385,7 @@ impl SparseLu {
         let (u_ptr, u_idx, u_val) = (u.col_ptr(), u.row_idx(), u.val());
         for j in (0..n).rev() {
             let last = u_ptr[j + 1] - 1;
-            let xj = y[j] / u_val[last];
+            let xj = y[j] * slot.u_diagonal_recip[j];
             y[j] = xj;
             if xj != 0.0 {
                 let column = u_ptr[j]..last;
