@@ -9,8 +9,9 @@
 use super::cards::{capacitor, comment, inductor, pwl_source, resistor};
 use super::damping::{damping_name, damping_resistance};
 use super::data::{Attach, Vessel, VESSELS};
+use super::expansion::loss_resistance;
 use super::heart::{self, LV_PRESSURE, RV_PRESSURE};
-use super::lumped::{round_sig, segment_rlc};
+use super::lumped::{round_sig, segment_rlc, Rlc, SIGNIFICANT_DIGITS};
 use super::periphery::{self as p, initial};
 use super::stenosis::{radius_scale, resolve_all, ResolvedStenosis};
 use super::{header, wall_motion, ArterialOptions};
@@ -57,10 +58,60 @@ pub fn end_node(v: &Vessel) -> String {
     format!("{}_{}", v.key, v.segments)
 }
 
-/// Build the deck for `opts`.
-pub fn build(opts: &ArterialOptions) -> Result<Deck, String> {
+/// A stenosed segment's values and the expansion-loss part of its resistance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StenosedRlc {
+    /// R = Poiseuille (∝ r⁻⁴) + `r_loss`, L ∝ r⁻², C ∝ r³; rounded like every value.
+    pub rlc: Rlc,
+    /// Linearised Young–Tsai expansion loss, mmHg·s/ml.
+    pub r_loss: f64,
+}
+
+/// The values of one segment of `v` narrowed to `radius_scale`, its expansion loss linearised
+/// at the healthy peak flow `healthy_peak_flow` (ml/s).
+pub fn stenosed_rlc(v: &Vessel, radius_scale: f64, healthy_peak_flow: f64) -> StenosedRlc {
+    let poiseuille = segment_rlc(v, radius_scale);
+    let r_loss = round_sig(
+        loss_resistance(v, radius_scale, healthy_peak_flow),
+        SIGNIFICANT_DIGITS,
+    );
+    StenosedRlc {
+        rlc: Rlc {
+            r: round_sig(poiseuille.r + r_loss, SIGNIFICANT_DIGITS),
+            ..poiseuille
+        },
+        r_loss,
+    }
+}
+
+/// A resolved stenosis with the healthy peak flow through its segment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlacedStenosis {
+    pub stenosis: ResolvedStenosis,
+    /// ml/s, from the healthy run.
+    pub healthy_peak_flow: f64,
+}
+
+/// Build the deck for `opts`; `healthy_peak_flows` holds one flow per stenosis of `opts`, in
+/// order (see [`super::expansion::healthy_peak_flows`]).
+pub fn build(opts: &ArterialOptions, healthy_peak_flows: &[f64]) -> Result<Deck, String> {
     opts.validate()?;
-    let stenoses = resolve_all(&opts.stenoses)?;
+    let resolved = resolve_all(&opts.stenoses)?;
+    if resolved.len() != healthy_peak_flows.len() {
+        return Err(format!(
+            "{} stenoses but {} healthy peak flows",
+            resolved.len(),
+            healthy_peak_flows.len()
+        ));
+    }
+    let stenoses: Vec<PlacedStenosis> = resolved
+        .into_iter()
+        .zip(healthy_peak_flows)
+        .map(|(stenosis, &healthy_peak_flow)| PlacedStenosis {
+            stenosis,
+            healthy_peak_flow,
+        })
+        .collect();
     let period = opts.period();
     let mut items = header::header(opts, &stenoses);
     items.extend(heart_items(opts, period));
@@ -109,7 +160,7 @@ fn heart_items(opts: &ArterialOptions, period: f64) -> Vec<Item> {
 fn vessel_items(
     v: &Vessel,
     opts: &ArterialOptions,
-    stenoses: &[ResolvedStenosis],
+    stenoses: &[PlacedStenosis],
     period: f64,
 ) -> Result<Vec<Item>, String> {
     let healthy = segment_rlc(v, 1.0);
@@ -157,17 +208,26 @@ fn vessel_items(
     }
     for k in 1..=v.segments {
         let names = segment_names(v.key, k);
-        let stenosis = stenoses.iter().find(|s| s.key == v.key && s.segment == k);
+        let stenosis = stenoses
+            .iter()
+            .find(|s| s.stenosis.key == v.key && s.stenosis.segment == k);
         let rlc = match stenosis {
             Some(s) => {
-                let scale = radius_scale(s.percent, opts.stenosis_mode);
+                let scale = radius_scale(s.stenosis.percent, opts.stenosis_mode);
+                let narrowed = stenosed_rlc(v, scale, s.healthy_peak_flow);
                 items.push(comment(format!(
                     " stenosis {}% ({:?} grading): radius x{}",
-                    s.percent,
+                    s.stenosis.percent,
                     opts.stenosis_mode,
-                    round_sig(scale, 6)
+                    round_sig(scale, 6),
                 )));
-                segment_rlc(v, scale)
+                items.push(comment(format!(
+                    " R = Poiseuille {} + expansion loss {} (healthy peak flow {} ml/s)",
+                    number(segment_rlc(v, scale).r),
+                    number(narrowed.r_loss),
+                    number(round_sig(s.healthy_peak_flow, 6))
+                )));
+                narrowed.rlc
             }
             None => healthy,
         };

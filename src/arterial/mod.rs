@@ -6,13 +6,18 @@
 //! segment's input node to its output node `<key>_<k>` (via `<key>_<k>_m`), with a shunt `C`
 //! from `<key>_<k>` to ground. Modules: [`data`] (Table 1, geometry, topology), [`lumped`]
 //! (unit mapping, radius scaling), [`damping`] (ascending-aorta R ∥ L), [`heart`] (ventricle PWL, valves), [`periphery`]
-//! (windkessels, return path), [`wall_motion`], [`stenosis`], [`build`] (the deck) and
-//! [`header`] (its provenance comment).
+//! (windkessels, return path), [`wall_motion`], [`stenosis`], [`expansion`] (a stenosis'
+//! convective loss), [`build`] (the deck) and [`header`] (its provenance comment).
+//!
+//! A stenosed deck needs the healthy model's peak flow through each stenosed segment (see
+//! [`expansion`]): [`build_deck`] runs the healthy deck once for it when `stenoses` is not
+//! empty; a healthy deck is built without simulating.
 
 pub mod build;
 mod cards;
 pub mod damping;
 pub mod data;
+pub mod expansion;
 pub mod header;
 pub mod heart;
 pub mod lumped;
@@ -78,9 +83,17 @@ impl ArterialOptions {
     }
 }
 
-/// Build the arterial deck for `opts`; errors name the offending option.
+/// Build the arterial deck for `opts`; errors name the offending option. With stenoses this
+/// simulates the healthy deck once (their expansion loss is linearised at its peak flows).
 pub fn build_deck(opts: &ArterialOptions) -> Result<Deck, String> {
-    build::build(opts)
+    opts.validate()?;
+    let stenoses = stenosis::resolve_all(&opts.stenoses)?;
+    if stenoses.is_empty() {
+        return build::build(opts, &[]);
+    }
+    let segments: Vec<(&str, usize)> = stenoses.iter().map(|s| (s.key, s.segment)).collect();
+    let flows = expansion::healthy_peak_flows(opts, &segments)?;
+    build::build(opts, &flows)
 }
 
 /// Element values and names of one arterial segment, for sweeps that edit an elaborated
@@ -90,8 +103,10 @@ pub struct SegmentValues {
     pub resistor: String,
     pub inductor: String,
     pub capacitor: String,
-    /// mmHg·s/ml
+    /// mmHg·s/ml: Poiseuille part plus the linearised expansion loss.
     pub r: f64,
+    /// The expansion-loss part of `r`, mmHg·s/ml.
+    pub r_loss: f64,
     /// mmHg·s²/ml
     pub l: f64,
     /// ml/mmHg
@@ -99,12 +114,15 @@ pub struct SegmentValues {
 }
 
 /// The R, L, C (and their element names) of segment `segment` (1-based) of vessel `key` at
-/// `percent` stenosis graded by `mode`: exactly the values [`build_deck`] would emit.
+/// `percent` stenosis graded by `mode`, its expansion loss linearised for the healthy peak
+/// flow `healthy_peak_flow` (ml/s): exactly the values [`build_deck`] emits when the healthy
+/// run gives that flow.
 pub fn stenosis_segment_values(
     key: &str,
     segment: usize,
     percent: f64,
     mode: StenosisMode,
+    healthy_peak_flow: f64,
 ) -> Result<SegmentValues, String> {
     let resolved = Stenosis {
         key: key.to_ascii_lowercase(),
@@ -113,15 +131,20 @@ pub fn stenosis_segment_values(
     }
     .resolve()?;
     let vessel = data::vessel(resolved.key).ok_or_else(|| format!("unknown vessel '{key}'"))?;
-    let rlc = lumped::segment_rlc(vessel, stenosis::radius_scale(percent, mode));
+    let stenosed = build::stenosed_rlc(
+        vessel,
+        stenosis::radius_scale(percent, mode),
+        healthy_peak_flow,
+    );
     let names = build::segment_names(vessel.key, resolved.segment);
     Ok(SegmentValues {
         resistor: names.resistor,
         inductor: names.inductor,
         capacitor: names.capacitor,
-        r: rlc.r,
-        l: rlc.l,
-        c: rlc.c,
+        r: stenosed.rlc.r,
+        r_loss: stenosed.r_loss,
+        l: stenosed.rlc.l,
+        c: stenosed.rlc.c,
     })
 }
 
@@ -196,7 +219,7 @@ mod tests {
     }
 
     #[test]
-    fn stenosis_scales_only_its_segment() {
+    fn stenosis_scales_only_its_segment_and_adds_the_expansion_loss() {
         let opts = ArterialOptions {
             stenoses: vec![Stenosis {
                 key: "thoracic".into(),
@@ -205,27 +228,39 @@ mod tests {
             }],
             ..ArterialOptions::default()
         };
-        let d = deck(&opts);
+        // A given healthy peak flow instead of a simulated one (see `build_deck`).
+        let q = 250.0;
+        let d = build::build(&opts, &[q]).unwrap_or_else(|e| panic!("{e}"));
         let healthy = deck(&ArterialOptions::default());
         let ratio = |name: &str| {
             value_of(&d, name).unwrap_or(f64::NAN) / value_of(&healthy, name).unwrap_or(f64::NAN)
         };
-        assert!((ratio("Rthoracic_3") - 16.0).abs() < 1e-4);
+        let sweep = stenosis_segment_values("thoracic", 3, 50.0, StenosisMode::Diameter, q);
+        let sweep = sweep.unwrap_or_else(|e| panic!("{e}"));
+        let thoracic = data::vessel("thoracic").unwrap_or_else(|| panic!("thoracic"));
+        let loss = expansion::loss_resistance(thoracic, 0.5, q);
+        assert!(
+            (sweep.r_loss / loss - 1.0).abs() < 1e-5,
+            "{} vs {loss}",
+            sweep.r_loss
+        );
+        let r_healthy = value_of(&healthy, "Rthoracic_3").unwrap_or(f64::NAN);
+        // Both parts are rounded to 6 significant digits.
+        let poiseuille = sweep.r - sweep.r_loss;
+        assert!((poiseuille - 16.0 * r_healthy).abs() < 1e-6 * sweep.r, "{poiseuille}");
         assert!((ratio("Lthoracic_3") - 4.0).abs() < 1e-4);
         assert!((ratio("Cthoracic_3") - 0.125).abs() < 1e-4);
         assert_eq!(ratio("Rthoracic_2"), 1.0);
         assert_eq!(ratio("Rthoracic_4"), 1.0);
-        let sweep = stenosis_segment_values("thoracic", 3, 50.0, StenosisMode::Diameter);
-        let sweep = sweep.unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(Some(sweep.r), value_of(&d, &sweep.resistor));
         assert_eq!(Some(sweep.l), value_of(&d, &sweep.inductor));
         assert_eq!(Some(sweep.c), value_of(&d, &sweep.capacitor));
-        let area = stenosis_segment_values("thoracic", 3, 50.0, StenosisMode::Area);
-        assert!(
-            area.is_ok_and(
-                |a| a.r < sweep.r && a.r > value_of(&healthy, "Rthoracic_3").unwrap_or(0.0)
-            )
-        );
+        let area = stenosis_segment_values("thoracic", 3, 50.0, StenosisMode::Area, q);
+        assert!(area.is_ok_and(|a| a.r < sweep.r && a.r > r_healthy));
+        let text = d.to_string();
+        assert!(text.contains("expansion loss") && text.contains("Young-Tsai"));
+        assert!(text.lines().all(|l| l.len() <= 100), "long line");
+        assert!(build::build(&opts, &[]).is_err());
     }
 
     #[test]
@@ -249,8 +284,11 @@ mod tests {
             bad.contains("valid keys") && bad.contains("abd_lower"),
             "{bad}"
         );
-        assert!(stenosis_segment_values("femoral_r", 6, 10.0, StenosisMode::Diameter).is_err());
-        assert!(stenosis_segment_values("femoral_r", 5, 100.0, StenosisMode::Diameter).is_err());
+        let at = |seg: usize, p: f64| {
+            stenosis_segment_values("femoral_r", seg, p, StenosisMode::Diameter, 15.0)
+        };
+        assert!(at(6, 10.0).is_err());
+        assert!(at(5, 100.0).is_err());
     }
 
     #[test]

@@ -3,7 +3,10 @@
 //!
 //! 1. Build the default arterial deck (AST, no text) and elaborate it once.
 //! 2. Run the healthy baseline (the deck's full cycle count from its initial conditions):
-//!    its last cycle gives every vessel's 0 % rows, its final state the warm start.
+//!    its last cycle gives every vessel's 0 % rows and the peak flow through each stenosed
+//!    segment (at which its expansion loss is linearised, as `hemospice arterial
+//!    --stenosis` does: `arterial::expansion`), its final state the warm start. Every shard
+//!    with stenosed points runs it, before the parallel points.
 //! 3. For a warm start, a copy of the circuit whose initial conditions (every node voltage,
 //!    capacitor voltage and inductor current, with UIC) are that final state and whose
 //!    `.tran` runs `cycles` periods. The heart and wall-motion waveforms are periodic from
@@ -20,6 +23,7 @@ use super::plan::{Point, Shard, Start, SweepSettings, VesselSweep};
 use super::probe::ProbeSink;
 use super::report::{sort_rows, Row, SweepResult, FORMAT};
 use crate::analysis::Prepared;
+use crate::arterial::expansion::{flow_vector, peak_flow};
 use crate::arterial::{build_deck, stenosis_segment_values, ArterialOptions, StenosisMode};
 use crate::circuit::elaborate::elaborate;
 use crate::circuit::{Circuit, Node};
@@ -43,6 +47,8 @@ struct Target<'s> {
     capacitor: usize,
     /// (location, vector name) pairs.
     probes: Vec<(&'static str, String)>,
+    /// The stenosed segment's flow vector (its inductor current).
+    flow: String,
 }
 
 fn find(names: impl Iterator<Item = String>, wanted: &str, what: &str) -> Result<usize, Error> {
@@ -65,8 +71,8 @@ impl<'s> Target<'s> {
         sweep: &'s VesselSweep,
         mode: StenosisMode,
     ) -> Result<Self, Error> {
-        let names =
-            stenosis_segment_values(&sweep.key, sweep.segment, 0.0, mode).map_err(Error::Usage)?;
+        let names = stenosis_segment_values(&sweep.key, sweep.segment, 0.0, mode, 0.0)
+            .map_err(Error::Usage)?;
         let resistor = find(
             circuit.resistors.iter().map(|r| r.name.clone()),
             &names.resistor,
@@ -99,6 +105,7 @@ impl<'s> Target<'s> {
             inductor,
             capacitor,
             probes,
+            flow: flow_vector(&sweep.key, sweep.segment),
         })
     }
 }
@@ -110,8 +117,7 @@ pub fn simulation_count(settings: &SweepSettings, shard: Option<Shard>) -> usize
         .filter(|&p| shard.is_none_or(|s| s.owns(p)))
         .count();
     let baseline_owned = shard.is_none_or(|s| s.owns(0));
-    let warm = matches!(settings.start, Start::Warm { .. });
-    let needs_baseline = baseline_owned || (owned > 0 && warm);
+    let needs_baseline = owned > 0;
     owned - usize::from(baseline_owned) + usize::from(needs_baseline)
 }
 
@@ -159,40 +165,50 @@ pub fn run_sweep(
         .map_err(|e| Error::Usage(format!("sweep: cannot start {jobs} threads: {e}")))?;
     let mut rows = Vec::new();
     let mut warm = None;
-    match settings.start {
-        Start::Warm { cycles } if !stenosed.is_empty() || baseline_owned => {
-            let sink = run_baseline(&circuit, &targets, true)?;
-            progress();
-            if baseline_owned {
-                rows.extend(baseline_rows(&targets, &sink, period)?);
-            }
+    let mut flows = Vec::new();
+    if baseline_owned || !stenosed.is_empty() {
+        let is_warm = matches!(settings.start, Start::Warm { .. });
+        let sink = run_baseline(&circuit, &targets, is_warm)?;
+        progress();
+        if baseline_owned {
+            rows.extend(baseline_rows(&targets, &sink, period)?);
+        }
+        flows = targets
+            .iter()
+            .map(|t| {
+                sink.series(&t.flow)
+                    .and_then(|q| peak_flow(&sink.time, q, period))
+                    .ok_or_else(|| {
+                        Error::Sim(plain_error(format!(
+                            "sweep: the healthy run has no full cycle of {}",
+                            t.flow
+                        )))
+                    })
+            })
+            .collect::<Result<_, _>>()?;
+        if let Start::Warm { cycles } = settings.start {
             let end = f64::from(settings.baseline_cycles) * period;
             warm = Some(warm_circuit(&circuit, &sink, end, cycles, period).map_err(Error::Sim)?);
         }
-        _ => {}
     }
-    let cold_baseline = baseline_owned && settings.start == Start::Cold;
     let base = warm.as_ref().unwrap_or(&circuit);
-    // The cold baseline is one more independent job, run alongside the stenosed points.
-    let jobs: Vec<Option<(usize, f64)>> = cold_baseline
-        .then_some(None)
-        .into_iter()
-        .chain(stenosed.iter().map(|&p| Some(p)))
-        .collect();
     let results: Vec<Vec<Row>> = pool.install(|| {
-        jobs.par_iter()
+        stenosed
+            .par_iter()
             .map_init(
                 || Prepared::new(base),
-                |prepared, job| {
-                    let rows = match *job {
-                        Some((vessel, percent)) => match prepared {
-                            Ok(prepared) => {
-                                run_point(prepared, base, &targets[vessel], percent, mode, period)
-                            }
-                            Err(e) => Err(Error::Sim(e.clone())),
-                        },
-                        None => run_baseline(&circuit, &targets, false)
-                            .and_then(|sink| baseline_rows(&targets, &sink, period)),
+                |prepared, &(vessel, percent)| {
+                    let rows = match prepared {
+                        Ok(prepared) => {
+                            let point = PointSpec {
+                                target: &targets[vessel],
+                                percent,
+                                mode,
+                                healthy_peak_flow: flows[vessel],
+                            };
+                            run_point(prepared, base, &point, period)
+                        }
+                        Err(e) => Err(Error::Sim(e.clone())),
                     };
                     progress();
                     rows
@@ -211,7 +227,8 @@ pub fn run_sweep(
     })
 }
 
-/// The healthy deck's run, keeping every target's probes (and the final state if `keep_last`).
+/// The healthy deck's run, keeping every target's probes and segment flow (and the final
+/// state if `keep_last`).
 fn run_baseline(
     circuit: &Circuit,
     targets: &[Target],
@@ -219,7 +236,12 @@ fn run_baseline(
 ) -> Result<ProbeSink, Error> {
     let names: Vec<String> = targets
         .iter()
-        .flat_map(|t| t.probes.iter().map(|(_, n)| n.clone()))
+        .flat_map(|t| {
+            t.probes
+                .iter()
+                .map(|(_, n)| n.clone())
+                .chain([t.flow.clone()])
+        })
         .collect();
     let mut sink = ProbeSink::new(names, keep_last);
     Prepared::new(circuit)?
@@ -237,18 +259,32 @@ fn baseline_rows(targets: &[Target], sink: &ProbeSink, period: f64) -> Result<Ve
     Ok(rows)
 }
 
+/// One stenosed point: the vessel, its percentage and grading, and the healthy peak flow
+/// through the segment (from the baseline).
+struct PointSpec<'t, 's> {
+    target: &'t Target<'s>,
+    percent: f64,
+    mode: StenosisMode,
+    healthy_peak_flow: f64,
+}
+
 /// One stenosed point on a worker's system of `base`: set the segment, run, restore.
 fn run_point(
     prepared: &mut Prepared,
     base: &Circuit,
-    target: &Target,
-    percent: f64,
-    mode: StenosisMode,
+    point: &PointSpec,
     period: f64,
 ) -> Result<Vec<Row>, Error> {
+    let (target, percent) = (point.target, point.percent);
     let key = &target.sweep.key;
-    let values =
-        stenosis_segment_values(key, target.sweep.segment, percent, mode).map_err(Error::Usage)?;
+    let values = stenosis_segment_values(
+        key,
+        target.sweep.segment,
+        percent,
+        point.mode,
+        point.healthy_peak_flow,
+    )
+    .map_err(Error::Usage)?;
     prepared.set_resistance(target.resistor, values.r);
     prepared.set_inductance(target.inductor, values.l);
     prepared.set_capacitance(target.capacitor, values.c);

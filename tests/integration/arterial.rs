@@ -308,10 +308,9 @@ fn thoracic_stenosis_lowers_downstream_systolic_pressure() {
     assert!(s.max < h.max, "distal SBP {} vs healthy {}", s.max, h.max);
 }
 
-/// Known failure, see the README, "Known open point: upstream SBP of a stenosis": upstream SBP of a 50 % thoracic stenosis is 1 mmHg
-/// *below* the healthy value (interference with the distal reflections the stenosis shields).
+/// A 50 % thoracic stenosis raises SBP at the node feeding it (measured: 123.27 → 124.36
+/// mmHg; without the expansion loss, Poiseuille R alone, it fell to 122.33).
 #[test]
-#[ignore = "model gap: upstream SBP dips for 30-50 % stenosis (README, arterial model; issue 4)"]
 fn thoracic_stenosis_raises_upstream_systolic_pressure() {
     let (healthy, stenosed) = healthy_and_thoracic_50();
     let (h, s) = (
@@ -319,6 +318,45 @@ fn thoracic_stenosis_raises_upstream_systolic_pressure() {
         last(&stenosed, "v(thoracic_2)"),
     );
     assert!(s.max > h.max, "upstream SBP {} vs healthy {}", s.max, h.max);
+}
+
+/// The linearised expansion loss is taken at the healthy run's peak flow through the segment
+/// (exactly), and reproduces the quadratic Young–Tsai drop k·Q² at the peak flow of the
+/// stenosed run itself within 15 % (measured: 12 % at 50 %, 5 % at 80 %), where linearising
+/// at the healthy flow would be 1.4× (50 %) and 5.4× (80 %) too large.
+#[test]
+fn expansion_loss_matches_the_quadratic_drop_at_the_stenosed_peak_flow() {
+    use hemospice::arterial::{data, expansion, stenosis::radius_scale, stenosis_segment_values};
+    let opts = ArterialOptions::default();
+    let healthy = simulate(&opts);
+    let flow = |w: &Waveforms| last(w, "i(lthoracic_3)").max;
+    let q_healthy = flow(&healthy);
+    let used = expansion::healthy_peak_flows(&opts, &[("thoracic", 3)]);
+    assert_eq!(used, Ok(vec![q_healthy]));
+    let thoracic = data::vessel("thoracic").unwrap_or_else(|| panic!("thoracic"));
+    for percent in [50.0, 80.0] {
+        let stenosed = simulate(&ArterialOptions {
+            stenoses: vec![Stenosis {
+                key: "thoracic".into(),
+                segment: Some(3),
+                percent,
+            }],
+            ..ArterialOptions::default()
+        });
+        let values =
+            stenosis_segment_values("thoracic", 3, percent, StenosisMode::Diameter, q_healthy)
+                .unwrap_or_else(|e| panic!("{e}"));
+        let q = flow(&stenosed);
+        let k =
+            expansion::loss_coefficient(thoracic, radius_scale(percent, StenosisMode::Diameter));
+        let quadratic = k * q;
+        assert!(
+            (values.r_loss / quadratic - 1.0).abs() < 0.15,
+            "{percent}%: linearised {} vs k*Q {quadratic} (Q {q}, healthy {q_healthy})",
+            values.r_loss
+        );
+        assert!(q < q_healthy);
+    }
 }
 
 /// Whether ngspice can be run; panics when it cannot and `REQUIRE_NGSPICE=1`.

@@ -1,9 +1,15 @@
-//! Integration tests: stenosis sweeps. The paper's trends on the default sweep (upstream SBP
-//! non-decreasing, downstream non-increasing with percent, for every default vessel),
+//! Integration tests: stenosis sweeps. The paper's trends on the default sweep (downstream SBP
+//! non-increasing with percent for every default vessel; upstream non-decreasing, a known gap),
+//! a sweep point equal to the generated stenosed deck,
 //! diameter grading narrowing more than area grading, shard + merge reproducing the
 //! unsharded output files byte for byte, and the command line's errors and quiet piping.
 
-use hemospice::arterial::{stenosis_segment_values, StenosisMode};
+use hemospice::arterial::{
+    build_deck, stenosis_segment_values, ArterialOptions, Stenosis, StenosisMode,
+};
+use hemospice::circuit::elaborate::elaborate;
+use hemospice::metrics::cycle_metrics;
+use hemospice::output::Waveforms;
 use hemospice::sweep::plan::vessel_sweep;
 use hemospice::sweep::{run_sweep, Row, Start, SweepResult, SweepSettings};
 use std::path::Path;
@@ -70,28 +76,77 @@ fn default_sweep_covers_the_papers_five_vessels_with_a_baseline() {
     assert!(femoral.windows(2).all(|w| w[0] == w[1]));
 }
 
+/// Downstream SBP does not rise with percent in any default sweep (paper, Figs 15–19).
 #[test]
-#[ignore = "model gap: upstream SBP of thoracic, iliac_r and femoral_r does not rise monotonically (README: Stenosis sweeps; issue 5)"]
-fn upstream_sbp_rises_and_downstream_falls_with_percent() {
+fn downstream_sbp_falls_with_percent() {
+    let result = default_sweep();
+    for v in &result.settings.vessels {
+        let down = sbp_by_percent(&result.curve(&v.key, "downstream"));
+        assert!(
+            down.windows(2).all(|w| w[1].1 <= w[0].1),
+            "{} downstream SBP not non-increasing: {down:.2?}",
+            v.key
+        );
+    }
+}
+
+/// Upstream SBP non-decreasing with percent in every default sweep: holds for `abd_lower`
+/// only. The README ("Stenosis sweeps", "What differs") gives the numbers and why a local
+/// stenosis model cannot produce it here: occluding iliac_r segment 3 leaves upstream SBP
+/// 5 mmHg *below* the healthy value (leg resonance), and the narrowed segment's inertance
+/// (L ∝ r⁻²) lowers ejection from the prescribed-pressure ventricle (thoracic 30–40 %).
+#[test]
+#[ignore = "model gap: upstream SBP of thoracic (30-40 %), abd_upper (80 %), iliac_r and femoral_r not monotone (README: Stenosis sweeps; issue 5)"]
+fn upstream_sbp_rises_with_percent() {
     let result = default_sweep();
     let mut failures = Vec::new();
     for v in &result.settings.vessels {
         let up = sbp_by_percent(&result.curve(&v.key, "upstream"));
-        let down = sbp_by_percent(&result.curve(&v.key, "downstream"));
         if up.windows(2).any(|w| w[1].1 < w[0].1) {
             failures.push(format!(
                 "{} upstream SBP not non-decreasing: {up:.2?}",
                 v.key
             ));
         }
-        if down.windows(2).any(|w| w[1].1 > w[0].1) {
-            failures.push(format!(
-                "{} downstream SBP not non-increasing: {down:.2?}",
-                v.key
-            ));
-        }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A cold sweep point is the generated deck: `hemospice arterial --stenosis` and the sweep
+/// linearise the expansion loss at the same healthy peak flow, so they give the same numbers.
+#[test]
+fn a_sweep_point_equals_the_generated_stenosed_deck() {
+    let result = sweep(&short(&[("thoracic", &[60.0])], "diameter"));
+    let opts = ArterialOptions {
+        cycles: 3,
+        stenoses: vec![Stenosis {
+            key: "thoracic".into(),
+            segment: None,
+            percent: 60.0,
+        }],
+        ..ArterialOptions::default()
+    };
+    let deck = build_deck(&opts).unwrap_or_else(|e| panic!("{e}"));
+    let (circuit, _) = elaborate(&deck).unwrap_or_else(|e| panic!("{e}"));
+    let mut waves = Waveforms::default();
+    hemospice::analysis::transient(&circuit, &mut waves).unwrap_or_else(|e| panic!("{e}"));
+    let time = &waves.data[0];
+    for (location, probe) in [
+        ("upstream", "v(thoracic_2)"),
+        ("downstream", "v(thoracic_3)"),
+    ] {
+        let column = waves.find(probe).unwrap_or_else(|| panic!("{probe}"));
+        let sbp = cycle_metrics(time, &waves.data[column], 0.8).map_or(f64::NAN, |m| m.last.max);
+        let row = result.curve("thoracic", location);
+        let at = row
+            .iter()
+            .find(|r| r.percent == 60.0)
+            .map_or(f64::NAN, |r| r.sbp_mmhg);
+        assert!(
+            (sbp - at).abs() < 1e-9,
+            "{location}: deck {sbp}, sweep {at}"
+        );
+    }
 }
 
 fn short(vessels: &[(&str, &[f64])], mode: &str) -> SweepSettings {
@@ -112,8 +167,8 @@ fn diameter_grading_narrows_more_than_area_grading() {
     let diameter = sweep(&short(&[("femoral_r", percents)], "diameter"));
     let area = sweep(&short(&[("femoral_r", percents)], "area"));
     for &p in percents {
-        let d = stenosis_segment_values("femoral_r", 3, p, StenosisMode::Diameter);
-        let a = stenosis_segment_values("femoral_r", 3, p, StenosisMode::Area);
+        let d = stenosis_segment_values("femoral_r", 3, p, StenosisMode::Diameter, 15.0);
+        let a = stenosis_segment_values("femoral_r", 3, p, StenosisMode::Area, 15.0);
         let (d, a) = (
             d.unwrap_or_else(|e| panic!("{e}")),
             a.unwrap_or_else(|e| panic!("{e}")),
