@@ -30,6 +30,7 @@ use super::lumped::{segment_rlc, PA_PER_MMHG};
 use super::{build, ArterialOptions};
 use crate::analysis::Prepared;
 use crate::circuit::elaborate::elaborate;
+use crate::error::{Error, SimError};
 use crate::metrics::cycle_metrics;
 use crate::output::Waveforms;
 use std::sync::atomic::AtomicBool;
@@ -75,18 +76,22 @@ pub fn peak_flow(time: &[f64], flow: &[f64], period: f64) -> Option<f64> {
 pub fn healthy_peak_flows(
     opts: &ArterialOptions,
     segments: &[(&str, usize)],
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>, Error> {
     let healthy = ArterialOptions {
         stenoses: Vec::new(),
         ..opts.clone()
     };
-    let deck = build::build(&healthy, &[])?;
-    let (circuit, _warnings) =
-        elaborate(&deck).map_err(|e| format!("healthy deck for the stenosis flow: {e}"))?;
+    let deck = build::build(&healthy, &[]).map_err(Error::Usage)?;
+    let (circuit, _warnings) = elaborate(&deck)?;
     let mut waves = Waveforms::default();
     Prepared::new(&circuit)
         .and_then(|mut p| p.transient(&mut waves, &AtomicBool::new(false)))
-        .map_err(|e| format!("healthy run for the stenosis flow: {}", e.message))?;
+        .map_err(|e| {
+            Error::Sim(SimError {
+                message: format!("healthy run for the stenosis flow: {}", e.message),
+                ..e
+            })
+        })?;
     let time = waves.data.first().map_or(&[][..], Vec::as_slice);
     segments
         .iter()
@@ -95,7 +100,7 @@ pub fn healthy_peak_flows(
             waves
                 .find(&name)
                 .and_then(|i| peak_flow(time, &waves.data[i], opts.period()))
-                .ok_or_else(|| format!("healthy run: no full cycle of {name}"))
+                .ok_or_else(|| Error::Usage(format!("healthy run: no full cycle of {name}")))
         })
         .collect()
 }

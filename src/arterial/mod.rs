@@ -28,6 +28,7 @@ pub mod wall_motion;
 pub use heart::ValveKind;
 pub use stenosis::{Stenosis, StenosisMode};
 
+use crate::error::Error;
 use crate::parse::ast::Deck;
 
 /// Everything the generator can vary. `Default` is the committed `netlists/arterial.cir`.
@@ -83,17 +84,18 @@ impl ArterialOptions {
     }
 }
 
-/// Build the arterial deck for `opts`; errors name the offending option. With stenoses this
-/// simulates the healthy deck once (their expansion loss is linearised at its peak flows).
-pub fn build_deck(opts: &ArterialOptions) -> Result<Deck, String> {
-    opts.validate()?;
-    let stenoses = stenosis::resolve_all(&opts.stenoses)?;
+/// Build the arterial deck for `opts`. With stenoses this simulates the healthy deck once
+/// (their expansion loss is linearised at its peak flows). Errors: [`Error::Usage`] naming
+/// the offending option, or [`Error::Sim`] if that healthy run fails.
+pub fn build_deck(opts: &ArterialOptions) -> Result<Deck, Error> {
+    opts.validate().map_err(Error::Usage)?;
+    let stenoses = stenosis::resolve_all(&opts.stenoses).map_err(Error::Usage)?;
     if stenoses.is_empty() {
-        return build::build(opts, &[]);
+        return build::build(opts, &[]).map_err(Error::Usage);
     }
     let segments: Vec<(&str, usize)> = stenoses.iter().map(|s| (s.key, s.segment)).collect();
     let flows = expansion::healthy_peak_flows(opts, &segments)?;
-    build::build(opts, &flows)
+    build::build(opts, &flows).map_err(Error::Usage)
 }
 
 /// Element values and names of one arterial segment, for sweeps that edit an elaborated
@@ -247,7 +249,10 @@ mod tests {
         let r_healthy = value_of(&healthy, "Rthoracic_3").unwrap_or(f64::NAN);
         // Both parts are rounded to 6 significant digits.
         let poiseuille = sweep.r - sweep.r_loss;
-        assert!((poiseuille - 16.0 * r_healthy).abs() < 1e-6 * sweep.r, "{poiseuille}");
+        assert!(
+            (poiseuille - 16.0 * r_healthy).abs() < 1e-6 * sweep.r,
+            "{poiseuille}"
+        );
         assert!((ratio("Lthoracic_3") - 4.0).abs() < 1e-4);
         assert!((ratio("Cthoracic_3") - 0.125).abs() < 1e-4);
         assert_eq!(ratio("Rthoracic_2"), 1.0);
@@ -268,7 +273,10 @@ mod tests {
         let with = |f: &dyn Fn(&mut ArterialOptions)| {
             let mut o = ArterialOptions::default();
             f(&mut o);
-            build_deck(&o).err().unwrap_or_default()
+            build_deck(&o)
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default()
         };
         assert!(with(&|o| o.cycles = 1).contains("cycles"));
         assert!(with(&|o| o.heart_rate_bpm = 0.0).contains("heart rate"));

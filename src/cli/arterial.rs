@@ -39,7 +39,8 @@ pub struct Args {
     /// Leave out the wall-motion sources of the descending arteries
     #[arg(long = "no-wall-motion")]
     pub no_wall_motion: bool,
-    /// Stenosis KEY:PERCENT (middle segment) or KEY:SEGMENT:PERCENT; repeatable
+    /// Stenosis KEY:PERCENT (middle segment) or KEY:SEGMENT:PERCENT; repeatable. The healthy
+    /// deck is simulated once: its peak flow through the segment sets the expansion loss
     #[arg(long = "stenosis", value_name = "KEY[:SEG]:PERCENT")]
     pub stenosis: Vec<String>,
     /// How stenosis percentages are graded
@@ -74,7 +75,7 @@ impl Args {
 }
 
 pub fn execute(args: Args) -> Result<u8, Error> {
-    let deck = build_deck(&args.options()?).map_err(Error::Usage)?;
+    let deck = build_deck(&args.options()?)?;
     let text = deck.to_string();
     match &args.output {
         Some(path) => {

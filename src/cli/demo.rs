@@ -68,7 +68,7 @@ struct Report<'a> {
 
 pub fn execute(args: Args) -> Result<u8, Error> {
     let opts = ArterialOptions::default();
-    let deck = build_deck(&opts).map_err(Error::Usage)?;
+    let deck = build_deck(&opts)?;
     let dir = &args.out;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display().to_string(), e))?;
     let deck_path = dir.join("arterial.cir");

@@ -137,7 +137,7 @@ pub fn run_sweep(
         ..ArterialOptions::default()
     };
     let period = options.period();
-    let deck = build_deck(&options).map_err(Error::Usage)?;
+    let deck = build_deck(&options)?;
     let (circuit, _warnings) = elaborate(&deck)?;
     let targets: Vec<Target> = settings
         .vessels

@@ -332,7 +332,7 @@ fn expansion_loss_matches_the_quadratic_drop_at_the_stenosed_peak_flow() {
     let flow = |w: &Waveforms| last(w, "i(lthoracic_3)").max;
     let q_healthy = flow(&healthy);
     let used = expansion::healthy_peak_flows(&opts, &[("thoracic", 3)]);
-    assert_eq!(used, Ok(vec![q_healthy]));
+    assert_eq!(used.ok(), Some(vec![q_healthy]));
     let thoracic = data::vessel("thoracic").unwrap_or_else(|| panic!("thoracic"));
     for percent in [50.0, 80.0] {
         let stenosed = simulate(&ArterialOptions {
