@@ -1,6 +1,7 @@
 //! Stenosis: one segment of a vessel narrowed to radius `r·(1 − d)` (diameter grading, the
 //! clinical default) or `r·√(1 − a)` (area grading), for a fraction `d` or `a` = percent/100.
-//! The narrowed segment's R, L, C follow from `lumped::segment_rlc` (R ∝ r⁻⁴, L ∝ r⁻², C ∝ r³).
+//! The narrowed segment's R, L, C follow from `lumped::segment_rlc` (R ∝ r⁻⁴, L ∝ r⁻², C ∝ r³),
+//! and its R gains the convective expansion loss of `expansion` (`build::stenosed_rlc`).
 //! The default segment is the middle one, ⌈n/2⌉, matching Table 2 (one segment per vessel).
 
 use super::data::{vessel, vessel_keys};
