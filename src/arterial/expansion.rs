@@ -18,8 +18,10 @@
 //! carries Q_h through the healthy vessel (characteristic impedance Z0 = √(L/C) on both
 //! sides) carries Q = Q_h·2Z0/(2Z0 + R) through a series R, and R = k·Q gives
 //! R = √(Z0² + 2·k·Q_h·Z0) − Z0 (→ k·Q_h for a mild stenosis). Against the fixed point
-//! R = k·Q_peak(R) iterated with full simulations this is within 10 % for the aortic and iliac
-//! sweeps (README, "Stenosis sweeps").
+//! R = k·Q_peak(R) iterated with full simulations (4 runs per point instead of 1) it is within
+//! 11 % for the thoracic and iliac sweeps and 14 % for abd_upper; it overstates the loss by up
+//! to 37 % for abd_lower and 88 % for femoral_r at 70 %, whose downstream impedance is far
+//! from Z0 (README, "The arterial model").
 //!
 //! Q_h is the peak of i(L<key>_<k>) over the last cycle of the healthy deck with the same
 //! options ([`healthy_peak_flows`]); `hemospice sweep` reads it from its baseline run, so

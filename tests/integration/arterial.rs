@@ -1,8 +1,9 @@
 //! Integration tests: the arterial generator. The committed `netlists/arterial.cir` is the
 //! generator's default output (drift), emitted decks parse back to the same AST, and the
 //! default deck simulated by our engine shows the physiology of spec §5 and the paper's
-//! verification (issue 4 §4), measured from the simulated waveforms; the same deck in ngspice
-//! gives the same systolic/diastolic pressures along the aorta.
+//! verification (issue 4 §4), measured from the simulated waveforms; a stenosis' linearised
+//! expansion loss reproduces the quadratic drop at its simulated peak flow; the same deck in
+//! ngspice gives the same systolic/diastolic pressures along the aorta.
 
 use hemospice::arterial::{build_deck, ArterialOptions, Stenosis, StenosisMode, ValveKind};
 use hemospice::output::Waveforms;
