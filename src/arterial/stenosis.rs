@@ -93,6 +93,27 @@ impl Stenosis {
     }
 }
 
+/// Below this radius scale r'/r (99.5 % by diameter) the narrowed segment's compliance
+/// (∝ r³) and the next segment's inductance form a fast, almost undamped LC mode that both
+/// simulators resolve with microsecond steps. Measured on the default deck, thoracic:
+/// 99.5 % runs in 0.24 s, 99.8 % in 35 s (2.7 M points); at 99.9 %, 0.05 s of simulated
+/// time takes 9 s (ngspice 39.3: 37 s).
+pub const SLOW_RADIUS_SCALE: f64 = 0.005;
+
+/// A warning for a stenosis of `key` at `percent` that will make the run very slow.
+pub fn slow_run_warning(key: &str, percent: f64, mode: StenosisMode) -> Option<String> {
+    let scale = radius_scale(percent, mode);
+    (scale < SLOW_RADIUS_SCALE).then(|| {
+        format!(
+            "warning: stenosis {key}:{percent} leaves {:.3}% of the radius: the segment's \
+             compliance (∝ r³) forms a fast LC mode with its neighbour, so the run takes \
+             microsecond steps (seconds to minutes per cycle); up to 99.5 % by diameter runs at \
+             full speed",
+            scale * 100.0
+        )
+    })
+}
+
 /// The radius scale r'/r of a stenosed segment.
 pub fn radius_scale(percent: f64, mode: StenosisMode) -> f64 {
     let fraction = percent / 100.0;
@@ -142,6 +163,15 @@ mod tests {
                 percent: 30.0
             })
         );
+    }
+
+    #[test]
+    fn only_near_occlusions_warn_about_slow_runs() {
+        let warns = |p: f64, mode| slow_run_warning("thoracic", p, mode).is_some();
+        assert!(!warns(99.5, StenosisMode::Diameter));
+        assert!(warns(99.8, StenosisMode::Diameter));
+        // By area, 99.99 % leaves 1 % of the radius.
+        assert!(!warns(99.99, StenosisMode::Area));
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! `hemospice arterial`: write the arterial-tree deck (stdout, or `-o FILE`). A thin adapter:
 //! the flags map one-to-one onto [`ArterialOptions`].
 
+use crate::arterial::stenosis::slow_run_warning;
 use crate::arterial::{build_deck, ArterialOptions, Stenosis, StenosisMode, ValveKind};
 use crate::error::Error;
 use std::io::Write;
@@ -75,7 +76,13 @@ impl Args {
 }
 
 pub fn execute(args: Args) -> Result<u8, Error> {
-    let deck = build_deck(&args.options()?)?;
+    let options = args.options()?;
+    for s in &options.stenoses {
+        if let Some(warning) = slow_run_warning(&s.key, s.percent, options.stenosis_mode) {
+            eprintln!("{warning}");
+        }
+    }
+    let deck = build_deck(&options)?;
     let text = deck.to_string();
     match &args.output {
         Some(path) => {

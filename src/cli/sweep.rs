@@ -2,6 +2,7 @@
 //! default), in parallel, optionally as one shard of many; `hemospice sweep merge DIR…`
 //! joins shards. A thin adapter over [`crate::sweep`].
 
+use crate::arterial::stenosis::slow_run_warning;
 use crate::arterial::StenosisMode;
 use crate::cli::arterial::Grading;
 use crate::error::Error;
@@ -121,6 +122,16 @@ pub fn execute(args: Args) -> Result<u8, Error> {
 
 fn execute_run(args: &RunArgs) -> Result<u8, Error> {
     let settings = args.settings()?;
+    let mode = match args.stenosis_mode {
+        Grading::Diameter => StenosisMode::Diameter,
+        Grading::Area => StenosisMode::Area,
+    };
+    for v in &settings.vessels {
+        let slowest = v.percents.iter().copied().fold(0.0, f64::max);
+        if let Some(warning) = slow_run_warning(&v.key, slowest, mode) {
+            eprintln!("{warning}");
+        }
+    }
     let shard = args.shard.as_deref().map(Shard::parse).transpose();
     let shard = shard.map_err(Error::Usage)?;
     let jobs = match args.jobs {
