@@ -667,7 +667,15 @@ impl<'c> System<'c> {
         self.capacitors.len() + self.inductors.len() + self.diodes.len()
     }
 
-    /// State values (charges and fluxes) and the junction data at solution `x`.
+    /// State values (charges and fluxes) at solution `x`.
+    ///
+    /// A junction's charge is its linearisation at the last load point `junctions.vd`,
+    /// evaluated at the solution's junction voltage: `q(vd) + C(vd)·(vd(x) − vd)`. That is
+    /// the charge the solved equations actually used, so the stored history conserves charge
+    /// with respect to `x`. (The charge at the load point alone, as SPICE stores it, differs
+    /// by up to C·(the last Newton update), and that difference reappears as a spurious
+    /// current `C·δ/h` on the next step: a visible glitch on high-impedance nodes after the
+    /// operating point, where δ may be as large as the convergence tolerance.)
     pub fn states(&self, x: &[f64], junctions: &JunctionState, out: &mut [f64]) {
         let mut k = 0;
         for c in &self.capacitors {
@@ -679,7 +687,9 @@ impl<'c> System<'c> {
             k += 1;
         }
         for (d, &vd) in self.diodes.iter().zip(&junctions.vd) {
-            out[k] = d.junction.evaluate(vd, 0.0).charge;
+            let op = d.junction.evaluate(vd, 0.0);
+            let solved = x[d.terminals.a] - x[d.terminals.b];
+            out[k] = op.charge + op.capacitance * (solved - vd);
             k += 1;
         }
     }

@@ -185,7 +185,7 @@ fn integrate(
     let mut stats = TranStats::default();
     let mut state = NewtonState::new(sys);
     let mut row = vec![0.0; plan.variables().len()];
-    let mut reduced = ReducedNewton::new(sys).filter(|_| options.reduced_newton);
+    let mut reduced = ReducedNewton::new(sys).filter(|_| options.reduced_newton && std::env::var_os("HEMO_NORED").is_none());
 
     if spec.uic {
         apply_uic(sys, &mut state);
@@ -270,7 +270,12 @@ fn integrate(
             }
         };
         match newton_result {
-            Ok(n) => stats.newton_iterations += n,
+            Ok(n) => {
+                stats.newton_iterations += n;
+                if std::env::var_os("HEMO_TRACE").is_some() {
+                    eprintln!("TRACE newton {n}");
+                }
+            }
             Err(failure) => {
                 stats.newton_iterations += options.itl4;
                 stats.rejected_steps += 1;
@@ -307,6 +312,9 @@ fn integrate(
             h_lte.min(h)
         };
         if h_next < 0.9 * h && h > delmin {
+            if std::env::var_os("HEMO_TRACE").is_some() {
+                eprintln!("TRACE reject t={:.9e} h={:.4e} ord={} hlte={:.3e}", t + h, h, order, h_lte);
+            }
             stats.rejected_steps += 1;
             state.x.copy_from_slice(&accepted_x);
             state.junctions.vd.copy_from_slice(&accepted_vd);
@@ -314,6 +322,9 @@ fn integrate(
             continue;
         }
         // Accept.
+        if std::env::var_os("HEMO_TRACE").is_some() {
+            eprintln!("TRACE t={:.9e} h={:.4e} ord={} bp={} hlte={:.3e}", t + h, h, order, at_breakpoint, h_lte);
+        }
         t = if at_breakpoint { next_bp } else { t + h };
         stats.accepted_steps += 1;
         history.accept(&mut s_new, &mut d_new, t);
@@ -424,18 +435,30 @@ fn apply_uic(sys: &System, state: &mut NewtonState) {
     }
 }
 
-/// UIC: capacitor charges from their `ic=` where given.
+/// UIC: capacitor charges from their `ic=` where given, diode charges at their `ic=`.
 fn seed_uic_states(sys: &System, states: &mut [f64]) {
     for ((c, stamp), state) in sys
         .circuit
         .capacitors
         .iter()
         .zip(&sys.capacitors)
-        .zip(states)
+        .zip(states.iter_mut())
     {
         if let Some(v) = c.ic {
             // The stamp holds the current value (a prepared system may have changed it).
             *state = stamp.capacitance * v;
+        }
+    }
+    let first_diode = sys.capacitors.len() + sys.inductors.len();
+    for ((d, stamp), state) in sys
+        .circuit
+        .diodes
+        .iter()
+        .zip(&sys.diodes)
+        .zip(&mut states[first_diode..])
+    {
+        if let Some(v) = d.ic {
+            *state = stamp.junction.evaluate(v, 0.0).charge;
         }
     }
 }
