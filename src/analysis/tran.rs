@@ -185,7 +185,7 @@ fn integrate(
     let mut stats = TranStats::default();
     let mut state = NewtonState::new(sys);
     let mut row = vec![0.0; plan.variables().len()];
-    let mut reduced = ReducedNewton::new(sys).filter(|_| options.reduced_newton && std::env::var_os("HEMO_NORED").is_none());
+    let mut reduced = ReducedNewton::new(sys).filter(|_| options.reduced_newton);
 
     if spec.uic {
         apply_uic(sys, &mut state);
@@ -270,12 +270,7 @@ fn integrate(
             }
         };
         match newton_result {
-            Ok(n) => {
-                stats.newton_iterations += n;
-                if std::env::var_os("HEMO_TRACE").is_some() {
-                    eprintln!("TRACE newton {n}");
-                }
-            }
+            Ok(n) => stats.newton_iterations += n,
             Err(failure) => {
                 stats.newton_iterations += options.itl4;
                 stats.rejected_steps += 1;
@@ -312,9 +307,6 @@ fn integrate(
             h_lte.min(h)
         };
         if h_next < 0.9 * h && h > delmin {
-            if std::env::var_os("HEMO_TRACE").is_some() {
-                eprintln!("TRACE reject t={:.9e} h={:.4e} ord={} hlte={:.3e}", t + h, h, order, h_lte);
-            }
             stats.rejected_steps += 1;
             state.x.copy_from_slice(&accepted_x);
             state.junctions.vd.copy_from_slice(&accepted_vd);
@@ -322,9 +314,6 @@ fn integrate(
             continue;
         }
         // Accept.
-        if std::env::var_os("HEMO_TRACE").is_some() {
-            eprintln!("TRACE t={:.9e} h={:.4e} ord={} bp={} hlte={:.3e}", t + h, h, order, at_breakpoint, h_lte);
-        }
         t = if at_breakpoint { next_bp } else { t + h };
         stats.accepted_steps += 1;
         history.accept(&mut s_new, &mut d_new, t);
