@@ -85,6 +85,9 @@ CASES = [
     ("gear_rlc_tank", "Gear integration and every tolerance option.", None),
     ("regress_diode_tt_chain", "Regression from the differential test (seed 20, shrunk): SIN "
      "I source into an R/L chain with TT diodes.", None),
+    ("regress_diode_charge_start", "Regression from the differential test (seeds 20, 142): "
+     "a TT diode on a 10 MOhm node must stay at its operating point until the source "
+     "steps.", None),
     ("sources_mix", "SIN/PULSE/PWL/DC forms on V and I sources, .save, .print (ngspice "
      "ignores .print when it writes a rawfile).", None),
     ("arterial", "The generated arterial tree (hemospice arterial): 135 RLC segments, Shockley "
