@@ -425,18 +425,30 @@ fn apply_uic(sys: &System, state: &mut NewtonState) {
     }
 }
 
-/// UIC: capacitor charges from their `ic=` where given.
+/// UIC: capacitor charges from their `ic=` where given, diode charges at their `ic=`.
 fn seed_uic_states(sys: &System, states: &mut [f64]) {
     for ((c, stamp), state) in sys
         .circuit
         .capacitors
         .iter()
         .zip(&sys.capacitors)
-        .zip(states)
+        .zip(states.iter_mut())
     {
         if let Some(v) = c.ic {
             // The stamp holds the current value (a prepared system may have changed it).
             *state = stamp.capacitance * v;
+        }
+    }
+    let first_diode = sys.capacitors.len() + sys.inductors.len();
+    for ((d, stamp), state) in sys
+        .circuit
+        .diodes
+        .iter()
+        .zip(&sys.diodes)
+        .zip(&mut states[first_diode..])
+    {
+        if let Some(v) = d.ic {
+            *state = stamp.junction.evaluate(v, 0.0).charge;
         }
     }
 }
