@@ -27,7 +27,10 @@ import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-HEMOSPICE = os.path.join(ROOT, "target", "release", "hemospice")
+# Where `cargo build --release` puts the binary (CARGO_TARGET_DIR moves it).
+HEMOSPICE = os.path.join(
+    os.environ.get("CARGO_TARGET_DIR", os.path.join(ROOT, "target")), "release", "hemospice"
+)
 
 
 def ladder_deck(sections):

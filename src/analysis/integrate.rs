@@ -137,50 +137,50 @@ pub fn truncation_limit(
     let factor = error_factor(method, order);
     let [s0, s1, s2, s3] = window.s;
     let charge_scale = tol.reltol / h;
-    // Tolerance of state k (the numerator of its step ratio).
-    let allowed = |k: usize| {
-        let current_tol =
-            tol.abstol + tol.reltol * window.d_new[k].abs().max(window.d_old[k].abs());
-        let charge_tol = charge_scale * s0[k].abs().max(s1[k].abs()).max(tol.chgtol);
+    // Tolerance of a state (the numerator of its step ratio).
+    let allowed = |s0: f64, s1: f64, d_new: f64, d_old: f64| {
+        let current_tol = tol.abstol + tol.reltol * d_new.abs().max(d_old.abs());
+        let charge_tol = charge_scale * s0.abs().max(s1.abs()).max(tol.chgtol);
         current_tol.max(charge_tol)
     };
-    // The smallest allowed/estimate ratio, found by cross-multiplying (one division at the end).
-    let (mut best_num, mut best_den) = (f64::INFINITY, 1.0);
+    // allowed / estimate per state (∞ for an exact state; 0/0 is NaN, which `min` skips);
+    // one branch-free pass over zipped slices, so it vectorises.
+    let ratio = |num: f64, dd: f64| num / (factor * dd.abs());
+    let states = s0
+        .iter()
+        .zip(s1)
+        .zip(s2)
+        .zip(s3)
+        .zip(window.d_new.iter().zip(window.d_old));
+    let best = if order == 1 {
+        states
+            .map(|((((&a, &b), &c), _), (&dn, &dp))| {
+                let d01 = (a - b) * inv[0];
+                let d12 = (b - c) * inv[1];
+                ratio(allowed(a, b, dn, dp), (d01 - d12) * inv[3])
+            })
+            .fold(f64::INFINITY, f64::min)
+    } else {
+        states
+            .map(|((((&a, &b), &c), &d), (&dn, &dp))| {
+                let d01 = (a - b) * inv[0];
+                let d12 = (b - c) * inv[1];
+                let d23 = (c - d) * inv[2];
+                let dd = ((d01 - d12) * inv[3] - (d12 - d23) * inv[4]) * inv[5];
+                ratio(allowed(a, b, dn, dp), dd)
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
     // No ABSTOL floor under the error estimate (SPICE has one): it mixes units (a current
     // against charge/s^(order+1)) and caps the step near sqrt(TRTOL) seconds once a state
     // settles, so slow decks (hours of simulated time) would crawl. Instead a state whose
     // estimate allows more than 4h — beyond what one step may grow to — is not a limit at
-    // all (this also keeps the cross-multiplication below clear of subnormal numbers).
+    // all; when even the tightest state allows that, nothing limits the step.
     let unconstrained = (4.0 * h).powi(order as i32);
-    let mut consider = |num: f64, dd: f64| {
-        let den = factor * dd.abs();
-        if den * unconstrained <= tol.trtol * num {
-            return;
-        }
-        if num * best_den < best_num * den {
-            best_num = num;
-            best_den = den;
-        }
-    };
-    if order == 1 {
-        for k in 0..s0.len() {
-            let d01 = (s0[k] - s1[k]) * inv[0];
-            let d12 = (s1[k] - s2[k]) * inv[1];
-            consider(allowed(k), (d01 - d12) * inv[3]);
-        }
-    } else {
-        for k in 0..s0.len() {
-            let d01 = (s0[k] - s1[k]) * inv[0];
-            let d12 = (s1[k] - s2[k]) * inv[1];
-            let d23 = (s2[k] - s3[k]) * inv[2];
-            consider(
-                allowed(k),
-                ((d01 - d12) * inv[3] - (d12 - d23) * inv[4]) * inv[5],
-            );
-        }
-    }
-    let worst = tol.trtol * best_num / best_den;
-    if order == 1 {
+    let worst = tol.trtol * best;
+    if worst >= unconstrained {
+        f64::INFINITY
+    } else if order == 1 {
         worst
     } else {
         worst.sqrt()

@@ -4,7 +4,6 @@
 use crate::arterial::stenosis::slow_run_warning;
 use crate::arterial::{build_deck, ArterialOptions, Stenosis, StenosisMode, ValveKind};
 use crate::error::Error;
-use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -88,15 +87,7 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         Some(path) => {
             std::fs::write(path, text).map_err(|e| Error::io(path.display().to_string(), e))?
         }
-        None => {
-            let mut out = std::io::stdout().lock();
-            match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-                Ok(()) => {}
-                // A closed pipe (`| head`) is a normal end.
-                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
-                Err(e) => return Err(Error::io("<stdout>", e)),
-            }
-        }
+        None => super::print_stdout(&text)?,
     }
     Ok(0)
 }

@@ -16,8 +16,8 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         eprintln!("{w}");
     }
     let c = &loaded.circuit;
-    println!(
-        "{}: ok — {} nodes, {} R, {} C, {} L, {} V, {} I, {} D, {} ideal diodes{}",
+    super::print_stdout(&format!(
+        "{}: ok — {} nodes, {} R, {} C, {} L, {} V, {} I, {} D, {} ideal diodes{}\n",
         args.deck.display(),
         c.nodes.len(),
         c.resistors.len(),
@@ -31,6 +31,6 @@ pub fn execute(args: Args) -> Result<u8, Error> {
             Some(t) => format!("; .tran {:e} s to {:e} s", t.tstep, t.tstop),
             None => "; no .tran".into(),
         }
-    );
+    ))?;
     Ok(0)
 }

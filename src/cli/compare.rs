@@ -56,6 +56,6 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         },
     };
     let report = compare(&reference, &other, &opts);
-    println!("{report}");
+    super::print_stdout(&format!("{report}\n"))?;
     Ok(if report.passed() { 0 } else { 1 })
 }

@@ -11,6 +11,7 @@ use crate::output::{
     Waveforms,
 };
 use serde::Serialize;
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
@@ -104,15 +105,17 @@ pub fn execute(args: Args) -> Result<u8, Error> {
     plot_pressures(&waves, &dir.join("pressures.png"))?;
     plot_flows(&waves, &dir.join("flows.png"))?;
 
-    println!("last cycle of {} (period {period} s):", deck_path.display());
-    println!(
+    let mut text = format!("last cycle of {} (period {period} s):\n", deck_path.display());
+    let _ = writeln!(
+        text,
         "{:<26}{:>9}{:>9}{:>9}{:>10}",
         "site", "SBP", "DBP", "MAP", "ΔSBP"
     );
     for (label, name) in SITES {
         if let Some(v) = find(name) {
             let c = &v.cycles;
-            println!(
+            let _ = writeln!(
+                text,
                 "{label:<26}{:>9.1}{:>9.1}{:>9.1}{:>10.3}",
                 c.last.max,
                 c.last.min,
@@ -121,10 +124,14 @@ pub fn execute(args: Args) -> Result<u8, Error> {
             );
         }
     }
-    println!("cardiac output {co:.2} L/min (mean aortic-valve flow); pressures in mmHg");
+    let _ = writeln!(
+        text,
+        "cardiac output {co:.2} L/min (mean aortic-valve flow); pressures in mmHg"
+    );
     for f in ["arterial.raw", "metrics.json", "pressures.png", "flows.png"] {
-        println!("wrote {}", dir.join(f).display());
+        let _ = writeln!(text, "wrote {}", dir.join(f).display());
     }
+    super::print_stdout(&text)?;
     Ok(0)
 }
 

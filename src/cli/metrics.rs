@@ -51,9 +51,9 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         };
         let text = serde_json::to_string_pretty(&report)
             .map_err(|e| Error::Usage(format!("JSON output failed: {e}")))?;
-        println!("{text}");
+        super::print_stdout(&format!("{text}\n"))?;
     } else {
-        print!("{}", table(&vectors, period));
+        super::print_stdout(&table(&vectors, period))?;
     }
     Ok(0)
 }

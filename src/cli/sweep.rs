@@ -192,7 +192,7 @@ fn write_outputs(result: &SweepResult, dir: &Path) -> Result<(), Error> {
                 "wrote {shown}/sweep.csv, {shown}/sweep.json and {} PNGs",
                 charts.len()
             );
-            print!("{}", summary(result));
+            super::print_stdout(&summary(result))?;
         }
     }
     Ok(())

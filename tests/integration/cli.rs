@@ -84,3 +84,32 @@ fn good_deck_runs_with_exit_0() {
     let last = *plots[0].data[0].last().unwrap();
     assert!((last - 1e-3).abs() < 1e-12, "ended at {last}");
 }
+
+/// A reader that goes away (`| head -1`) ends the output quietly: exit 0, no panic.
+#[test]
+fn closed_stdout_pipe_is_a_normal_end() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("rc.cir"), RC).unwrap();
+    let (code, err) = run_in(dir.path(), &["run", "rc.cir", "-o", "rc.raw"]);
+    assert_eq!(code, Some(0), "{err}");
+    for args in [
+        &["compare", "rc.raw", "rc.raw"][..],
+        &["metrics", "rc.raw", "--period", "0.0005"][..],
+        &["check", "rc.cir"][..],
+        &["arterial"][..],
+    ] {
+        let mut child = Command::new(BIN)
+            .args(args)
+            .current_dir(dir.path())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Close the read end before the child writes (if it wrote first, the pipe took it).
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
