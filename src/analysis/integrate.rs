@@ -103,6 +103,13 @@ pub struct StateWindow<'a> {
     /// Derivatives at the new and at the previous point.
     pub d_new: &'a [f64],
     pub d_old: &'a [f64],
+    /// Longest span the interval `t[2]..t[1]` may count for in the order-1 divided
+    /// difference (∞: its real length). Right after a breakpoint `t[1]` is the breakpoint and
+    /// the interval before it belongs to another smooth piece of the solution: counted at its
+    /// full length, a long landing step dilutes the curvature that starts at the breakpoint
+    /// (the difference of slopes is divided by the whole span) and the first step after it
+    /// passes with an error many times its tolerance.
+    pub left_span_cap: f64,
 }
 
 /// Largest step the truncation error of every state allows (the minimum over states).
@@ -121,7 +128,7 @@ pub fn truncation_limit(
         t[0] - t[1],
         t[1] - t[2],
         t[2] - t[3],
-        t[0] - t[2],
+        (t[0] - t[1]) + (t[1] - t[2]).min(window.left_span_cap),
         t[1] - t[3],
         t[0] - t[3],
     ];
@@ -227,6 +234,7 @@ mod tests {
                 t,
                 d_new: &d,
                 d_old: &d,
+                left_span_cap: f64::INFINITY,
             };
             truncation_limit(Method::Trapezoidal, 2, &window, 0.1, &tol)
         };
@@ -250,6 +258,7 @@ mod tests {
             t,
             d_new: &d,
             d_old: &d,
+            left_span_cap: f64::INFINITY,
         };
         let h = truncation_limit(Method::Trapezoidal, 2, &window, 0.1, &tol);
         assert!((h - (1e-3f64 * 12.0).sqrt()).abs() < 1e-12, "{h}");

@@ -108,17 +108,7 @@ fn first_unconverged(
     junctions: &JunctionState,
     options: &SimOptions,
 ) -> Option<Option<String>> {
-    for i in 0..sys.size {
-        let (n, o) = (new[i], old[i]);
-        let floor = if i < sys.branch_base {
-            options.vntol
-        } else {
-            options.abstol
-        };
-        if (n - o).abs() > options.reltol * n.abs().max(o.abs()) + floor {
-            return Some(Some(sys.unknown_name(i)));
-        }
-    }
+    // Junctions first: when both fail, the device is the more useful name to report.
     let terminals = sys
         .diodes
         .iter()
@@ -136,6 +126,17 @@ fn first_unconverged(
                 sys.circuit.ideal_diodes[k - sys.diodes.len()].name.clone()
             };
             return Some(Some(name));
+        }
+    }
+    for i in 0..sys.size {
+        let (n, o) = (new[i], old[i]);
+        let floor = if i < sys.branch_base {
+            options.vntol
+        } else {
+            options.abstol
+        };
+        if (n - o).abs() > options.reltol * n.abs().max(o.abs()) + floor {
+            return Some(Some(sys.unknown_name(i)));
         }
     }
     None

@@ -15,8 +15,12 @@
 //! last load point — exactly the iterate full Newton would produce, at the cost of one sparse
 //! solve per time step instead of one factorisation per iteration. Limiting and the
 //! convergence test are those of [`newton`](super::newton). When `A` alone is too
-//! ill-conditioned (a node held only by junctions and GMIN, visible as `|y| ≫ |x|`) the
-//! caller falls back to full Newton.
+//! ill-conditioned (a node held only by junctions and GMIN, visible as `|y| ≫ |x|`), or when
+//! the reconstructed `x` does not reproduce the solved junction voltages within the
+//! convergence tolerance (the rounding error of `y`, up to cond(A)·ε·|y|, survives the
+//! cancellation in `y − Z·î`: a node fed only by a large inductor and junctions, where a
+//! short step makes `a0·L` huge, lost 2·10⁻⁵ V, which a diffusion capacitance `a0·C` of
+//! 10⁴ S turned into a spurious 0.3 A), the caller falls back to full Newton.
 
 use super::newton::{NewtonFailure, NewtonState};
 use super::system::{LoadContext, System};
@@ -206,7 +210,7 @@ impl ReducedNewton {
                 }
             }
             if converged {
-                let result = self.reconstruct(sys, state, &candidate);
+                let result = self.reconstruct(sys, state, &candidate, options);
                 self.candidate = candidate;
                 return result.map(|_| iteration + 1);
             }
@@ -217,13 +221,15 @@ impl ReducedNewton {
         }))
     }
 
-    /// x = y − Z·î, î linearised at the last load point and evaluated at the final `vd`.
+    /// x = y − Z·î, î linearised at the last load point and evaluated at the final `vd`;
+    /// `Fallback` when `x` is not accurate enough (see the module docs).
     #[allow(clippy::needless_range_loop)]
     fn reconstruct(
         &mut self,
         sys: &System,
         state: &mut NewtonState,
         vd_final: &[f64],
+        options: &SimOptions,
     ) -> Result<(), ReducedFailure> {
         let n = sys.size + 1;
         state.x.copy_from_slice(&self.y);
@@ -239,6 +245,15 @@ impl ReducedNewton {
         let scale_x = state.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         if !scale_x.is_finite() || scale_y > 1e9 * (scale_x + 1.0) {
             return Err(ReducedFailure::Fallback);
+        }
+        for k in 0..self.m {
+            let t = sys.junction_terminals(k);
+            let mismatch = state.x[t.a] - state.x[t.b] - vd_final[k];
+            let v_tol = options.reltol * vd_final[k].abs() + options.vntol;
+            let i_tol = options.reltol * self.current[k].abs() + options.abstol;
+            if mismatch.abs() > v_tol || (self.conductance[k] * mismatch).abs() > i_tol {
+                return Err(ReducedFailure::Fallback);
+            }
         }
         Ok(())
     }

@@ -225,6 +225,9 @@ fn integrate(
     let mut h_prev = h;
     let mut order = 1;
     let mut last_culprit: Option<String> = None;
+    // The planned first step after the breakpoint just landed on (∞ elsewhere): the longest
+    // the step before the breakpoint counts for in the truncation estimate.
+    let mut left_span_cap = f64::INFINITY;
 
     while t < tstop * (1.0 - 1e-15) {
         if stop.load(Ordering::Relaxed) {
@@ -299,6 +302,7 @@ fn integrate(
             order,
             options.method,
             &tolerances,
+            left_span_cap,
         );
         // Double only with margin (hysteresis): a step that barely fits its bound is often
         // rejected next time, which costs a whole solve.
@@ -328,8 +332,10 @@ fn integrate(
         if at_breakpoint {
             next_bp = breakpoints.next_after(t);
             order = 1;
-            h = quantize(h_next.min(0.1 * h_free.min(next_bp - t)), tmax);
+            left_span_cap = 0.1 * h_free.min(next_bp - t);
+            h = quantize(h_next.min(left_span_cap), tmax);
         } else {
+            left_span_cap = f64::INFINITY;
             h = quantize(h_next, tmax);
             if order == 1 && max_order == 2 && history.depth >= 3 {
                 // Raise the order when order 2 would allow a longer step.
@@ -377,6 +383,7 @@ fn truncation_limit(
     order: usize,
     method: Method,
     tol: &TruncationTolerances,
+    left_span_cap: f64,
 ) -> f64 {
     if history.depth < order + 1 {
         return f64::INFINITY;
@@ -386,6 +393,7 @@ fn truncation_limit(
         t: [t_new, history.times[0], history.times[1], history.times[2]],
         d_new,
         d_old: &history.derivative,
+        left_span_cap,
     };
     integrate::truncation_limit(method, order, &window, h, tol)
 }
@@ -402,6 +410,7 @@ fn truncation_order2(
         t: history.times,
         d_new: &history.derivative,
         d_old: &history.derivative,
+        left_span_cap: f64::INFINITY,
     };
     integrate::truncation_limit(method, 2, &window, h, tol)
 }
