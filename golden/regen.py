@@ -88,6 +88,12 @@ CASES = [
     ("regress_diode_charge_start", "Regression from the differential test (seeds 20, 142): "
      "a TT diode on a 10 MOhm node must stay at its operating point until the source "
      "steps.", None),
+    ("regress_breakpoint_first_step", "Regression from the differential test (seeds 38, "
+     "230): an RC driven by a 0.12 us PULSE edge; the first step after each corner must be "
+     "checked against the curvature that starts there.", None),
+    ("regress_inductor_fed_diode", "Regression from the differential test (seed 116): a TT "
+     "diode fed only through a 0.5 H inductor must not move before the pulse (junction-space "
+     "Newton accuracy on short steps).", None),
     ("sources_mix", "SIN/PULSE/PWL/DC forms on V and I sources, .save, .print (ngspice "
      "ignores .print when it writes a rawfile).", None),
     ("arterial", "The generated arterial tree (hemospice arterial): 135 RLC segments, Shockley "

@@ -37,6 +37,10 @@ const INFLUENCE_CACHE: usize = crate::mna::CACHED_FACTORS;
 /// Iteration limit in the reduced space (each iteration costs microseconds).
 const REDUCED_ITERATIONS: usize = 50;
 
+/// Largest mismatch between the reconstructed and the solved junction voltages, as a
+/// fraction of the convergence tolerance.
+const RECONSTRUCT_FRACTION: f64 = 1e-3;
+
 /// Why the reduced solve gave up.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ReducedFailure {
@@ -249,8 +253,9 @@ impl ReducedNewton {
         for k in 0..self.m {
             let t = sys.junction_terminals(k);
             let mismatch = state.x[t.a] - state.x[t.b] - vd_final[k];
-            let v_tol = options.reltol * vd_final[k].abs() + options.vntol;
-            let i_tol = options.reltol * self.current[k].abs() + options.abstol;
+            let v_tol = RECONSTRUCT_FRACTION * (options.reltol * vd_final[k].abs() + options.vntol);
+            let i_tol =
+                RECONSTRUCT_FRACTION * (options.reltol * self.current[k].abs() + options.abstol);
             if mismatch.abs() > v_tol || (self.conductance[k] * mismatch).abs() > i_tol {
                 return Err(ReducedFailure::Fallback);
             }
