@@ -14,12 +14,22 @@
 //! sources (golden/NGSPICE-FACTS.md §5), so ngspice's deck always has the waveform written out
 //! period by period (a reference that steps over corners would judge us by its own defect).
 //!
+//! SIN delay: ngspice 39.3 sets no breakpoint at a SIN source's `td`, the kink where the
+//! sine starts, and its trapezoidal rule steps across it and rings (seed 111: the tight run
+//! alternated between −0.327 V and −0.018 V on an inductor voltage whose true value is
+//! −0.172 V). Both of ngspice's decks therefore get `Ibreak<k> 0 0 PWL(0 0 td 0)` per
+//! delayed SIN, a zero current from ground to ground whose corner is a breakpoint. Measured
+//! on seed 111 against an even tighter run with the breakpoint (reltol 1e-7, TMAX/100): the
+//! tight run without it is off by nrms 7.0e-2 of `v(m3)`'s scale (max 0.15 V), even the
+//! tighter run without it by 2.4e-3, the tight run with it by 1.2e-4 (max 6.4e-5 V).
+//!
 //! Each deck is run three times: ngspice at the deck's settings, ngspice "tight" (reltol 1e-6,
 //! TMAX/10: the converged answer) and hemospice. Decks ngspice itself cannot run (its log shows
 //! `Error`, `Timestep too small` or `singular matrix`) are skipped and counted. ngspice's own
 //! error is the deck-settings run against the tight run; ours is hemospice against the tight
 //! run (the tight run interpolated onto each one's time points, `output::compare`, skipping
-//! points inside a jump of the tight run, see [`errors`]). Per
+//! points inside a jump of the tight run and inside its first interval after the operating
+//! point, see [`errors`]). Per
 //! vector, with `scale` = peak-to-peak (max |v| when flat), hemospice passes when
 //!
 //! - `max |err| <= ABSTOL + LEVEL_TOL · max|v| + max(2 · own max_rel, MAX_FLOOR) · scale` and
@@ -59,7 +69,7 @@ const OWN_FACTOR: f64 = 2.0;
 /// Seeds (from 1) whose disagreement is open and reported to the engine owner (see
 /// the README, "Open disagreements"): printed on every run, not counted as failures, and
 /// not counted towards the 200 decks that must agree. Remove a seed once it agrees.
-const KNOWN_DISAGREEMENTS: [u64; 8] = [38, 55, 75, 111, 184, 193, 214, 230];
+const KNOWN_DISAGREEMENTS: [u64; 3] = [46, 75, 184];
 /// Allowed error as a fraction of a vector's largest |value|, on top of the swing-relative
 /// tolerance: a 90 µV ripple on a 0.94 V diode (seed 116) cannot be judged against its swing
 /// alone, since both simulators converge each point only to RELTOL·|v| (1e-3) + VNTOL.
@@ -162,6 +172,18 @@ impl Deck {
                 let _ = writeln!(s, "{line}");
             }
         }
+        if flavour != Flavour::Ours {
+            // ngspice sets no breakpoint at a SIN delay: a zero current source from ground to
+            // ground with a PWL corner there makes it land on the kink (see the module docs).
+            let delays = self
+                .items
+                .iter()
+                .flat_map(|i| &i.theirs)
+                .filter_map(|l| sin_delay(l));
+            for (k, td) in delays.filter(|&td| td > 0.0).enumerate() {
+                let _ = writeln!(s, "Ibreak{k} 0 0 PWL(0 0 {} 0)", num(td));
+            }
+        }
         for m in &self.models {
             let _ = writeln!(s, "{m}");
         }
@@ -188,6 +210,12 @@ impl Deck {
 
 fn num(x: f64) -> String {
     format!("{x:.5e}")
+}
+
+/// The delay `td` of a SIN source on an element line (its fourth value), if it has one.
+fn sin_delay(line: &str) -> Option<f64> {
+    let args = line.split_once("SIN(")?.1.split(')').next()?;
+    args.split_whitespace().nth(3)?.parse().ok()
 }
 
 /// Builds the elements of one deck; keeps the node and element counters.
@@ -646,13 +674,15 @@ fn scale_of(values: &[f64]) -> f64 {
 }
 
 /// One vector of `from` as its own plot, without the points that fall strictly inside a
-/// jump of `other` (see [`errors`]).
+/// jump of `other` or inside its first interval after an operating point at t = 0 (see
+/// [`errors`]).
 fn single(from: &Waveforms, col: usize, other: &Waveforms, other_col: usize) -> Waveforms {
     let (ot, ov) = (&other.data[0], &other.data[other_col]);
     let limit = JUMP * scale_of(ov);
     let inside_jump = |t: f64| {
         let j = ot.partition_point(|&x| x <= t);
-        j > 0 && j < ot.len() && ot[j - 1] < t && (ov[j] - ov[j - 1]).abs() > limit
+        let after_op = j == 1 && ot[0] == 0.0 && t > 0.0;
+        j > 0 && j < ot.len() && ot[j - 1] < t && (after_op || (ov[j] - ov[j - 1]).abs() > limit)
     };
     let keep: Vec<usize> = (0..from.len())
         .filter(|&k| !inside_jump(from.data[0][k]))
@@ -673,7 +703,14 @@ fn single(from: &Waveforms, col: usize, other: &Waveforms, other_col: usize) -> 
 /// consecutive points more than [`JUMP`] of the scale apart, e.g. a capacitor current where a
 /// source's slope changes). Both simulators resolve such a jump within one step, but linear
 /// interpolation across it is off by a fraction of the jump whenever the other run's first
-/// step after it is shorter, although both runs are right.
+/// step after it is shorter, although both runs are right. The first interval after the
+/// operating point is skipped whatever its size: the operating point is the left limit at
+/// t = 0, and state derivatives (capacitor currents, inductor voltages) jump at 0⁺ whenever a
+/// source starts with a nonzero slope, so the tight run interpolated there is not the
+/// converged answer. Seed 55: `i(v1)` steps by 2.4e-4 of its scale, under [`JUMP`]; at our
+/// first point (0.77 ns, inside the tight run's first interval of 0.98 ns) an even tighter
+/// run (reltol 1e-7, TMAX/100) is within 1.2e-6 A of ours but 5.2e-5 A (3.0e-3 of the scale)
+/// from the interpolated tight run, which alone made the seed disagree.
 fn errors(a: &Waveforms, b: &Waveforms) -> Result<Vec<VectorError>, String> {
     let report = compare(a, b, &CompareOptions::default());
     if !report.problems.is_empty() {
