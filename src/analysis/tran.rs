@@ -11,7 +11,10 @@
 //!   exceed TMAX.
 //! - Breakpoints (every source corner, repeated PWL periods included, and TSTOP) are hit
 //!   exactly; after one the order drops to 1 and the next step is at most a tenth of the
-//!   smaller of the previous step and the gap to the following breakpoint.
+//!   smaller of the previous step and the gap to the following breakpoint. That step's
+//!   truncation estimate counts the interval before the breakpoint as at most that long
+//!   (`StateWindow::left_span_cap`): the curvature starting at a corner is not diluted by a
+//!   long landing step over the flat stretch before it.
 //! - "Timestep too small" below 10⁻¹¹·TMAX, naming the trouble element.
 //! - Step sizes come from the ladder TMAX/2ᵏ (see [`quantize`]), so factorisations recur.
 //! - Every accepted point from TSTART on is streamed to the sink.
