@@ -242,6 +242,38 @@ mod tests {
     }
 
     #[test]
+    fn capped_left_span_sees_the_curvature_that_starts_at_a_breakpoint() {
+        // s = 0 up to the breakpoint t = 1, then (t - 1)²: one backward-Euler step h after it.
+        let tol = TruncationTolerances {
+            reltol: 0.0,
+            abstol: 1e-6,
+            chgtol: 0.0,
+            trtol: 1.0,
+        };
+        let h = 1e-3;
+        let limit = |landing: f64, cap: f64| {
+            let t = [1.0 + h, 1.0, 1.0 - landing, 1.0 - 2.0 * landing];
+            let s = t.map(|x: f64| vec![if x > 1.0 { (x - 1.0) * (x - 1.0) } else { 0.0 }]);
+            let d = [0.0];
+            let window = StateWindow {
+                s: [&s[0], &s[1], &s[2], &s[3]],
+                t,
+                d_new: &d,
+                d_old: &d,
+                left_span_cap: cap,
+            };
+            truncation_limit(Method::Trapezoidal, 1, &window, h, &tol)
+        };
+        // Second divided difference over [1 - h, 1, 1 + h]: (h²/h − 0)/(2h) = ½, error
+        // estimate ½·½ = ¼ per unit step, so the allowed step is TRTOL·ABSTOL/¼ = 4e-6.
+        // A landing step 100× longer than h dilutes the estimate ~50×; capping the span at h
+        // restores the undiluted answer.
+        assert!((limit(h, f64::INFINITY) - 4e-6).abs() < 1e-15);
+        assert!(limit(0.1, f64::INFINITY) > 40.0 * 4e-6);
+        assert!((limit(0.1, h) - 4e-6).abs() < 1e-15);
+    }
+
+    #[test]
     fn truncation_limit_follows_the_third_derivative() {
         // s = t³: third divided difference is 1, so h² = trtol·tol/(1/12).
         let tol = TruncationTolerances {
