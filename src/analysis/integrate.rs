@@ -103,6 +103,13 @@ pub struct StateWindow<'a> {
     /// Derivatives at the new and at the previous point.
     pub d_new: &'a [f64],
     pub d_old: &'a [f64],
+    /// Longest span the interval `t[2]..t[1]` may count for in the order-1 divided
+    /// difference (∞: its real length). Right after a breakpoint `t[1]` is the breakpoint and
+    /// the interval before it belongs to another smooth piece of the solution: counted at its
+    /// full length, a long landing step dilutes the curvature that starts at the breakpoint
+    /// (the difference of slopes is divided by the whole span) and the first step after it
+    /// passes with an error many times its tolerance.
+    pub left_span_cap: f64,
 }
 
 /// Largest step the truncation error of every state allows (the minimum over states).
@@ -121,7 +128,7 @@ pub fn truncation_limit(
         t[0] - t[1],
         t[1] - t[2],
         t[2] - t[3],
-        t[0] - t[2],
+        (t[0] - t[1]) + (t[1] - t[2]).min(window.left_span_cap),
         t[1] - t[3],
         t[0] - t[3],
     ];
@@ -227,10 +234,43 @@ mod tests {
                 t,
                 d_new: &d,
                 d_old: &d,
+                left_span_cap: f64::INFINITY,
             };
             truncation_limit(Method::Trapezoidal, 2, &window, 0.1, &tol)
         };
         assert!(step(10.0) < step(1.0));
+    }
+
+    #[test]
+    fn capped_left_span_sees_the_curvature_that_starts_at_a_breakpoint() {
+        // s = 0 up to the breakpoint t = 1, then (t - 1)²: one backward-Euler step h after it.
+        let tol = TruncationTolerances {
+            reltol: 0.0,
+            abstol: 1e-6,
+            chgtol: 0.0,
+            trtol: 1.0,
+        };
+        let h = 1e-3;
+        let limit = |landing: f64, cap: f64| {
+            let t = [1.0 + h, 1.0, 1.0 - landing, 1.0 - 2.0 * landing];
+            let s = t.map(|x: f64| vec![if x > 1.0 { (x - 1.0) * (x - 1.0) } else { 0.0 }]);
+            let d = [0.0];
+            let window = StateWindow {
+                s: [&s[0], &s[1], &s[2], &s[3]],
+                t,
+                d_new: &d,
+                d_old: &d,
+                left_span_cap: cap,
+            };
+            truncation_limit(Method::Trapezoidal, 1, &window, h, &tol)
+        };
+        // Second divided difference over [1 - h, 1, 1 + h]: (h²/h − 0)/(2h) = ½, error
+        // estimate ½·½ = ¼ per unit step, so the allowed step is TRTOL·ABSTOL/¼ = 4e-6.
+        // A landing step 100× longer than h dilutes the estimate ~50×; capping the span at h
+        // restores the undiluted answer.
+        assert!((limit(h, f64::INFINITY) - 4e-6).abs() < 1e-15);
+        assert!(limit(0.1, f64::INFINITY) > 40.0 * 4e-6);
+        assert!((limit(0.1, h) - 4e-6).abs() < 1e-15);
     }
 
     #[test]
@@ -250,6 +290,7 @@ mod tests {
             t,
             d_new: &d,
             d_old: &d,
+            left_span_cap: f64::INFINITY,
         };
         let h = truncation_limit(Method::Trapezoidal, 2, &window, 0.1, &tol);
         assert!((h - (1e-3f64 * 12.0).sqrt()).abs() < 1e-12, "{h}");
