@@ -1,0 +1,301 @@
+//! Compact L·U factors for one pivot sequence, refactored numerically without pivoting and
+//! solved without per-column bookkeeping.
+//!
+//! [`Structure`] is the elimination structure of `P·A·Q` for fixed row pivots P and column
+//! ordering Q: which entries of L (unit lower, diagonal implicit) and U (upper, diagonal
+//! stored apart as reciprocals) exist, plus where each entry of A lands in the permuted
+//! matrix. It is taken once from a pivoting factorisation; [`Factors`] holds one set of
+//! values over it.
+//!
+//! [`Factors::refactor`] recomputes the values of a matrix with the same pattern by
+//! left-looking elimination over the known structure (no depth-first search, no pivot
+//! search). It gives up — the caller then pivots afresh — when a pivot has become small
+//! against its column (`|pivot| < PIVOT_TOLERANCE · max |L column|`), so accuracy stays
+//! that of partial pivoting within a bounded growth factor.
+
+use super::Pattern;
+
+/// A refactorisation keeps the old pivot only while it is at least this fraction of the
+/// largest entry below it in its column (the threshold-pivoting rule).
+pub const PIVOT_TOLERANCE: f64 = 1e-3;
+
+/// Elimination structure of `P·A·Q = L·U` (indices are permuted positions, `u32`).
+#[derive(Debug)]
+pub struct Structure {
+    /// Permuted row i is original row `row_perm[i]`.
+    pub row_perm: Vec<u32>,
+    /// Permuted column j is original column `col_perm[j]`.
+    pub col_perm: Vec<u32>,
+    /// Permuted column j of A: entries `a_ptr[j]..a_ptr[j + 1]` of (value slot, permuted row).
+    a_ptr: Vec<u32>,
+    a_slot: Vec<u32>,
+    a_row: Vec<u32>,
+    /// Strictly lower L by columns, rows ascending.
+    l_ptr: Vec<u32>,
+    l_row: Vec<u32>,
+    /// Strictly upper U by columns, rows ascending (a topological order for elimination).
+    u_ptr: Vec<u32>,
+    u_row: Vec<u32>,
+}
+
+/// Why a structure could not be built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StructureError {
+    /// More entries than `u32` indices address.
+    TooLarge,
+    /// The factors' pattern is not closed under elimination (refactoring would write
+    /// outside it); never expected from a Gilbert–Peierls factorisation.
+    NotClosed,
+}
+
+fn index(v: usize) -> Result<u32, StructureError> {
+    u32::try_from(v).map_err(|_| StructureError::TooLarge)
+}
+
+/// Compressed columns `(ptr, row, value)` of one triangular factor as produced by the
+/// pivoting factorisation (rows permuted, any order, diagonal included).
+pub struct RawFactor<'a> {
+    pub col_ptr: &'a [usize],
+    pub row_idx: &'a [usize],
+    pub val: &'a [f64],
+}
+
+impl Structure {
+    /// The structure of factors `l`, `u` of `pattern`'s matrix under pivots `row_perm`
+    /// (permuted row i = original row `row_perm[i]`) and ordering `col_perm`, with
+    /// [`Factors`] holding their values.
+    pub fn from_factors(
+        pattern: &Pattern,
+        row_perm: &[usize],
+        col_perm: &[usize],
+        l: &RawFactor,
+        u: &RawFactor,
+    ) -> Result<(Structure, Factors), StructureError> {
+        let n = pattern.size;
+        let mut row_perm_inv = vec![0usize; n];
+        for (i, &r) in row_perm.iter().enumerate() {
+            row_perm_inv[r] = i;
+        }
+        let mut a_ptr = Vec::with_capacity(n + 1);
+        let (mut a_slot, mut a_row) = (Vec::new(), Vec::new());
+        a_ptr.push(0);
+        for &c in col_perm {
+            for slot in pattern.col_ptr[c]..pattern.col_ptr[c + 1] {
+                a_slot.push(index(slot)?);
+                a_row.push(index(row_perm_inv[pattern.row_idx[slot]])?);
+            }
+            a_ptr.push(index(a_slot.len())?);
+        }
+        let (l_ptr, l_row, l_val, _) = strict_part(l, |i, j| i > j)?;
+        let (u_ptr, u_row, u_val, diagonal) = strict_part(u, |i, j| i < j)?;
+        let structure = Structure {
+            row_perm: row_perm
+                .iter()
+                .map(|&r| index(r))
+                .collect::<Result<_, _>>()?,
+            col_perm: col_perm
+                .iter()
+                .map(|&c| index(c))
+                .collect::<Result<_, _>>()?,
+            a_ptr,
+            a_slot,
+            a_row,
+            l_ptr,
+            l_row,
+            u_ptr,
+            u_row,
+        };
+        if !structure.is_closed() {
+            return Err(StructureError::NotClosed);
+        }
+        let factors = Factors {
+            l_val,
+            u_val,
+            u_diagonal_recip: diagonal.iter().map(|d| 1.0 / d).collect(),
+        };
+        Ok((structure, factors))
+    }
+
+    pub fn size(&self) -> usize {
+        self.row_perm.len()
+    }
+
+    /// Entries of L and U, diagonals included.
+    pub fn factor_nonzeros(&self) -> (usize, usize) {
+        (
+            self.l_row.len() + self.size(),
+            self.u_row.len() + self.size(),
+        )
+    }
+
+    /// Whether every write of [`Factors::refactor`] stays inside the structure: A's entries
+    /// and, for each U entry (k, j), L's column k fall in column j's rows.
+    fn is_closed(&self) -> bool {
+        let n = self.size();
+        let mut mark = vec![usize::MAX; n];
+        for j in 0..n {
+            let (us, ls) = (self.u_column(j), self.l_column(j));
+            us.iter().chain(ls).for_each(|&i| mark[i as usize] = j);
+            mark[j] = j;
+            let a_rows = &self.a_row[range(&self.a_ptr, j)];
+            let updates = us.iter().flat_map(|&k| self.l_column(k as usize));
+            if !a_rows.iter().chain(updates).all(|&i| mark[i as usize] == j) {
+                return false;
+            }
+        }
+        true
+    }
+
+    fn l_column(&self, j: usize) -> &[u32] {
+        &self.l_row[range(&self.l_ptr, j)]
+    }
+
+    fn u_column(&self, j: usize) -> &[u32] {
+        &self.u_row[range(&self.u_ptr, j)]
+    }
+}
+
+fn range(ptr: &[u32], j: usize) -> std::ops::Range<usize> {
+    ptr[j] as usize..ptr[j + 1] as usize
+}
+
+type StrictPart = (Vec<u32>, Vec<u32>, Vec<f64>, Vec<f64>);
+
+/// The entries of `f` with `keep(row, col)`, by columns with rows ascending, and the
+/// diagonal apart.
+fn strict_part(
+    f: &RawFactor,
+    keep: impl Fn(usize, usize) -> bool,
+) -> Result<StrictPart, StructureError> {
+    let n = f.col_ptr.len() - 1;
+    let mut ptr = Vec::with_capacity(n + 1);
+    let (mut rows, mut vals, mut diagonal) = (Vec::new(), Vec::new(), vec![0.0; n]);
+    let mut column: Vec<(usize, f64)> = Vec::new();
+    ptr.push(0);
+    for j in 0..n {
+        column.clear();
+        for e in f.col_ptr[j]..f.col_ptr[j + 1] {
+            let (i, v) = (f.row_idx[e], f.val[e]);
+            if i == j {
+                diagonal[j] = v;
+            } else if keep(i, j) {
+                column.push((i, v));
+            }
+        }
+        column.sort_unstable_by_key(|&(i, _)| i);
+        for &(i, v) in &column {
+            rows.push(index(i)?);
+            vals.push(v);
+        }
+        ptr.push(index(rows.len())?);
+    }
+    Ok((ptr, rows, vals, diagonal))
+}
+
+/// Values of L and U over one [`Structure`].
+#[derive(Debug, Clone)]
+pub struct Factors {
+    l_val: Vec<f64>,
+    u_val: Vec<f64>,
+    /// 1 / U's diagonal: the back substitution multiplies (a division on its critical path,
+    /// each column waiting for the previous, cost a third of its time).
+    u_diagonal_recip: Vec<f64>,
+}
+
+/// A refactorisation met a pivot below [`PIVOT_TOLERANCE`] (or zero, or not finite).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PivotTooSmall;
+
+impl Factors {
+    /// Values of matrix `values` (pattern order) factored over `s` with its pivots.
+    /// `work` has `s.size()` zeros and is left zeroed.
+    pub fn refactor(
+        s: &Structure,
+        values: &[f64],
+        work: &mut [f64],
+        reuse: Option<Factors>,
+    ) -> Result<Factors, PivotTooSmall> {
+        let n = s.size();
+        let mut f = reuse.unwrap_or_else(|| Factors {
+            l_val: Vec::new(),
+            u_val: Vec::new(),
+            u_diagonal_recip: Vec::new(),
+        });
+        f.l_val.resize(s.l_row.len(), 0.0);
+        f.u_val.resize(s.u_row.len(), 0.0);
+        f.u_diagonal_recip.resize(n, 0.0);
+        let x = work;
+        for j in 0..n {
+            for e in range(&s.a_ptr, j) {
+                x[s.a_row[e] as usize] = values[s.a_slot[e] as usize];
+            }
+            for e in range(&s.u_ptr, j) {
+                let k = s.u_row[e] as usize;
+                let xk = x[k];
+                x[k] = 0.0;
+                f.u_val[e] = xk;
+                let column = range(&s.l_ptr, k);
+                for (&i, &l) in s.l_row[column.clone()].iter().zip(&f.l_val[column]) {
+                    x[i as usize] -= l * xk;
+                }
+            }
+            let pivot = x[j];
+            x[j] = 0.0;
+            let column = range(&s.l_ptr, j);
+            let rows = &s.l_row[column.clone()];
+            let largest = rows.iter().fold(0.0f64, |m, &i| m.max(x[i as usize].abs()));
+            // Written so that a NaN pivot fails too.
+            if !(pivot.abs() >= PIVOT_TOLERANCE * largest && pivot != 0.0 && largest.is_finite()) {
+                x.fill(0.0);
+                return Err(PivotTooSmall);
+            }
+            let recip = 1.0 / pivot;
+            f.u_diagonal_recip[j] = recip;
+            for (&i, l) in rows.iter().zip(&mut f.l_val[column]) {
+                *l = x[i as usize] * recip;
+                x[i as usize] = 0.0;
+            }
+        }
+        Ok(f)
+    }
+
+    /// Stored values (memory accounting).
+    pub fn value_count(&self) -> usize {
+        self.l_val.len() + self.u_val.len() + self.u_diagonal_recip.len()
+    }
+
+    /// Solve `A·x = rhs` in place (`rhs[..n]`); `y` is an n-long workspace.
+    ///
+    /// x = Q·U⁻¹·L⁻¹·P·b: forward substitution by columns of L, back substitution by
+    /// columns of U, both over flat `u32` index arrays.
+    pub fn solve(&self, s: &Structure, rhs: &mut [f64], y: &mut [f64]) {
+        let n = s.size();
+        for (yi, &row) in y.iter_mut().zip(&s.row_perm) {
+            *yi = rhs[row as usize];
+        }
+        let (l_row, l_val) = (&s.l_row[..], &self.l_val[..s.l_row.len()]);
+        let mut start = 0usize;
+        for j in 0..n {
+            let end = s.l_ptr[j + 1] as usize;
+            let xj = y[j];
+            for (&i, &v) in l_row[start..end].iter().zip(&l_val[start..end]) {
+                y[i as usize] -= v * xj;
+            }
+            start = end;
+        }
+        let (u_row, u_val) = (&s.u_row[..], &self.u_val[..s.u_row.len()]);
+        let mut end = u_row.len();
+        for j in (0..n).rev() {
+            let begin = s.u_ptr[j] as usize;
+            let xj = y[j] * self.u_diagonal_recip[j];
+            y[j] = xj;
+            for (&i, &v) in u_row[begin..end].iter().zip(&u_val[begin..end]) {
+                y[i as usize] -= v * xj;
+            }
+            end = begin;
+        }
+        for (&col, &yj) in s.col_perm.iter().zip(y.iter()) {
+            rhs[col as usize] = yj;
+        }
+    }
+}

@@ -1,0 +1,327 @@
+//! The sparse LU bound to one pattern, with a small cache of keyed factorisations.
+//!
+//! A factorisation is first tried as a refactorisation over the elimination structure of the
+//! latest pivoting one (same row pivots and fill pattern: no graph search, no pivot search;
+//! see [`Factors::refactor`]). When a pivot has become too small, or there is no structure
+//! yet, faer's simplicial LU factors with partial pivoting and its pivots and pattern become
+//! the new structure. Factorisations kept in the cache share their structure.
+
+use std::sync::Arc;
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::lu::simplicial::{
+    factorize_simplicial_numeric_lu, factorize_simplicial_numeric_lu_scratch, SimplicialLu,
+};
+use faer::sparse::linalg::lu::{LuSymbolicParams, SymbolicLu};
+use faer::sparse::linalg::{LuError, SupernodalThreshold};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+
+use super::factors::{Factors, RawFactor, Structure};
+use super::Pattern;
+
+/// The LU factorisation failed: the matrix is singular at (permuted) pivot `unknown`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Singular {
+    /// Unknown (column) at which no usable pivot was found, when known.
+    pub unknown: Option<usize>,
+}
+
+/// Identifies a matrix whose factorisation may be reused (e.g. the linear part at one step
+/// size): callers derive it from everything the values depend on.
+pub type FactorKey = (u64, u64);
+
+/// How many keyed factorisations are kept at most (least recently used is replaced): enough
+/// for every rung of the step-size ladder at both integration orders …
+pub const CACHED_FACTORS: usize = 32;
+
+/// … unless their L and U together would hold more values than this (≈ 64 MB), as for very
+/// large circuits, where fewer are kept.
+const CACHE_VALUE_BUDGET: usize = 8_000_000;
+
+/// How the numeric factorisations so far were made.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LuStats {
+    /// Full factorisations with partial pivoting (the first, and after a refactorisation
+    /// met a small pivot).
+    pub pivoting: u64,
+    /// Refactorisations over a kept structure.
+    pub refactored: u64,
+    /// Refactorisations abandoned for a small pivot (each followed by a pivoting one).
+    pub pivot_fallbacks: u64,
+}
+
+/// One cached factorisation and the key it was made for (`None`: not reusable).
+struct NumericSlot {
+    key: Option<FactorKey>,
+    lu: Option<(Arc<Structure>, Factors)>,
+    last_used: u64,
+}
+
+/// faer's pivoting factorisation and its workspace.
+struct Pivoting {
+    symbolic: SymbolicLu<usize>,
+    lu: SimplicialLu<usize, f64>,
+    row_perm: Vec<usize>,
+    row_perm_inv: Vec<usize>,
+    memory: MemBuffer,
+}
+
+/// Sparse LU bound to one pattern: column ordering at construction, numeric per `factor`.
+/// A few keyed factorisations are cached, so a transient that returns to an earlier step
+/// size does not refactor.
+pub struct SparseLu {
+    pattern: Pattern,
+    pivoting: Pivoting,
+    /// Column ordering Q: permuted column j is original column `col_perm[j]`.
+    col_perm: Vec<usize>,
+    /// Structure of the latest pivoting factorisation, refactored over while it holds.
+    current: Option<Arc<Structure>>,
+    slots: Vec<NumericSlot>,
+    /// Slot used by the next `solve`, when it holds a valid factorisation.
+    active: Option<usize>,
+    clock: u64,
+    /// Workspace of the refactorisation (kept zeroed).
+    work: Vec<f64>,
+    /// Workspace of the solve.
+    solve_work: Vec<f64>,
+    stats: LuStats,
+}
+
+impl std::fmt::Debug for SparseLu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SparseLu")
+            .field("size", &self.pattern.size)
+            .field("nnz", &self.pattern.nnz())
+            .finish()
+    }
+}
+
+impl SparseLu {
+    /// Symbolic analysis of `pattern` (column ordering).
+    pub fn new(pattern: Pattern) -> Result<Self, Singular> {
+        let symbolic = {
+            let structure = SymbolicSparseColMatRef::new_checked(
+                pattern.size,
+                pattern.size,
+                &pattern.col_ptr,
+                None,
+                &pattern.row_idx,
+            );
+            let params = LuSymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+                ..Default::default()
+            };
+            faer::sparse::linalg::lu::factorize_symbolic_lu(structure, params)
+                .map_err(|_| Singular { unknown: None })?
+        };
+        let n = pattern.size;
+        let scratch = factorize_simplicial_numeric_lu_scratch::<usize, f64>(n, n);
+        let memory = MemBuffer::try_new(scratch).map_err(|_| Singular { unknown: None })?;
+        let col_perm = symbolic.col_perm().arrays().0.to_vec();
+        Ok(SparseLu {
+            pattern,
+            pivoting: Pivoting {
+                symbolic,
+                lu: SimplicialLu::new(),
+                row_perm: vec![0; n],
+                row_perm_inv: vec![0; n],
+                memory,
+            },
+            col_perm,
+            current: None,
+            slots: Vec::new(),
+            active: None,
+            clock: 0,
+            work: vec![0.0; n],
+            solve_work: vec![0.0; n],
+            stats: LuStats::default(),
+        })
+    }
+
+    pub fn pattern(&self) -> &Pattern {
+        &self.pattern
+    }
+
+    /// Counts of pivoting factorisations and refactorisations so far.
+    pub fn stats(&self) -> LuStats {
+        self.stats
+    }
+
+    /// Numeric factorisation of the matrix whose values (pattern order, sink slot last) are
+    /// given, not kept for reuse.
+    pub fn factor(&mut self, values: &[f64]) -> Result<(), Singular> {
+        let slot = self.slot_for(None);
+        self.factor_into(slot, values)
+    }
+
+    /// Stored entries of L and U in the active factorisation (fill-in diagnostics; unit and
+    /// U diagonals included).
+    pub fn factor_nonzeros(&self) -> Option<(usize, usize)> {
+        let (structure, _) = self.slots[self.active?].lu.as_ref()?;
+        Some(structure.factor_nonzeros())
+    }
+
+    /// Drop every cached factorisation (the matrix values changed under the same keys).
+    pub fn forget_factorisations(&mut self) {
+        self.slots.iter_mut().for_each(|s| s.key = None);
+        self.active = None;
+    }
+
+    /// Make the factorisation made for `key` active again; false when it is not cached.
+    pub fn activate(&mut self, key: FactorKey) -> bool {
+        self.clock += 1;
+        match self.slots.iter().position(|s| s.key == Some(key)) {
+            Some(i) => {
+                self.slots[i].last_used = self.clock;
+                self.active = Some(i);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Factor `values` and keep the result under `key` (replacing the least recently used).
+    pub fn factor_keyed(&mut self, key: FactorKey, values: &[f64]) -> Result<(), Singular> {
+        let slot = self.slot_for(Some(key));
+        self.factor_into(slot, values)
+    }
+
+    /// A slot to factor into: the scratch slot for `None`, else a free or the oldest keyed one.
+    fn slot_for(&mut self, key: Option<FactorKey>) -> usize {
+        self.clock += 1;
+        let wanted = if key.is_none() {
+            self.slots.iter().position(|s| s.key.is_none())
+        } else if self.slots.iter().filter(|s| s.key.is_some()).count() < self.cache_capacity() {
+            None
+        } else {
+            self.slots
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.key.is_some())
+                .min_by_key(|(_, s)| s.last_used)
+                .map(|(i, _)| i)
+        };
+        let i = wanted.unwrap_or_else(|| {
+            self.slots.push(NumericSlot {
+                key: None,
+                lu: None,
+                last_used: 0,
+            });
+            self.slots.len() - 1
+        });
+        self.slots[i].key = key;
+        self.slots[i].last_used = self.clock;
+        i
+    }
+
+    /// Keyed factorisations kept: [`CACHED_FACTORS`], fewer when each one is large.
+    fn cache_capacity(&self) -> usize {
+        let per_factor = self
+            .slots
+            .iter()
+            .find_map(|s| s.lu.as_ref())
+            .map_or(0, |(_, f)| f.value_count());
+        (CACHE_VALUE_BUDGET / per_factor.max(1)).clamp(1, CACHED_FACTORS)
+    }
+
+    fn factor_into(&mut self, slot: usize, values: &[f64]) -> Result<(), Singular> {
+        self.active = None;
+        let previous = self.slots[slot].lu.take();
+        if let Some(structure) = self.current.clone() {
+            // Reuse the slot's value arrays when they are laid out for this structure.
+            let reuse = previous
+                .filter(|(s, _)| Arc::ptr_eq(s, &structure))
+                .map(|(_, f)| f);
+            match Factors::refactor(&structure, values, &mut self.work, reuse) {
+                Ok(factors) => {
+                    self.stats.refactored += 1;
+                    self.slots[slot].lu = Some((structure, factors));
+                    self.active = Some(slot);
+                    return Ok(());
+                }
+                Err(_) => self.stats.pivot_fallbacks += 1,
+            }
+        }
+        match self.factor_pivoting(values) {
+            Ok((structure, factors)) => {
+                self.stats.pivoting += 1;
+                self.slots[slot].lu = Some((structure, factors));
+                self.active = Some(slot);
+                Ok(())
+            }
+            Err(e) => {
+                self.slots[slot].key = None;
+                Err(e)
+            }
+        }
+    }
+
+    /// Factor with partial pivoting (faer) and make its pivots and pattern the current
+    /// structure (kept as it is when the pivots did not change).
+    fn factor_pivoting(&mut self, values: &[f64]) -> Result<(Arc<Structure>, Factors), Singular> {
+        let p = &mut self.pivoting;
+        let nnz = self.pattern.nnz();
+        let pattern = SymbolicSparseColMatRef::new_checked(
+            self.pattern.size,
+            self.pattern.size,
+            &self.pattern.col_ptr,
+            None,
+            &self.pattern.row_idx,
+        );
+        let matrix = SparseColMatRef::new(pattern, &values[..nnz]);
+        let outcome = factorize_simplicial_numeric_lu(
+            &mut p.row_perm,
+            &mut p.row_perm_inv,
+            &mut p.lu,
+            matrix,
+            p.symbolic.col_perm(),
+            MemStack::new(&mut p.memory),
+        );
+        if let Err(e) = outcome {
+            let unknown = match e {
+                LuError::SymbolicSingular { index } => self.col_perm.get(index).copied(),
+                _ => None,
+            };
+            return Err(Singular { unknown });
+        }
+        let (l, u) = (p.lu.l_factor_unsorted(), p.lu.u_factor_unsorted());
+        // An index overflow or an unclosed pattern cannot be refactored or solved here.
+        let (structure, factors) =
+            Structure::from_factors(&self.pattern, &p.row_perm, &self.col_perm, &raw(l), &raw(u))
+                .map_err(|_| Singular { unknown: None })?;
+        let structure = match &self.current {
+            Some(s) if s.row_perm == structure.row_perm => s.clone(),
+            _ => Arc::new(structure),
+        };
+        self.current = Some(structure.clone());
+        Ok((structure, factors))
+    }
+
+    /// Solve A·x = rhs in place using the active factorisation. `rhs` has the pattern's size
+    /// plus the ground sink at the end (left zero).
+    pub fn solve(&mut self, rhs: &mut [f64]) -> Result<(), Singular> {
+        let Some((structure, factors)) = self.active.and_then(|a| self.slots[a].lu.as_ref()) else {
+            return Err(Singular { unknown: None });
+        };
+        let n = self.pattern.size;
+        factors.solve(structure, rhs, &mut self.solve_work);
+        if let Some(sink) = rhs.get_mut(n) {
+            *sink = 0.0;
+        }
+        // One pass without early exit (vectorised); the position only when something failed.
+        if rhs[..n].iter().fold(false, |bad, v| bad | !v.is_finite()) {
+            let unknown = rhs[..n].iter().position(|v| !v.is_finite());
+            return Err(Singular { unknown });
+        }
+        Ok(())
+    }
+}
+
+/// A faer factor's compressed columns.
+fn raw(f: SparseColMatRef<'_, usize, f64>) -> RawFactor<'_> {
+    RawFactor {
+        col_ptr: f.col_ptr(),
+        row_idx: f.row_idx(),
+        val: f.val(),
+    }
+}
