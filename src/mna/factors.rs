@@ -30,12 +30,15 @@ pub struct Structure {
     a_ptr: Vec<u32>,
     a_slot: Vec<u32>,
     a_row: Vec<u32>,
-    /// Strictly lower L by columns, rows ascending.
+    /// Strictly lower L by columns, rows ascending; each entry's column.
     l_ptr: Vec<u32>,
     l_row: Vec<u32>,
-    /// Strictly upper U by columns, rows ascending (a topological order for elimination).
+    l_col: Vec<u32>,
+    /// Strictly upper U by columns, rows ascending (a topological order for elimination);
+    /// each entry's column.
     u_ptr: Vec<u32>,
     u_row: Vec<u32>,
+    u_col: Vec<u32>,
 }
 
 /// Why a structure could not be built.
@@ -87,7 +90,12 @@ impl Structure {
             a_ptr.push(index(a_slot.len())?);
         }
         let (l_ptr, l_row, l_val, _) = strict_part(l, |i, j| i > j)?;
-        let (u_ptr, u_row, u_val, diagonal) = strict_part(u, |i, j| i < j)?;
+        let (u_ptr, u_row, mut u_val, diagonal) = strict_part(u, |i, j| i < j)?;
+        let l_col = columns_of(&l_ptr);
+        let u_col = columns_of(&u_ptr);
+        for (v, &i) in u_val.iter_mut().zip(&u_row) {
+            *v /= diagonal[i as usize];
+        }
         let structure = Structure {
             row_perm: row_perm
                 .iter()
@@ -102,8 +110,10 @@ impl Structure {
             a_row,
             l_ptr,
             l_row,
+            l_col,
             u_ptr,
             u_row,
+            u_col,
         };
         if !structure.is_closed() {
             return Err(StructureError::NotClosed);
@@ -155,6 +165,14 @@ impl Structure {
     }
 }
 
+/// The column of every entry of compressed columns `ptr`.
+fn columns_of(ptr: &[u32]) -> Vec<u32> {
+    ptr.windows(2)
+        .zip(0u32..)
+        .flat_map(|(w, j)| (w[0]..w[1]).map(move |_| j))
+        .collect()
+}
+
 fn range(ptr: &[u32], j: usize) -> std::ops::Range<usize> {
     ptr[j] as usize..ptr[j + 1] as usize
 }
@@ -192,10 +210,12 @@ fn strict_part(
     Ok((ptr, rows, vals, diagonal))
 }
 
-/// Values of L and U over one [`Structure`].
+/// Values of L, Ũ and D⁻¹ over one [`Structure`], where U = D·Ũ (D its diagonal, Ũ unit
+/// upper triangular).
 #[derive(Debug, Clone)]
 pub struct Factors {
     l_val: Vec<f64>,
+    /// Ũ's strictly upper entries.
     u_val: Vec<f64>,
     /// 1 / U's diagonal: the back substitution multiplies (a division on its critical path,
     /// each column waiting for the previous, cost a third of its time).
@@ -233,7 +253,8 @@ impl Factors {
                 let k = s.u_row[e] as usize;
                 let xk = x[k];
                 x[k] = 0.0;
-                f.u_val[e] = xk;
+                // Ũ = D⁻¹·U: row k's pivot was found at column k < j.
+                f.u_val[e] = xk * f.u_diagonal_recip[k];
                 let column = range(&s.l_ptr, k);
                 for (&i, &l) in s.l_row[column.clone()].iter().zip(&f.l_val[column]) {
                     x[i as usize] -= l * xk;
@@ -266,33 +287,23 @@ impl Factors {
 
     /// Solve `A·x = rhs` in place (`rhs[..n]`); `y` is an n-long workspace.
     ///
-    /// x = Q·U⁻¹·L⁻¹·P·b: forward substitution by columns of L, back substitution by
-    /// columns of U, both over flat `u32` index arrays.
+    /// x = Q·Ũ⁻¹·D⁻¹·L⁻¹·P·b with U = D·Ũ (Ũ unit upper): each triangle is one flat loop
+    /// over its entries in elimination order, `y[row] -= value · y[col]`, with no
+    /// per-column bookkeeping (the arterial deck's factors average under three entries a
+    /// column, so that bookkeeping cost as much as the arithmetic).
     pub fn solve(&self, s: &Structure, rhs: &mut [f64], y: &mut [f64]) {
-        let n = s.size();
         for (yi, &row) in y.iter_mut().zip(&s.row_perm) {
             *yi = rhs[row as usize];
         }
-        let (l_row, l_val) = (&s.l_row[..], &self.l_val[..s.l_row.len()]);
-        let mut start = 0usize;
-        for j in 0..n {
-            let end = s.l_ptr[j + 1] as usize;
-            let xj = y[j];
-            for (&i, &v) in l_row[start..end].iter().zip(&l_val[start..end]) {
-                y[i as usize] -= v * xj;
-            }
-            start = end;
+        for ((&i, &j), &v) in s.l_row.iter().zip(&s.l_col).zip(&self.l_val) {
+            y[i as usize] -= v * y[j as usize];
         }
-        let (u_row, u_val) = (&s.u_row[..], &self.u_val[..s.u_row.len()]);
-        let mut end = u_row.len();
-        for j in (0..n).rev() {
-            let begin = s.u_ptr[j] as usize;
-            let xj = y[j] * self.u_diagonal_recip[j];
-            y[j] = xj;
-            for (&i, &v) in u_row[begin..end].iter().zip(&u_val[begin..end]) {
-                y[i as usize] -= v * xj;
-            }
-            end = begin;
+        for (yi, &d) in y.iter_mut().zip(&self.u_diagonal_recip) {
+            *yi *= d;
+        }
+        let entries = s.u_row.iter().zip(&s.u_col).zip(&self.u_val);
+        for ((&i, &j), &v) in entries.rev() {
+            y[i as usize] -= v * y[j as usize];
         }
         for (&col, &yj) in s.col_perm.iter().zip(y.iter()) {
             rhs[col as usize] = yj;

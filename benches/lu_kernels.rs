@@ -1,0 +1,90 @@
+//! Sparse LU kernels on the arterial deck's transient matrix (`netlists/arterial.cir`: 464
+//! unknowns, 4 valves left out, as the junction-space Newton factors it): the first
+//! factorisation (column ordering + partial pivoting), a refactorisation of a matrix with
+//! the same pattern, and one solve.
+//!
+//! Run with `cargo bench --bench lu_kernels`. Also prints the matrix's size and the
+//! factors' fill.
+
+use std::path::Path;
+
+use hemospice::analysis::integrate::Coefficients;
+use hemospice::analysis::system::{LoadContext, System};
+use hemospice::mna::{Pattern, SparseLu};
+
+fn main() {
+    let (pattern, values) = arterial_matrix();
+    let mut lu = SparseLu::new(pattern.clone()).expect("ordering");
+    lu.factor(&values).expect("factor");
+    let (l, u) = lu.factor_nonzeros().expect("factored");
+    println!(
+        "arterial matrix: {} unknowns, {} nonzeros, L {l} + U {u} entries",
+        pattern.size(),
+        pattern.nnz()
+    );
+    divan::main();
+}
+
+/// The pattern and linear-part values of the arterial deck at a 0.5 ms trapezoidal step.
+fn arterial_matrix() -> (Pattern, Vec<f64>) {
+    let deck = Path::new(env!("CARGO_MANIFEST_DIR")).join("netlists/arterial.cir");
+    let loaded = hemospice::load(&deck).expect("arterial deck");
+    let mut sys = System::new(&loaded.circuit).expect("system");
+    let h = 0.5e-3;
+    let ctx = LoadContext {
+        time: 0.0,
+        coefficients: Coefficients {
+            a0: 2.0 / h,
+            c_s0: -2.0 / h,
+            c_s1: 0.0,
+            c_d0: -1.0,
+        },
+        source_scale: 1.0,
+        gshunt: 0.0,
+        init_junctions: false,
+    };
+    sys.factor_linear_part(&ctx).expect("linear part");
+    (sys.lu.pattern().clone(), sys.values.clone())
+}
+
+/// Ordering and the first, pivoting factorisation.
+#[divan::bench(sample_count = 200)]
+fn first_factorisation(bencher: divan::Bencher) {
+    let (pattern, values) = arterial_matrix();
+    bencher.bench(|| {
+        let mut lu = SparseLu::new(pattern.clone()).expect("ordering");
+        lu.factor(&values).map(|_| lu.factor_nonzeros())
+    });
+}
+
+/// A factorisation after the first (the values scaled, as a new step size would change them
+/// but without changing which pivots are large).
+#[divan::bench(sample_count = 500)]
+fn next_factorisation(bencher: divan::Bencher) {
+    let (pattern, values) = arterial_matrix();
+    let mut lu = SparseLu::new(pattern).expect("ordering");
+    lu.factor(&values).expect("factor");
+    let scaled: Vec<f64> = values.iter().map(|v| v * 1.5).collect();
+    let mut flip = false;
+    bencher.bench_local(|| {
+        flip = !flip;
+        lu.factor(if flip { &scaled } else { &values })
+    });
+}
+
+/// One forward and back substitution.
+#[divan::bench(sample_count = 500)]
+fn solve(bencher: divan::Bencher) {
+    let (pattern, values) = arterial_matrix();
+    let n = pattern.size();
+    let mut lu = SparseLu::new(pattern).expect("ordering");
+    lu.factor(&values).expect("factor");
+    let b: Vec<f64> = (0..=n)
+        .map(|i| if i < n { (i % 7) as f64 - 3.0 } else { 0.0 })
+        .collect();
+    let mut rhs = b.clone();
+    bencher.bench_local(|| {
+        rhs.copy_from_slice(&b);
+        lu.solve(&mut rhs)
+    });
+}
