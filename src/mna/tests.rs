@@ -132,3 +132,203 @@ fn singular_matrix_is_reported_not_panicked() {
     });
     assert!(result.is_err());
 }
+
+/// xorshift64: reproducible values in [0, 1).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Stamps (row, column, value; index `n` is ground) of a random MNA-like network and its
+/// size: `nodes` nodes chained to ground plus random links (the links chosen by
+/// `structure_seed`, so the pattern repeats), and `sources` (at most `nodes`) voltage-source branches at nodes 0, 1, … (zero
+/// diagonals). Conductances come from `values`, spread over `decades`.
+fn mna_network(
+    structure_seed: u64,
+    values: &mut Rng,
+    nodes: usize,
+    sources: usize,
+    decades: f64,
+) -> (usize, Vec<(usize, usize, f64)>) {
+    let mut links = Rng(structure_seed);
+    let n = nodes + sources;
+    let mut stamps = Vec::new();
+    let mut conductance = |a: usize, b: usize, g: f64| {
+        stamps.extend([(a, a, g), (b, b, g), (a, b, -g), (b, a, -g)]);
+    };
+    for i in 0..nodes {
+        let g = 10f64.powf((values.next() - 0.5) * decades);
+        conductance(i, if i == 0 { n } else { i - 1 }, g);
+        let j = (links.next() * nodes as f64) as usize;
+        let g = 10f64.powf((values.next() - 0.5) * decades);
+        if j != i {
+            conductance(i, j, g);
+        }
+    }
+    for k in 0..sources {
+        let (a, branch) = (k, nodes + k);
+        stamps.extend([(a, branch, 1.0), (branch, a, 1.0)]);
+    }
+    (n, stamps)
+}
+
+/// The pattern of `stamps` and a value array filler for stamps with the same positions.
+fn pattern_of(n: usize, stamps: &[(usize, usize, f64)]) -> (Pattern, Vec<EntryId>) {
+    let mut b = PatternBuilder::new(n);
+    let ids = stamps.iter().map(|&(r, c, _)| b.entry(r, c)).collect();
+    (b.build(), ids)
+}
+
+fn values_of(pattern: &Pattern, ids: &[EntryId], stamps: &[(usize, usize, f64)]) -> Vec<f64> {
+    let mut values = vec![0.0; pattern.values_len()];
+    for (id, &(_, _, v)) in ids.iter().zip(stamps) {
+        values[pattern.slot(*id)] += v;
+    }
+    values
+}
+
+/// Normwise backward error of `x` for `A·x = b` (A given by its stamps): ‖A·x − b‖∞ /
+/// (‖A‖∞·‖x‖∞ + ‖b‖∞). Small whatever the conditioning when the solve is stable.
+fn backward_error(n: usize, stamps: &[(usize, usize, f64)], x: &[f64], b: &[f64]) -> f64 {
+    let mut residual = b[..n].to_vec();
+    let mut row_sums = vec![0.0f64; n];
+    let mut a = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for &(r, c, v) in stamps.iter().filter(|s| s.0 < n && s.1 < n) {
+        a[(r, c)] += v;
+    }
+    for r in 0..n {
+        for c in 0..n {
+            residual[r] -= a[(r, c)] * x[c];
+            row_sums[r] += a[(r, c)].abs();
+        }
+    }
+    let norm = |v: &[f64]| v[..n].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    norm(&residual) / (norm(&row_sums) * norm(x) + norm(b))
+}
+
+/// Matrices of one pattern whose conductances change by up to twelve decades between
+/// factorisations, so that kept pivots go bad: every solve is backward stable, both the
+/// refactorisation and its fallback to pivoting are exercised, and factorisations cached
+/// under keys keep their own values while others are made.
+#[test]
+fn refactorisations_stay_accurate_when_pivots_change() {
+    let mut values_rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut totals = LuStats::default();
+    for trial in 0..30u64 {
+        let (nodes, sources) = (4 + trial as usize % 23, 1 + trial as usize % 4);
+        let seed = 0x1234_5678 + trial;
+        let (n, first) = mna_network(seed, &mut values_rng, nodes, sources, 6.0);
+        let (pattern, ids) = pattern_of(n, &first);
+        let mut lu = SparseLu::new(pattern.clone()).unwrap();
+        let mut keyed = Vec::new();
+        for round in 0..8u64 {
+            let decades = if round % 2 == 0 { 2.0 } else { 12.0 };
+            let (_, stamps) = mna_network(seed, &mut values_rng, nodes, sources, decades);
+            let values = values_of(&pattern, &ids, &stamps);
+            if round % 3 == 0 {
+                lu.factor(&values).unwrap();
+            } else {
+                lu.factor_keyed((round, 0), &values).unwrap();
+                keyed.push((round, stamps.clone()));
+            }
+            let b: Vec<f64> = (0..n)
+                .map(|_| values_rng.next() - 0.5)
+                .chain([0.0])
+                .collect();
+            let mut x = b.clone();
+            lu.solve(&mut x).unwrap_or_else(|e| {
+                panic!("trial {trial} round {round}: {e:?} {:?} {x:?}", lu.stats())
+            });
+            let error = backward_error(n, &stamps, &x, &b);
+            assert!(
+                error < 1e-13,
+                "trial {trial} round {round}: backward error {error:e}"
+            );
+        }
+        for (key, stamps) in &keyed {
+            assert!(lu.activate((*key, 0)), "trial {trial}: key {key} cached");
+            let b: Vec<f64> = (0..n).map(|i| i as f64 - 1.5).chain([0.0]).collect();
+            let mut x = b.clone();
+            lu.solve(&mut x).unwrap();
+            let error = backward_error(n, stamps, &x, &b);
+            assert!(
+                error < 1e-13,
+                "trial {trial} key {key}: backward error {error:e}"
+            );
+        }
+        let s = lu.stats();
+        totals.refactored += s.refactored;
+        totals.pivoting += s.pivoting;
+        totals.pivot_fallbacks += s.pivot_fallbacks;
+    }
+    assert!(totals.refactored > 0, "{totals:?}");
+    assert!(totals.pivot_fallbacks > 0, "{totals:?}");
+    assert_eq!(totals.pivoting, 30 + totals.pivot_fallbacks, "{totals:?}");
+}
+
+/// A 2×2 system whose kept pivot becomes tiny: the refactorisation notices and pivots
+/// afresh, and the answer is the exact one.
+#[test]
+fn tiny_kept_pivot_falls_back_to_pivoting() {
+    let mut b = PatternBuilder::new(2);
+    let ids = [b.entry(0, 0), b.entry(0, 1), b.entry(1, 0), b.entry(1, 1)];
+    let pattern = b.build();
+    let matrix = |a: f64| {
+        let mut v = vec![0.0; pattern.values_len()];
+        for (id, x) in ids.iter().zip([a, 1.0, 1.0, 1.0]) {
+            v[pattern.slot(*id)] = x;
+        }
+        v
+    };
+    let mut lu = SparseLu::new(pattern.clone()).unwrap();
+    for (a, fallbacks) in [(4.0, 0), (3.0, 0), (1e-9, 1)] {
+        lu.factor(&matrix(a)).unwrap();
+        assert_eq!(lu.stats().pivot_fallbacks, fallbacks, "a = {a}");
+        // [[a, 1], [1, 1]]·x = [1, 2]: x0 = 1/(1 − a), x1 = 2 − x0.
+        let mut x = vec![1.0, 2.0, 0.0];
+        lu.solve(&mut x).unwrap();
+        let x0 = 1.0 / (1.0 - a);
+        assert!(
+            (x[0] - x0).abs() < 1e-12 && (x[1] - (2.0 - x0)).abs() < 1e-12,
+            "{x:?}"
+        );
+    }
+    assert_eq!(lu.stats().pivoting, 2);
+}
+
+/// A matrix that factored once, then the same pattern singular (a column all zero) or not
+/// finite: an error, never a panic, and a good matrix afterwards solves again.
+#[test]
+fn singular_and_nan_refactorisations_are_reported() {
+    let mut rng = Rng(77);
+    let (n, stamps) = mna_network(5, &mut rng, 6, 2, 2.0);
+    let (pattern, ids) = pattern_of(n, &stamps);
+    let good = values_of(&pattern, &ids, &stamps);
+    let mut lu = SparseLu::new(pattern.clone()).unwrap();
+    lu.factor(&good).unwrap();
+    let failed = |lu: &mut SparseLu, values: &[f64]| {
+        let mut x = vec![1.0; n + 1];
+        lu.factor(values).and_then(|_| lu.solve(&mut x)).is_err()
+    };
+    let mut zero_column = good.clone();
+    for (id, s) in ids.iter().zip(&stamps) {
+        if s.1 == 3 {
+            zero_column[pattern.slot(*id)] = 0.0;
+        }
+    }
+    assert!(failed(&mut lu, &zero_column));
+    let mut nan = good.clone();
+    nan[pattern.slot(ids[0])] = f64::NAN;
+    assert!(failed(&mut lu, &nan));
+    let b: Vec<f64> = (0..=n).map(|i| if i < n { 1.0 } else { 0.0 }).collect();
+    let mut x = b.clone();
+    lu.factor(&good).unwrap();
+    lu.solve(&mut x).unwrap();
+    assert!(backward_error(n, &stamps, &x, &b) < 1e-13);
+}
