@@ -190,12 +190,12 @@ fn strict_part(
     let (mut rows, mut vals, mut diagonal) = (Vec::new(), Vec::new(), vec![0.0; n]);
     let mut column: Vec<(usize, f64)> = Vec::new();
     ptr.push(0);
-    for j in 0..n {
+    for (j, d) in diagonal.iter_mut().enumerate() {
         column.clear();
         for e in f.col_ptr[j]..f.col_ptr[j + 1] {
             let (i, v) = (f.row_idx[e], f.val[e]);
             if i == j {
-                diagonal[j] = v;
+                *d = v;
             } else if keep(i, j) {
                 column.push((i, v));
             }
