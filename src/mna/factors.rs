@@ -287,26 +287,59 @@ impl Factors {
 
     /// Solve `A·x = rhs` in place (`rhs[..n]`); `y` is an n-long workspace.
     ///
-    /// x = Q·Ũ⁻¹·D⁻¹·L⁻¹·P·b with U = D·Ũ (Ũ unit upper): each triangle is one flat loop
-    /// over its entries in elimination order, `y[row] -= value · y[col]`, with no
-    /// per-column bookkeeping (the arterial deck's factors average under three entries a
-    /// column, so that bookkeeping cost as much as the arithmetic).
+    /// x = Q·Ũ⁻¹·D⁻¹·L⁻¹·P·b with U = D·Ũ (Ũ unit upper), each triangle over flat `u32`
+    /// arrays in one of two ways, chosen by how many entries of the vector it is applied to
+    /// are non-zero (counting costs a vectorised pass):
+    /// - mostly non-zero: one loop over all entries, `y[row] -= value · y[col]`, no
+    ///   per-column bookkeeping (the arterial deck's factors average under three entries a
+    ///   column, so that bookkeeping cost as much as the arithmetic);
+    /// - mostly zero (a wave that has not yet travelled far down a long line): by columns,
+    ///   skipping those whose solution entry is zero.
     pub fn solve(&self, s: &Structure, rhs: &mut [f64], y: &mut [f64]) {
         for (yi, &row) in y.iter_mut().zip(&s.row_perm) {
             *yi = rhs[row as usize];
         }
-        for ((&i, &j), &v) in s.l_row.iter().zip(&s.l_col).zip(&self.l_val) {
-            y[i as usize] -= v * y[j as usize];
+        if mostly_nonzero(y) {
+            for ((&i, &j), &v) in s.l_row.iter().zip(&s.l_col).zip(&self.l_val) {
+                y[i as usize] -= v * y[j as usize];
+            }
+        } else {
+            let columns = s.l_ptr.windows(2).enumerate();
+            for (j, w) in columns {
+                let (xj, entries) = (y[j], w[0] as usize..w[1] as usize);
+                if xj != 0.0 {
+                    for (&i, &v) in s.l_row[entries.clone()].iter().zip(&self.l_val[entries]) {
+                        y[i as usize] -= v * xj;
+                    }
+                }
+            }
         }
         for (yi, &d) in y.iter_mut().zip(&self.u_diagonal_recip) {
             *yi *= d;
         }
-        let entries = s.u_row.iter().zip(&s.u_col).zip(&self.u_val);
-        for ((&i, &j), &v) in entries.rev() {
-            y[i as usize] -= v * y[j as usize];
+        if mostly_nonzero(y) {
+            let entries = s.u_row.iter().zip(&s.u_col).zip(&self.u_val);
+            for ((&i, &j), &v) in entries.rev() {
+                y[i as usize] -= v * y[j as usize];
+            }
+        } else {
+            let columns = s.u_ptr.windows(2).enumerate().rev();
+            for (j, w) in columns {
+                let (xj, entries) = (y[j], w[0] as usize..w[1] as usize);
+                if xj != 0.0 {
+                    for (&i, &v) in s.u_row[entries.clone()].iter().zip(&self.u_val[entries]) {
+                        y[i as usize] -= v * xj;
+                    }
+                }
+            }
         }
         for (&col, &yj) in s.col_perm.iter().zip(y.iter()) {
             rhs[col as usize] = yj;
         }
     }
+}
+
+/// Whether at least half of `y` is non-zero.
+fn mostly_nonzero(y: &[f64]) -> bool {
+    2 * y.iter().filter(|v| **v != 0.0).count() >= y.len()
 }
