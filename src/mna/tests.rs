@@ -213,7 +213,8 @@ fn backward_error(n: usize, stamps: &[(usize, usize, f64)], x: &[f64], b: &[f64]
 }
 
 /// Matrices of one pattern whose conductances change by up to twelve decades between
-/// factorisations, so that kept pivots go bad: every solve is backward stable, both the
+/// factorisations, so that kept pivots go bad: every solve (dense and one-hot right-hand
+/// sides) is backward stable, both the
 /// refactorisation and its fallback to pivoting are exercised, and factorisations cached
 /// under keys keep their own values while others are made.
 #[test]
@@ -237,8 +238,14 @@ fn refactorisations_stay_accurate_when_pivots_change() {
                 lu.factor_keyed((round, 0), &values).unwrap();
                 keyed.push((round, stamps.clone()));
             }
+            // Dense right-hand sides, and ones with a single non-zero (the solve then skips
+            // zero columns).
+            let lone = (values_rng.next() * n as f64) as usize;
             let b: Vec<f64> = (0..n)
-                .map(|_| values_rng.next() - 0.5)
+                .map(|i| match round % 4 < 2 {
+                    true => values_rng.next() - 0.5,
+                    false => f64::from(u8::from(i == lone)),
+                })
                 .chain([0.0])
                 .collect();
             let mut x = b.clone();
