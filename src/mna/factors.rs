@@ -130,6 +130,11 @@ impl Structure {
         self.row_perm.len()
     }
 
+    /// Entries of L and U together, diagonals included.
+    pub fn entries(&self) -> usize {
+        self.l_row.len() + self.u_row.len() + 2 * self.size()
+    }
+
     /// Entries of L and U, diagonals included.
     pub fn factor_nonzeros(&self) -> (usize, usize) {
         (

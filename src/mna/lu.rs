@@ -12,11 +12,11 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::lu::simplicial::{
     factorize_simplicial_numeric_lu, factorize_simplicial_numeric_lu_scratch, SimplicialLu,
 };
-use faer::sparse::linalg::lu::{LuSymbolicParams, SymbolicLu};
-use faer::sparse::linalg::{LuError, SupernodalThreshold};
+use faer::sparse::linalg::LuError;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 
 use super::factors::{Factors, RawFactor, Structure};
+use super::ordering::{self, Ordering};
 use super::Pattern;
 
 /// The LU factorisation failed: the matrix is singular at (permuted) pivot `unknown`.
@@ -59,7 +59,9 @@ struct NumericSlot {
 
 /// faer's pivoting factorisation and its workspace.
 struct Pivoting {
-    symbolic: SymbolicLu<usize>,
+    /// Column orderings not yet tried (all but the one in use, until the first
+    /// factorisation has compared them).
+    untried: Vec<Ordering>,
     lu: SimplicialLu<usize, f64>,
     row_perm: Vec<usize>,
     row_perm_inv: Vec<usize>,
@@ -72,8 +74,8 @@ struct Pivoting {
 pub struct SparseLu {
     pattern: Pattern,
     pivoting: Pivoting,
-    /// Column ordering Q: permuted column j is original column `col_perm[j]`.
-    col_perm: Vec<usize>,
+    /// Column ordering Q: permuted column j is original column `col_perm.forward[j]`.
+    col_perm: Ordering,
     /// Structure of the latest pivoting factorisation, refactored over while it holds.
     current: Option<Arc<Structure>>,
     slots: Vec<NumericSlot>,
@@ -97,31 +99,17 @@ impl std::fmt::Debug for SparseLu {
 }
 
 impl SparseLu {
-    /// Symbolic analysis of `pattern` (column ordering).
+    /// Symbolic analysis of `pattern` (candidate column orderings).
     pub fn new(pattern: Pattern) -> Result<Self, Singular> {
-        let symbolic = {
-            let structure = SymbolicSparseColMatRef::new_checked(
-                pattern.size,
-                pattern.size,
-                &pattern.col_ptr,
-                None,
-                &pattern.row_idx,
-            );
-            let params = LuSymbolicParams {
-                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
-                ..Default::default()
-            };
-            faer::sparse::linalg::lu::factorize_symbolic_lu(structure, params)
-                .map_err(|_| Singular { unknown: None })?
-        };
+        let mut untried = ordering::candidates(&pattern).ok_or(Singular { unknown: None })?;
+        let col_perm = untried.remove(0);
         let n = pattern.size;
         let scratch = factorize_simplicial_numeric_lu_scratch::<usize, f64>(n, n);
         let memory = MemBuffer::try_new(scratch).map_err(|_| Singular { unknown: None })?;
-        let col_perm = symbolic.col_perm().arrays().0.to_vec();
         Ok(SparseLu {
             pattern,
             pivoting: Pivoting {
-                symbolic,
+                untried,
                 lu: SimplicialLu::new(),
                 row_perm: vec![0; n],
                 row_perm_inv: vec![0; n],
@@ -257,8 +245,35 @@ impl SparseLu {
     }
 
     /// Factor with partial pivoting (faer) and make its pivots and pattern the current
-    /// structure (kept as it is when the pivots did not change).
+    /// structure (kept as it is when the pivots did not change). The first time, every
+    /// candidate column ordering is tried and the one with the sparsest factors kept.
     fn factor_pivoting(&mut self, values: &[f64]) -> Result<(Arc<Structure>, Factors), Singular> {
+        let mut best = self.factor_ordered(&self.col_perm.clone(), values)?;
+        for ordering in std::mem::take(&mut self.pivoting.untried) {
+            if let Ok(other) = self.factor_ordered(&ordering, values) {
+                if other.0.entries() < best.0.entries() {
+                    best = other;
+                    self.col_perm = ordering;
+                }
+            }
+        }
+        let (structure, factors) = best;
+        let structure = match &self.current {
+            Some(s) if s.row_perm == structure.row_perm && s.col_perm == structure.col_perm => {
+                s.clone()
+            }
+            _ => Arc::new(structure),
+        };
+        self.current = Some(structure.clone());
+        Ok((structure, factors))
+    }
+
+    /// Factor with partial pivoting under column ordering `q`.
+    fn factor_ordered(
+        &mut self,
+        q: &Ordering,
+        values: &[f64],
+    ) -> Result<(Structure, Factors), Singular> {
         let p = &mut self.pivoting;
         let nnz = self.pattern.nnz();
         let pattern = SymbolicSparseColMatRef::new_checked(
@@ -274,27 +289,20 @@ impl SparseLu {
             &mut p.row_perm_inv,
             &mut p.lu,
             matrix,
-            p.symbolic.col_perm(),
+            q.perm(),
             MemStack::new(&mut p.memory),
         );
         if let Err(e) = outcome {
             let unknown = match e {
-                LuError::SymbolicSingular { index } => self.col_perm.get(index).copied(),
+                LuError::SymbolicSingular { index } => q.forward.get(index).copied(),
                 _ => None,
             };
             return Err(Singular { unknown });
         }
         let (l, u) = (p.lu.l_factor_unsorted(), p.lu.u_factor_unsorted());
         // An index overflow or an unclosed pattern cannot be refactored or solved here.
-        let (structure, factors) =
-            Structure::from_factors(&self.pattern, &p.row_perm, &self.col_perm, &raw(l), &raw(u))
-                .map_err(|_| Singular { unknown: None })?;
-        let structure = match &self.current {
-            Some(s) if s.row_perm == structure.row_perm => s.clone(),
-            _ => Arc::new(structure),
-        };
-        self.current = Some(structure.clone());
-        Ok((structure, factors))
+        Structure::from_factors(&self.pattern, &p.row_perm, &q.forward, &raw(l), &raw(u))
+            .map_err(|_| Singular { unknown: None })
     }
 
     /// Solve A·x = rhs in place using the active factorisation. `rhs` has the pattern's size

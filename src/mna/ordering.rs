@@ -1,0 +1,69 @@
+//! Fill-reducing column orderings to choose from: COLAMD on A (faer's default for LU) and
+//! AMD on the pattern of A + Aᵀ. Which one fills less depends on the circuit (on the
+//! arterial tree AMD, on long ladders COLAMD), so the LU factors with both once and keeps
+//! the sparser.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::perm::PermRef;
+use faer::sparse::linalg::lu::{LuSymbolicParams, SymbolicLu};
+use faer::sparse::linalg::{amd, SupernodalThreshold};
+use faer::sparse::SymbolicSparseColMatRef;
+
+use super::Pattern;
+
+/// A column permutation: permuted column j is original column `forward[j]`.
+#[derive(Debug, Clone)]
+pub struct Ordering {
+    pub forward: Vec<usize>,
+    inverse: Vec<usize>,
+}
+
+impl Ordering {
+    pub fn perm(&self) -> PermRef<'_, usize> {
+        PermRef::new_checked(&self.forward, &self.inverse, self.forward.len())
+    }
+}
+
+fn structure(pattern: &Pattern) -> SymbolicSparseColMatRef<'_, usize> {
+    SymbolicSparseColMatRef::new_checked(
+        pattern.size,
+        pattern.size,
+        &pattern.col_ptr,
+        None,
+        &pattern.row_idx,
+    )
+}
+
+/// The candidate orderings of `pattern`, COLAMD first; `None` when neither could be
+/// computed (index overflow, out of memory).
+pub fn candidates(pattern: &Pattern) -> Option<Vec<Ordering>> {
+    let params = LuSymbolicParams {
+        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+        ..Default::default()
+    };
+    let colamd: SymbolicLu<usize> =
+        faer::sparse::linalg::lu::factorize_symbolic_lu(structure(pattern), params).ok()?;
+    let (forward, inverse) = colamd.col_perm().arrays();
+    let mut orderings = vec![Ordering {
+        forward: forward.to_vec(),
+        inverse: inverse.to_vec(),
+    }];
+    orderings.extend(amd_ordering(pattern));
+    Some(orderings)
+}
+
+/// AMD on A + Aᵀ.
+fn amd_ordering(pattern: &Pattern) -> Option<Ordering> {
+    let n = pattern.size;
+    let mut memory = MemBuffer::try_new(amd::order_scratch::<usize>(n, pattern.nnz())).ok()?;
+    let (mut forward, mut inverse) = (vec![0usize; n], vec![0usize; n]);
+    amd::order(
+        &mut forward,
+        &mut inverse,
+        structure(pattern),
+        amd::Control::default(),
+        MemStack::new(&mut memory),
+    )
+    .ok()?;
+    Some(Ordering { forward, inverse })
+}
