@@ -8,10 +8,10 @@
 //! the right-hand side), so device stamps need no branches for grounded terminals.
 //!
 //! Columns are ordered once: COLAMD and AMD on A + Aᵀ are both tried on the first matrix and
-//! the sparser kept ([`ordering`]). Rows pivot partially (MNA's zero diagonals, the
+//! the sparser kept (`ordering`). Rows pivot partially (MNA's zero diagonals, the
 //! voltage-source branch rows, need it) in faer's simplicial LU; the pivot sequence and fill
-//! pattern it finds are then kept ([`factors`]) and later matrices are refactored over them
-//! while their pivots stay large enough ([`lu`]).
+//! pattern it finds are then kept (`factors`) and later matrices are refactored over them
+//! while their pivots stay large enough (`lu`).
 
 mod factors;
 mod lu;
