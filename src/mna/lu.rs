@@ -48,7 +48,16 @@ pub struct LuStats {
     pub refactored: u64,
     /// Refactorisations abandoned for a small pivot (each followed by a pivoting one).
     pub pivot_fallbacks: u64,
+    /// Solves with any factorisation.
+    pub solves: u64,
 }
+
+/// The other column orderings are tried (one more pivoting factorisation each, and the
+/// sparser kept) at the first factorisation after this many solves: a try costs about as
+/// much as a hundred solves, so only runs long enough to repay it make it. (The arterial
+/// deck, 12,550 solves: AMD's factors have 16 % fewer entries; a 10,000-section ladder,
+/// 1,000 steps: COLAMD's are the sparser and the try would cost 5 % of the run.)
+pub(super) const EXPLORE_AFTER_SOLVES: u64 = 1_000;
 
 /// One cached factorisation and the key it was made for (`None`: not reusable).
 struct NumericSlot {
@@ -59,8 +68,8 @@ struct NumericSlot {
 
 /// faer's pivoting factorisation and its workspace.
 struct Pivoting {
-    /// Column orderings not yet tried (all but the one in use, until the first
-    /// factorisation has compared them).
+    /// Column orderings not yet tried (all but the one in use, until a factorisation
+    /// after [`EXPLORE_AFTER_SOLVES`] has compared them).
     untried: Vec<Ordering>,
     lu: SimplicialLu<usize, f64>,
     row_perm: Vec<usize>,
@@ -215,7 +224,9 @@ impl SparseLu {
     fn factor_into(&mut self, slot: usize, values: &[f64]) -> Result<(), Singular> {
         self.active = None;
         let previous = self.slots[slot].lu.take();
-        if let Some(structure) = self.current.clone() {
+        let explore =
+            !self.pivoting.untried.is_empty() && self.stats.solves >= EXPLORE_AFTER_SOLVES;
+        if let Some(structure) = self.current.clone().filter(|_| !explore) {
             // Reuse the slot's value arrays when they are laid out for this structure.
             let reuse = previous
                 .filter(|(s, _)| Arc::ptr_eq(s, &structure))
@@ -230,7 +241,7 @@ impl SparseLu {
                 Err(_) => self.stats.pivot_fallbacks += 1,
             }
         }
-        match self.factor_pivoting(values) {
+        match self.factor_pivoting(values, explore) {
             Ok((structure, factors)) => {
                 self.stats.pivoting += 1;
                 self.slots[slot].lu = Some((structure, factors));
@@ -245,11 +256,19 @@ impl SparseLu {
     }
 
     /// Factor with partial pivoting (faer) and make its pivots and pattern the current
-    /// structure (kept as it is when the pivots did not change). The first time, every
-    /// candidate column ordering is tried and the one with the sparsest factors kept.
-    fn factor_pivoting(&mut self, values: &[f64]) -> Result<(Arc<Structure>, Factors), Singular> {
+    /// structure (kept as it is when the pivots did not change). When `explore`, every
+    /// untried column ordering is tried too and the one with the sparsest factors kept.
+    fn factor_pivoting(
+        &mut self,
+        values: &[f64],
+        explore: bool,
+    ) -> Result<(Arc<Structure>, Factors), Singular> {
         let mut best = self.factor_ordered(&self.col_perm.clone(), values)?;
-        for ordering in std::mem::take(&mut self.pivoting.untried) {
+        let untried = match explore {
+            true => std::mem::take(&mut self.pivoting.untried),
+            false => Vec::new(),
+        };
+        for ordering in untried {
             if let Ok(other) = self.factor_ordered(&ordering, values) {
                 if other.0.entries() < best.0.entries() {
                     best = other;
@@ -313,6 +332,7 @@ impl SparseLu {
         };
         let n = self.pattern.size;
         factors.solve(structure, rhs, &mut self.solve_work);
+        self.stats.solves += 1;
         if let Some(sink) = rhs.get_mut(n) {
             *sink = 0.0;
         }

@@ -7,8 +7,8 @@
 //! lands in one spare "sink" slot (the last entry of the value array, and the last entry of
 //! the right-hand side), so device stamps need no branches for grounded terminals.
 //!
-//! Columns are ordered once: COLAMD and AMD on A + Aᵀ are both tried on the first matrix and
-//! the sparser kept (`ordering`). Rows pivot partially (MNA's zero diagonals, the
+//! Columns are ordered by COLAMD, and AMD on A + Aᵀ is tried once a run has made enough
+//! solves to repay the try: the sparser is kept (`ordering`). Rows pivot partially (MNA's zero diagonals, the
 //! voltage-source branch rows, need it) in faer's simplicial LU; the pivot sequence and fill
 //! pattern it finds are then kept (`factors`) and later matrices are refactored over them
 //! while their pivots stay large enough (`lu`).

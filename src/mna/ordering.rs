@@ -1,7 +1,7 @@
 //! Fill-reducing column orderings to choose from: COLAMD on A (faer's default for LU) and
 //! AMD on the pattern of A + Aᵀ. Which one fills less depends on the circuit (on the
 //! arterial tree AMD, on long ladders COLAMD), so the LU factors with both once and keeps
-//! the sparser.
+//! the sparser (after enough solves to repay the extra factorisation).
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::PermRef;

@@ -339,3 +339,42 @@ fn singular_and_nan_refactorisations_are_reported() {
     lu.solve(&mut x).unwrap();
     assert!(backward_error(n, &stamps, &x, &b) < 1e-13);
 }
+
+/// After enough solves the next factorisation also tries the other column ordering: it
+/// keeps whichever fills less (never more than COLAMD alone on the same matrix), counts as
+/// one pivoting factorisation, and a factorisation cached before under the old ordering
+/// still solves correctly.
+#[test]
+fn other_ordering_is_tried_after_enough_solves() {
+    let mut rng = Rng(4242);
+    let (n, first) = mna_network(99, &mut rng, 40, 3, 3.0);
+    let (pattern, ids) = pattern_of(n, &first);
+    let mut lu = SparseLu::new(pattern.clone()).unwrap();
+    lu.factor_keyed((7, 0), &values_of(&pattern, &ids, &first))
+        .unwrap();
+    let b: Vec<f64> = (0..=n).map(|i| if i < n { 1.0 } else { 0.0 }).collect();
+    let mut x = b.clone();
+    while lu.stats().solves < super::lu::EXPLORE_AFTER_SOLVES {
+        x.copy_from_slice(&b);
+        lu.solve(&mut x).unwrap();
+    }
+    let (_, second) = mna_network(99, &mut rng, 40, 3, 3.0);
+    let values = values_of(&pattern, &ids, &second);
+    lu.factor(&values).unwrap();
+    assert_eq!(lu.stats().pivoting, 2, "{:?}", lu.stats());
+    let (l, u) = lu.factor_nonzeros().unwrap();
+    let mut colamd_only = SparseLu::new(pattern.clone()).unwrap();
+    colamd_only.factor(&values).unwrap();
+    let (cl, cu) = colamd_only.factor_nonzeros().unwrap();
+    assert!(l + u <= cl + cu, "{l} + {u} vs COLAMD {cl} + {cu}");
+    x.copy_from_slice(&b);
+    lu.solve(&mut x).unwrap();
+    assert!(backward_error(n, &second, &x, &b) < 1e-13);
+    assert!(lu.activate((7, 0)));
+    x.copy_from_slice(&b);
+    lu.solve(&mut x).unwrap();
+    assert!(backward_error(n, &first, &x, &b) < 1e-13);
+    // Later factorisations refactor over the kept structure.
+    lu.factor(&values).unwrap();
+    assert_eq!(lu.stats().pivoting, 2, "{:?}", lu.stats());
+}
