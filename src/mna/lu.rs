@@ -189,7 +189,8 @@ impl SparseLu {
         let wanted = if key.is_none() {
             self.slots.iter().position(|s| s.key.is_none())
         } else if self.slots.iter().filter(|s| s.key.is_some()).count() < self.cache_capacity() {
-            None
+            // A free slot (forgotten factorisations leave some), else a new one.
+            self.slots.iter().position(|s| s.key.is_none())
         } else {
             self.slots
                 .iter()
@@ -209,6 +210,16 @@ impl SparseLu {
         self.slots[i].key = key;
         self.slots[i].last_used = self.clock;
         i
+    }
+
+    /// Drop every cached factorisation (after a change of column ordering: the matrices
+    /// that recur are then refactored over the sparser factors). Their slots are reused.
+    fn drop_cached_factorisations(&mut self) {
+        for s in &mut self.slots {
+            s.key = None;
+            s.lu = None;
+        }
+        self.active = None;
     }
 
     /// Keyed factorisations kept: [`CACHED_FACTORS`], fewer when each one is large.
@@ -241,9 +252,11 @@ impl SparseLu {
                 Err(_) => self.stats.pivot_fallbacks += 1,
             }
         }
+        let key = self.slots[slot].key;
         match self.factor_pivoting(values, explore) {
             Ok((structure, factors)) => {
                 self.stats.pivoting += 1;
+                self.slots[slot].key = key;
                 self.slots[slot].lu = Some((structure, factors));
                 self.active = Some(slot);
                 Ok(())
@@ -273,6 +286,7 @@ impl SparseLu {
                 if other.0.entries() < best.0.entries() {
                     best = other;
                     self.col_perm = ordering;
+                    self.drop_cached_factorisations();
                 }
             }
         }

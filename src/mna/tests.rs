@@ -341,17 +341,17 @@ fn singular_and_nan_refactorisations_are_reported() {
 }
 
 /// After enough solves the next factorisation also tries the other column ordering: it
-/// keeps whichever fills less (never more than COLAMD alone on the same matrix), counts as
-/// one pivoting factorisation, and a factorisation cached before under the old ordering
-/// still solves correctly.
+/// keeps whichever fills less (never more than COLAMD alone on the same matrix) and counts
+/// as one pivoting factorisation; a factorisation cached before is either dropped (the
+/// ordering changed) or still solves correctly, and refactoring it works.
 #[test]
 fn other_ordering_is_tried_after_enough_solves() {
     let mut rng = Rng(4242);
     let (n, first) = mna_network(99, &mut rng, 40, 3, 3.0);
     let (pattern, ids) = pattern_of(n, &first);
+    let first_values = values_of(&pattern, &ids, &first);
     let mut lu = SparseLu::new(pattern.clone()).unwrap();
-    lu.factor_keyed((7, 0), &values_of(&pattern, &ids, &first))
-        .unwrap();
+    lu.factor_keyed((7, 0), &first_values).unwrap();
     let b: Vec<f64> = (0..=n).map(|i| if i < n { 1.0 } else { 0.0 }).collect();
     let mut x = b.clone();
     while lu.stats().solves < super::lu::EXPLORE_AFTER_SOLVES {
@@ -370,7 +370,11 @@ fn other_ordering_is_tried_after_enough_solves() {
     x.copy_from_slice(&b);
     lu.solve(&mut x).unwrap();
     assert!(backward_error(n, &second, &x, &b) < 1e-13);
-    assert!(lu.activate((7, 0)));
+    let reordered = l + u < cl + cu;
+    assert_eq!(lu.activate((7, 0)), !reordered);
+    if reordered {
+        lu.factor_keyed((7, 0), &first_values).unwrap();
+    }
     x.copy_from_slice(&b);
     lu.solve(&mut x).unwrap();
     assert!(backward_error(n, &first, &x, &b) < 1e-13);
