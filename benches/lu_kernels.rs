@@ -1,7 +1,8 @@
 //! Sparse LU kernels on the arterial deck's transient matrix (`netlists/arterial.cir`: 464
 //! unknowns, 4 valves left out, as the junction-space Newton factors it): the first
-//! factorisation (column ordering + partial pivoting), a refactorisation of a matrix with
-//! the same pattern, and one solve.
+//! factorisation (COLAMD ordering + partial pivoting), and, with the LU as a long run
+//! leaves it (the other ordering tried after `EXPLORE_AFTER_SOLVES` solves), a
+//! refactorisation of a matrix with the same pattern and one solve.
 //!
 //! Run with `cargo bench --bench lu_kernels`. Also prints the matrix's size and the
 //! factors' fill.
@@ -10,15 +11,18 @@ use std::path::Path;
 
 use hemospice::analysis::integrate::Coefficients;
 use hemospice::analysis::system::{LoadContext, System};
-use hemospice::mna::{Pattern, SparseLu};
+use hemospice::mna::{Pattern, SparseLu, EXPLORE_AFTER_SOLVES};
 
 fn main() {
     let (pattern, values) = arterial_matrix();
     let mut lu = SparseLu::new(pattern.clone()).expect("ordering");
     lu.factor(&values).expect("factor");
     let (l, u) = lu.factor_nonzeros().expect("factored");
+    let lu = explored(pattern.clone(), &values);
+    let (el, eu) = lu.factor_nonzeros().expect("factored");
     println!(
-        "arterial matrix: {} unknowns, {} nonzeros, L {l} + U {u} entries",
+        "arterial matrix: {} unknowns, {} nonzeros; COLAMD: L {l} + U {u} entries; \
+         after the ordering try: L {el} + U {eu}",
         pattern.size(),
         pattern.nnz()
     );
@@ -47,6 +51,19 @@ fn arterial_matrix() -> (Pattern, Vec<f64>) {
     (sys.lu.pattern().clone(), sys.values.clone())
 }
 
+/// An LU of `values` after enough solves that the other ordering was tried.
+fn explored(pattern: Pattern, values: &[f64]) -> SparseLu {
+    let n = pattern.size();
+    let mut lu = SparseLu::new(pattern).expect("ordering");
+    lu.factor(values).expect("factor");
+    let mut rhs = vec![0.0; n + 1];
+    while lu.stats().solves < EXPLORE_AFTER_SOLVES {
+        lu.solve(&mut rhs).expect("solve");
+    }
+    lu.factor(values).expect("factor");
+    lu
+}
+
 /// Ordering and the first, pivoting factorisation.
 #[divan::bench(sample_count = 200)]
 fn first_factorisation(bencher: divan::Bencher) {
@@ -62,8 +79,7 @@ fn first_factorisation(bencher: divan::Bencher) {
 #[divan::bench(sample_count = 500)]
 fn next_factorisation(bencher: divan::Bencher) {
     let (pattern, values) = arterial_matrix();
-    let mut lu = SparseLu::new(pattern).expect("ordering");
-    lu.factor(&values).expect("factor");
+    let mut lu = explored(pattern, &values);
     let scaled: Vec<f64> = values.iter().map(|v| v * 1.5).collect();
     let mut flip = false;
     bencher.bench_local(|| {
@@ -77,8 +93,7 @@ fn next_factorisation(bencher: divan::Bencher) {
 fn solve(bencher: divan::Bencher) {
     let (pattern, values) = arterial_matrix();
     let n = pattern.size();
-    let mut lu = SparseLu::new(pattern).expect("ordering");
-    lu.factor(&values).expect("factor");
+    let mut lu = explored(pattern, &values);
     let b: Vec<f64> = (0..=n)
         .map(|i| if i < n { (i % 7) as f64 - 3.0 } else { 0.0 })
         .collect();

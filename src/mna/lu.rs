@@ -57,7 +57,7 @@ pub struct LuStats {
 /// much as a hundred solves, so only runs long enough to repay it make it. (The arterial
 /// deck, 12,550 solves: AMD's factors have 16 % fewer entries; a 10,000-section ladder,
 /// 1,000 steps: COLAMD's are the sparser and the try would cost 5 % of the run.)
-pub(super) const EXPLORE_AFTER_SOLVES: u64 = 1_000;
+pub const EXPLORE_AFTER_SOLVES: u64 = 1_000;
 
 /// One cached factorisation and the key it was made for (`None`: not reusable).
 struct NumericSlot {

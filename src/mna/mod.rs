@@ -20,7 +20,7 @@ mod ordering;
 mod tests;
 
 pub use factors::PIVOT_TOLERANCE;
-pub use lu::{FactorKey, LuStats, Singular, SparseLu, CACHED_FACTORS};
+pub use lu::{FactorKey, LuStats, Singular, SparseLu, CACHED_FACTORS, EXPLORE_AFTER_SOLVES};
 
 /// Collects the (row, column) positions devices will stamp, then fixes the pattern.
 #[derive(Debug)]
