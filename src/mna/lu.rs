@@ -52,12 +52,12 @@ pub struct LuStats {
     pub solves: u64,
 }
 
-/// The other column orderings are tried (one more pivoting factorisation each, and the
-/// sparser kept) at the first factorisation after this many solves: a try costs about as
-/// much as a hundred solves, so only runs long enough to repay it make it. (The arterial
-/// deck, 12,550 solves: AMD's factors have 16 % fewer entries; a 10,000-section ladder,
-/// 1,000 steps: COLAMD's are the sparser and the try would cost 5 % of the run.)
-pub const EXPLORE_AFTER_SOLVES: u64 = 1_000;
+/// The other column orderings are computed and tried (one more pivoting factorisation
+/// each, and the sparser kept) at the first factorisation after this many solves: a try
+/// costs about as much as a hundred solves or more, so only runs long enough to repay it
+/// make it. (The arterial deck, 12,550 solves: AMD's factors have 18 % fewer entries; RLC
+/// ladders of 1,000 steps: COLAMD's are the sparser and the try cost 3–5 % of the run.)
+pub const EXPLORE_AFTER_SOLVES: u64 = 2_000;
 
 /// One cached factorisation and the key it was made for (`None`: not reusable).
 struct NumericSlot {
@@ -68,9 +68,9 @@ struct NumericSlot {
 
 /// faer's pivoting factorisation and its workspace.
 struct Pivoting {
-    /// Column orderings not yet tried (all but the one in use, until a factorisation
-    /// after [`EXPLORE_AFTER_SOLVES`] has compared them).
-    untried: Vec<Ordering>,
+    /// Whether the other column orderings have been tried (by the first factorisation
+    /// after [`EXPLORE_AFTER_SOLVES`] solves).
+    explored: bool,
     lu: SimplicialLu<usize, f64>,
     row_perm: Vec<usize>,
     row_perm_inv: Vec<usize>,
@@ -110,15 +110,14 @@ impl std::fmt::Debug for SparseLu {
 impl SparseLu {
     /// Symbolic analysis of `pattern` (candidate column orderings).
     pub fn new(pattern: Pattern) -> Result<Self, Singular> {
-        let mut untried = ordering::candidates(&pattern).ok_or(Singular { unknown: None })?;
-        let col_perm = untried.remove(0);
+        let col_perm = ordering::colamd(&pattern).ok_or(Singular { unknown: None })?;
         let n = pattern.size;
         let scratch = factorize_simplicial_numeric_lu_scratch::<usize, f64>(n, n);
         let memory = MemBuffer::try_new(scratch).map_err(|_| Singular { unknown: None })?;
         Ok(SparseLu {
             pattern,
             pivoting: Pivoting {
-                untried,
+                explored: false,
                 lu: SimplicialLu::new(),
                 row_perm: vec![0; n],
                 row_perm_inv: vec![0; n],
@@ -235,8 +234,7 @@ impl SparseLu {
     fn factor_into(&mut self, slot: usize, values: &[f64]) -> Result<(), Singular> {
         self.active = None;
         let previous = self.slots[slot].lu.take();
-        let explore =
-            !self.pivoting.untried.is_empty() && self.stats.solves >= EXPLORE_AFTER_SOLVES;
+        let explore = !self.pivoting.explored && self.stats.solves >= EXPLORE_AFTER_SOLVES;
         if let Some(structure) = self.current.clone().filter(|_| !explore) {
             // Reuse the slot's value arrays when they are laid out for this structure.
             let reuse = previous
@@ -278,9 +276,10 @@ impl SparseLu {
     ) -> Result<(Arc<Structure>, Factors), Singular> {
         let mut best = self.factor_ordered(&self.col_perm.clone(), values)?;
         let untried = match explore {
-            true => std::mem::take(&mut self.pivoting.untried),
+            true => ordering::alternatives(&self.pattern),
             false => Vec::new(),
         };
+        self.pivoting.explored |= explore;
         for ordering in untried {
             if let Ok(other) = self.factor_ordered(&ordering, values) {
                 if other.0.entries() < best.0.entries() {

@@ -34,9 +34,9 @@ fn structure(pattern: &Pattern) -> SymbolicSparseColMatRef<'_, usize> {
     )
 }
 
-/// The candidate orderings of `pattern`, COLAMD first; `None` when neither could be
-/// computed (index overflow, out of memory).
-pub fn candidates(pattern: &Pattern) -> Option<Vec<Ordering>> {
+/// COLAMD on A (the ordering used first); `None` when it cannot be computed (index
+/// overflow, out of memory).
+pub fn colamd(pattern: &Pattern) -> Option<Ordering> {
     let params = LuSymbolicParams {
         supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
         ..Default::default()
@@ -44,12 +44,15 @@ pub fn candidates(pattern: &Pattern) -> Option<Vec<Ordering>> {
     let colamd: SymbolicLu<usize> =
         faer::sparse::linalg::lu::factorize_symbolic_lu(structure(pattern), params).ok()?;
     let (forward, inverse) = colamd.col_perm().arrays();
-    let mut orderings = vec![Ordering {
+    Some(Ordering {
         forward: forward.to_vec(),
         inverse: inverse.to_vec(),
-    }];
-    orderings.extend(amd_ordering(pattern));
-    Some(orderings)
+    })
+}
+
+/// The other orderings worth trying (those that can be computed).
+pub fn alternatives(pattern: &Pattern) -> Vec<Ordering> {
+    amd_ordering(pattern).into_iter().collect()
 }
 
 /// AMD on A + Aᵀ.
