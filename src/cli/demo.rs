@@ -105,7 +105,10 @@ pub fn execute(args: Args) -> Result<u8, Error> {
     plot_pressures(&waves, &dir.join("pressures.png"))?;
     plot_flows(&waves, &dir.join("flows.png"))?;
 
-    let mut text = format!("last cycle of {} (period {period} s):\n", deck_path.display());
+    let mut text = format!(
+        "last cycle of {} (period {period} s):\n",
+        deck_path.display()
+    );
     let _ = writeln!(
         text,
         "{:<26}{:>9}{:>9}{:>9}{:>10}",
