@@ -85,6 +85,8 @@ pub struct SparseLu {
     pivoting: Pivoting,
     /// Column ordering Q: permuted column j is original column `col_perm.forward[j]`.
     col_perm: Ordering,
+    /// The ordering chosen at construction, restored by [`restart`](Self::restart).
+    initial_col_perm: Ordering,
     /// Structure of the latest pivoting factorisation, refactored over while it holds.
     current: Option<Arc<Structure>>,
     slots: Vec<NumericSlot>,
@@ -123,6 +125,7 @@ impl SparseLu {
                 row_perm_inv: vec![0; n],
                 memory,
             },
+            initial_col_perm: col_perm.clone(),
             col_perm,
             current: None,
             slots: Vec::new(),
@@ -161,6 +164,18 @@ impl SparseLu {
     pub fn forget_factorisations(&mut self) {
         self.slots.iter_mut().for_each(|s| s.key = None);
         self.active = None;
+    }
+
+    /// Forget everything earlier factorisations taught: the kept pivot structure, the
+    /// ordering try and the solve count, as well as the cached factorisations. A transient
+    /// starts with this, so its result depends on its own matrices only — not on which runs
+    /// the same system did before (a sweep worker's earlier points).
+    pub fn restart(&mut self) {
+        self.drop_cached_factorisations();
+        self.col_perm = self.initial_col_perm.clone();
+        self.current = None;
+        self.pivoting.explored = false;
+        self.stats = LuStats::default();
     }
 
     /// Make the factorisation made for `key` active again; false when it is not cached.

@@ -161,6 +161,33 @@ fn short(vessels: &[(&str, &[f64])], mode: &str) -> SweepSettings {
     }
 }
 
+/// Each point's result is a function of its element values only, whatever the worker ran
+/// before it: one thread and two threads give the same numbers to the last bit.
+#[test]
+fn results_do_not_depend_on_the_number_of_threads() {
+    let settings = short(
+        &[("thoracic", &[40.0, 80.0]), ("iliac_r", &[50.0])],
+        "diameter",
+    );
+    let run = |jobs| {
+        run_sweep(&settings, None, jobs, &|| ()).unwrap_or_else(|e| panic!("sweep failed: {e}"))
+    };
+    let (one, two) = (run(1), run(2));
+    assert_eq!(one.rows.len(), two.rows.len());
+    for (a, b) in one.rows.iter().zip(&two.rows) {
+        assert_eq!(
+            (a.sbp_mmhg.to_bits(), a.dbp_mmhg.to_bits()),
+            (b.sbp_mmhg.to_bits(), b.dbp_mmhg.to_bits()),
+            "{} {}% {}: {} vs {}",
+            a.vessel,
+            a.percent,
+            a.location,
+            a.sbp_mmhg,
+            b.sbp_mmhg
+        );
+    }
+}
+
 #[test]
 fn diameter_grading_narrows_more_than_area_grading() {
     let percents: &[f64] = &[50.0, 70.0];
