@@ -97,7 +97,7 @@ impl Breakpoints<'_> {
         // dense its corners are relative to TMAX). A source repeating faster than `min_gap`
         // would still force a landing every `min_gap`, forever: it is sampled instead
         // (elaboration warns about it).
-        let resolvable = |w: &&Waveform| w.repeat_period().is_none_or(|p| p >= self.min_gap);
+        let resolvable = |w: &&Waveform| w.repeats_faster_than(self.min_gap).is_none();
         for w in waveforms.filter(resolvable) {
             if let Some(bp) = w.next_breakpoint(t + self.min_gap) {
                 next = next.min(bp);

@@ -256,8 +256,8 @@ fn unresolvable_sources(
         .iter()
         .chain(&circuit.isources)
         .filter_map(|s| {
-            let period = s.waveform.as_ref()?.repeat_period()?;
-            (period < resolution).then(|| Warning {
+            let period = s.waveform.as_ref()?.repeats_faster_than(resolution)?;
+            Some(Warning {
                 message: format!(
                     "{} repeats every {period:e} s, faster than the breakpoint resolution \
                      ({resolution:e} s = 5e-5 × the largest step): its corners are not stepped \

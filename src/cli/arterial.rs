@@ -22,6 +22,15 @@ pub enum Grading {
     Area,
 }
 
+impl From<Grading> for StenosisMode {
+    fn from(grading: Grading) -> Self {
+        match grading {
+            Grading::Diameter => StenosisMode::Diameter,
+            Grading::Area => StenosisMode::Area,
+        }
+    }
+}
+
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Output file (stdout when absent)
@@ -66,10 +75,7 @@ impl Args {
             },
             wall_motion: !self.no_wall_motion,
             stenoses,
-            stenosis_mode: match self.stenosis_mode {
-                Grading::Diameter => StenosisMode::Diameter,
-                Grading::Area => StenosisMode::Area,
-            },
+            stenosis_mode: self.stenosis_mode.into(),
         })
     }
 }

@@ -78,10 +78,7 @@ pub struct RunArgs {
 impl RunArgs {
     /// The settings these flags describe.
     pub fn settings(&self) -> Result<SweepSettings, Error> {
-        let mode = match self.stenosis_mode {
-            Grading::Diameter => StenosisMode::Diameter,
-            Grading::Area => StenosisMode::Area,
-        };
+        let mode = StenosisMode::from(self.stenosis_mode);
         let keys: Vec<String> = if self.vessels.is_empty() {
             DEFAULT_VESSELS.iter().map(|k| k.to_string()).collect()
         } else {
@@ -122,10 +119,7 @@ pub fn execute(args: Args) -> Result<u8, Error> {
 
 fn execute_run(args: &RunArgs) -> Result<u8, Error> {
     let settings = args.settings()?;
-    let mode = match args.stenosis_mode {
-        Grading::Diameter => StenosisMode::Diameter,
-        Grading::Area => StenosisMode::Area,
-    };
+    let mode = StenosisMode::from(args.stenosis_mode);
     for v in &settings.vessels {
         let slowest = v.percents.iter().copied().fold(0.0, f64::max);
         if let Some(warning) = slow_run_warning(&v.key, slowest, mode) {

@@ -204,9 +204,15 @@ impl Waveform {
         self.value(0.0)
     }
 
+    /// The period of a waveform that repeats without end faster than `resolution` (the
+    /// breakpoint resolution): its corners cannot be stepped on, only sampled.
+    pub fn repeats_faster_than(&self, resolution: f64) -> Option<f64> {
+        self.repeat_period().filter(|&period| period < resolution)
+    }
+
     /// The period of a waveform that repeats without end (PULSE with PER and no NP, PWL with
     /// `r=`); `None` for anything else.
-    pub fn repeat_period(&self) -> Option<f64> {
+    fn repeat_period(&self) -> Option<f64> {
         match self {
             Waveform::Pulse(p) => {
                 (p.count.is_none() && p.period.is_finite() && p.period > 0.0).then_some(p.period)

@@ -86,7 +86,7 @@ pub(crate) fn consumed<'a>(input: &'a str, rest: &str) -> &'a str {
 pub(crate) fn scan_prefix(input: &str) -> IResult<&str, (f64, &str)> {
     let (rest, digits) = mantissa_exponent(input)?;
     let (rest, letters) = alpha0(rest)?;
-    Ok((rest, (apply_scale(digits, scale(letters)), letters)))
+    Ok((rest, (apply_scale(digits, split_scale(letters).0), letters)))
 }
 
 /// A suffix's factor: a power of ten, or the odd one out (mil = 25.4e-6).
@@ -129,13 +129,14 @@ pub(crate) fn parse_word(word: &str) -> Result<Scanned<'_>, NumberError> {
         return Err(NumberError::NotFinite);
     }
     let lower = letters.to_ascii_lowercase();
-    let ignored = if is_unit(&lower) || is_unit(after_scale(&lower)) {
+    let scale_len = split_scale(letters).1;
+    let ignored = if is_unit(&lower) || is_unit(lower.get(scale_len..).unwrap_or_default()) {
         rest
     } else {
-        // Not a unit: everything after the scale factor is ignored (ASCII, so lengths match).
-        let unit_start = letters.len() - after_scale(&lower).len();
-        word.get(word.len() - rest.len() - letters.len() + unit_start..)
-            .unwrap_or(rest)
+        // Not a unit: everything after the scale factor is ignored (`letters` and `rest` end
+        // `word`, and letters are ASCII).
+        let letters_start = word.len() - rest.len() - letters.len();
+        word.get(letters_start + scale_len..).unwrap_or(rest)
     };
     Ok(Scanned {
         value,
@@ -144,16 +145,17 @@ pub(crate) fn parse_word(word: &str) -> Result<Scanned<'_>, NumberError> {
     })
 }
 
-/// The factor a suffix stands for (none when the letters are not a scale factor).
-fn scale(letters: &str) -> Scale {
+/// The factor a suffix starts with and the length of its letters (`(Pow10(0), 0)` when the
+/// letters are not a scale factor).
+fn split_scale(letters: &str) -> (Scale, usize) {
     let lower = letters.to_ascii_lowercase();
     if lower.starts_with("meg") {
-        return Scale::Pow10(6);
+        return (Scale::Pow10(6), 3);
     }
     if lower.starts_with("mil") {
-        return Scale::Mil;
+        return (Scale::Mil, 3);
     }
-    Scale::Pow10(match lower.chars().next() {
+    let power = match lower.chars().next() {
         Some('t') => 12,
         Some('g') => 9,
         Some('k') => 3,
@@ -162,8 +164,9 @@ fn scale(letters: &str) -> Scale {
         Some('n') => -9,
         Some('p') => -12,
         Some('f') => -15,
-        _ => 0,
-    })
+        _ => return (Scale::Pow10(0), 0),
+    };
+    (Scale::Pow10(power), 1)
 }
 
 fn trap(letters: &str) -> Option<Trap> {
@@ -180,18 +183,6 @@ fn trap(letters: &str) -> Option<Trap> {
 /// Whether lowercase `letters` are empty or a unit word.
 fn is_unit(letters: &str) -> bool {
     letters.is_empty() || UNIT_WORDS.contains(&letters)
-}
-
-/// Lowercase `letters` without their leading scale factor (unchanged when there is none).
-fn after_scale(letters: &str) -> &str {
-    let scale_len = if letters.starts_with("meg") || letters.starts_with("mil") {
-        3
-    } else if letters.starts_with(['t', 'g', 'k', 'm', 'u', 'n', 'p', 'f']) {
-        1
-    } else {
-        0
-    };
-    letters.get(scale_len..).unwrap_or_default()
 }
 
 #[cfg(test)]

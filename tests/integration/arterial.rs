@@ -5,6 +5,7 @@
 //! expansion loss reproduces the quadratic drop at its simulated peak flow; the same deck in
 //! ngspice gives the same systolic/diastolic pressures along the aorta.
 
+use crate::support::have_ngspice;
 use hemospice::arterial::{build_deck, ArterialOptions, Stenosis, StenosisMode, ValveKind};
 use hemospice::output::Waveforms;
 use hemospice::parse::parse_str;
@@ -358,21 +359,6 @@ fn expansion_loss_matches_the_quadratic_drop_at_the_stenosed_peak_flow() {
         );
         assert!(q < q_healthy);
     }
-}
-
-/// Whether ngspice can be run; panics when it cannot and `REQUIRE_NGSPICE=1`.
-fn have_ngspice() -> bool {
-    let ok = Command::new("ngspice")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok && std::env::var("REQUIRE_NGSPICE").as_deref() == Ok("1") {
-        panic!("ngspice is not on PATH and REQUIRE_NGSPICE=1");
-    }
-    if !ok {
-        eprintln!("skipping: ngspice not on PATH");
-    }
-    ok
 }
 
 /// The committed deck, unchanged, in ngspice 39.3: SBP/DBP along the aorta within 1 mmHg of

@@ -54,6 +54,7 @@
 //! `DIFF_ALL=1` counts the [`KNOWN_DISAGREEMENTS`] as failures too (and shrinks the first);
 //! ngspice missing → skipped, or a failure when `REQUIRE_NGSPICE=1`.
 
+use crate::support::have_ngspice;
 use hemospice::output::compare::{compare, CompareOptions};
 use hemospice::output::{read_rawfile, VarKind, Waveforms};
 use std::fmt::Write as _;
@@ -899,22 +900,6 @@ fn shrink(deck: &Deck, original: &Outcome, dir: &Path) -> (Deck, Outcome) {
             return (best, best_outcome);
         }
     }
-}
-
-/// Whether ngspice can be run; panics when it cannot and `REQUIRE_NGSPICE=1`.
-fn have_ngspice() -> bool {
-    let ok = Command::new("ngspice")
-        .arg("--version")
-        .stdin(Stdio::null())
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok && std::env::var("REQUIRE_NGSPICE").as_deref() == Ok("1") {
-        panic!("ngspice is not on PATH and REQUIRE_NGSPICE=1");
-    }
-    if !ok {
-        eprintln!("skipping differential test: ngspice not on PATH");
-    }
-    ok
 }
 
 fn env_u64(name: &str, default: u64) -> u64 {

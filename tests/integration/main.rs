@@ -10,4 +10,5 @@ mod golden;
 mod output;
 mod parse;
 mod robustness;
+mod support;
 mod sweep;

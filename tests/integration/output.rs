@@ -3,6 +3,7 @@
 //! ngspice-based tests run ngspice 39.3 on small decks with analytic answers; they skip when
 //! `ngspice` is not on PATH, unless `REQUIRE_NGSPICE=1`, which makes its absence a failure.
 
+use crate::support::have_ngspice;
 use hemospice::error::Error;
 use hemospice::metrics::{cycle_metrics, detect_period, ml_per_s_to_l_per_min};
 use hemospice::output::raw_write::FLUSH_INTERVAL;
@@ -301,21 +302,6 @@ fn read_results_detects_rawfiles_by_content() {
 }
 
 // ---- ngspice references ----
-
-/// Whether ngspice can be run; panics when it cannot and `REQUIRE_NGSPICE=1`.
-fn have_ngspice() -> bool {
-    let ok = Command::new("ngspice")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok && std::env::var("REQUIRE_NGSPICE").as_deref() == Ok("1") {
-        panic!("ngspice is not on PATH and REQUIRE_NGSPICE=1");
-    }
-    if !ok {
-        eprintln!("skipping: ngspice not on PATH");
-    }
-    ok
-}
 
 fn run_ngspice(dir: &Path, deck: &str, raw: &str, ascii: bool) -> PathBuf {
     let cir = dir.join("deck.cir");

@@ -1,0 +1,20 @@
+//! Helpers shared by the test modules.
+
+use std::process::{Command, Stdio};
+
+/// Whether ngspice can be run; panics when it cannot and `REQUIRE_NGSPICE=1` (CI), so a
+/// missing oracle fails the run instead of skipping its tests.
+pub fn have_ngspice() -> bool {
+    let ok = Command::new("ngspice")
+        .arg("--version")
+        .stdin(Stdio::null())
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok && std::env::var("REQUIRE_NGSPICE").as_deref() == Ok("1") {
+        panic!("ngspice is not on PATH and REQUIRE_NGSPICE=1");
+    }
+    if !ok {
+        eprintln!("skipping: ngspice not on PATH");
+    }
+    ok
+}
