@@ -245,9 +245,15 @@ impl ReducedNewton {
             }
         }
         state.x[sys.size] = 0.0;
-        let scale_y = self.y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let scale_x = state.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        if !scale_x.is_finite() || scale_y > 1e9 * (scale_x + 1.0) {
+        // max |y|, max |x| and a finiteness probe (x·0 is NaN for an infinite or NaN x) in
+        // one pass written so that it vectorises (`f64::max` does not).
+        let (mut scale_y, mut scale_x, mut probe) = (0.0f64, 0.0f64, 0.0f64);
+        for (&x, &y) in state.x.iter().zip(&self.y) {
+            scale_y = if y.abs() > scale_y { y.abs() } else { scale_y };
+            scale_x = if x.abs() > scale_x { x.abs() } else { scale_x };
+            probe += x * 0.0;
+        }
+        if !(scale_x.is_finite() && probe == 0.0) || scale_y > 1e9 * (scale_x + 1.0) {
             return Err(ReducedFailure::Fallback);
         }
         for k in 0..self.m {
