@@ -3,6 +3,7 @@
 //! - [`system`]: MNA unknowns, stamp slots and assembly;
 //! - [`newton`]: Newton–Raphson with SPICE's convergence test and junction limiting;
 //! - [`reduced`]: the same Newton on the junction voltages only, for nearly linear circuits;
+//! - [`series`]: series R–L nodes eliminated from the matrix, restored after each solve;
 //! - [`op`]: operating point with gmin and source stepping fallbacks;
 //! - [`integrate`]: backward Euler, trapezoidal and gear-2 companions, truncation error;
 //! - [`tran`]: the time loop (breakpoints, step control, output);
@@ -13,6 +14,7 @@ pub mod newton;
 pub mod op;
 pub mod output;
 pub mod reduced;
+pub mod series;
 pub mod system;
 pub mod tran;
 

@@ -15,8 +15,13 @@
 //!
 //! The constant part (resistors, incidences, GMIN) and the part proportional to a0 are kept
 //! as two value arrays, so assembling the linear matrix for a step is one fused pass.
+//!
+//! A node between one resistor and one inductor only is not solved for ([`series`]): the
+//! inductor's branch row stamps at the resistor's far terminal with `−R` on its diagonal,
+//! the node keeps a lone unit diagonal, and its voltage is restored after every solve.
 
 use super::integrate::Coefficients;
+use super::series;
 use crate::circuit::{Circuit, Node};
 use crate::device::{diode, sidiode};
 use crate::mna::{EntryId, FactorKey, PatternBuilder, SparseLu};
@@ -46,7 +51,17 @@ pub struct Terminals {
 #[derive(Debug, Clone)]
 pub struct ResistorStamp {
     pub conductance: f64,
-    slots: ConductanceSlots,
+    pub resistance: f64,
+    slots: ResistorSlots,
+}
+
+/// Where a resistor stamps.
+#[derive(Debug, Clone)]
+enum ResistorSlots {
+    /// A conductance between its terminals.
+    Conductance(ConductanceSlots),
+    /// `−R` on the diagonal of the inductor branch it is in series with ([`series`]).
+    Series(usize),
 }
 
 #[derive(Debug, Clone)]
@@ -137,6 +152,21 @@ pub struct System<'c> {
     pub ic_hold_active: bool,
     /// Diode owning each internal node (index `i - node_count`).
     internal_owner: Vec<usize>,
+    /// Nodes eliminated in series R–L pairs, restored after each solve.
+    series: Vec<SeriesRestore>,
+}
+
+/// How one eliminated series node is restored: `x[node] = x[across] − drop · x[branch]`,
+/// `drop` being ±R (see [`series`]).
+#[derive(Debug, Clone, Copy)]
+struct SeriesRestore {
+    node: usize,
+    across: usize,
+    branch: usize,
+    resistor: usize,
+    /// +1 when the node is the inductor's first terminal, else −1.
+    sign: f64,
+    drop: f64,
 }
 
 /// Conductance (S) that holds an `.ic` node at its value during the operating point.
@@ -202,6 +232,14 @@ impl<'c> System<'c> {
             a: unknown(nodes[0], size),
             b: unknown(nodes[1], size),
         };
+        let floating = floating_nodes(circuit, branch_base);
+        let series = series::find(circuit, &floating, size);
+        let mut in_series = vec![None; circuit.resistors.len()];
+        let mut inductor_node = vec![None; circuit.inductors.len()];
+        for s in &series {
+            in_series[s.resistor] = Some(s.inductor);
+            inductor_node[s.inductor] = Some(s);
+        }
         let mut builder = PatternBuilder::new(size);
         let mut constant_stamps: Vec<(EntryId, f64)> = Vec::new();
         let conductance = |b: &mut PatternBuilder, t: Terminals, g: f64, out: &mut Vec<_>| {
@@ -211,13 +249,17 @@ impl<'c> System<'c> {
             out.push((ids[2], -g));
             out.push((ids[3], -g));
         };
-        let resistor_ids: Vec<[EntryId; 4]> = circuit
+        // Resistors in series with an inductor stamp on its branch diagonal (below).
+        let resistor_ids: Vec<Result<[EntryId; 4], usize>> = circuit
             .resistors
             .iter()
-            .map(|r| {
-                let t = term(&r.nodes);
-                let _ = r;
-                reserve_conductance(&mut builder, t.a, t.b)
+            .zip(&in_series)
+            .map(|(r, series)| match series {
+                Some(inductor) => Err(*inductor),
+                None => {
+                    let t = term(&r.nodes);
+                    Ok(reserve_conductance(&mut builder, t.a, t.b))
+                }
             })
             .collect();
         let capacitor_ids: Vec<_> = circuit
@@ -248,7 +290,16 @@ impl<'c> System<'c> {
             .iter()
             .enumerate()
             .map(|(k, l)| {
-                let t = term(&l.nodes);
+                let mut t = term(&l.nodes);
+                if let Some(s) = inductor_node[k] {
+                    // The eliminated node: the branch row stamps at the resistor's far end
+                    // instead; the node keeps a lone unit diagonal.
+                    match s.inductor_starts_here {
+                        true => t.a = s.across,
+                        false => t.b = s.across,
+                    }
+                    constant_stamps.push((builder.entry(s.node, s.node), 1.0));
+                }
                 let j = branch_base + circuit.vsources.len() + k;
                 incidence(&mut builder, t, j, &mut constant_stamps);
                 (t, j, builder.entry(j, j))
@@ -290,7 +341,7 @@ impl<'c> System<'c> {
             .collect();
         // GMIN to ground keeps nodes without a DC path (reached only through capacitors or
         // current sources) defined at DC; nodes with a path get none, as in ngspice.
-        for node in floating_nodes(circuit, branch_base) {
+        for node in floating {
             let id = builder.entry(node, node);
             constant_stamps.push((id, gmin));
         }
@@ -307,7 +358,11 @@ impl<'c> System<'c> {
             .zip(&resistor_ids)
             .map(|(r, ids)| ResistorStamp {
                 conductance: 1.0 / r.resistance,
-                slots: slots4(ids),
+                resistance: r.resistance,
+                slots: match ids {
+                    Ok(ids) => ResistorSlots::Conductance(slots4(ids)),
+                    Err(l) => ResistorSlots::Series(pattern.slot(inductor_ids[*l].2)),
+                },
             })
             .collect();
         let inductors = circuit
@@ -385,6 +440,18 @@ impl<'c> System<'c> {
                 .enumerate()
                 .filter_map(|(d, inner)| inner.map(|_| d))
                 .collect(),
+            series: series
+                .iter()
+                .map(|s| SeriesRestore {
+                    node: s.node,
+                    across: s.across,
+                    branch: branch_base + circuit.vsources.len() + s.inductor,
+                    resistor: s.resistor,
+                    sign: if s.inductor_starts_here { 1.0 } else { -1.0 },
+                    // Set by `rebuild_values`.
+                    drop: 0.0,
+                })
+                .collect(),
         };
         system.rebuild_values();
         Ok(system)
@@ -396,7 +463,15 @@ impl<'c> System<'c> {
     fn rebuild_values(&mut self) {
         self.constant.copy_from_slice(&self.fixed_constant);
         for r in &self.resistors {
-            stamp_conductance(&mut self.constant, &r.slots, r.conductance);
+            match &r.slots {
+                ResistorSlots::Conductance(slots) => {
+                    stamp_conductance(&mut self.constant, slots, r.conductance)
+                }
+                ResistorSlots::Series(slot) => self.constant[*slot] -= r.resistance,
+            }
+        }
+        for s in &mut self.series {
+            s.drop = s.sign * self.resistors[s.resistor].resistance;
         }
         self.reactive.iter_mut().for_each(|v| *v = 0.0);
         for c in &self.capacitors {
@@ -414,6 +489,7 @@ impl<'c> System<'c> {
     /// symbolic factorisation stay, cached numeric factorisations are dropped.
     pub fn set_resistance(&mut self, k: usize, ohms: f64) {
         self.resistors[k].conductance = 1.0 / ohms;
+        self.resistors[k].resistance = ohms;
         self.values_changed();
     }
 
@@ -637,7 +713,17 @@ impl<'c> System<'c> {
         } else {
             self.lu.factor(&self.values).map_err(|e| e.unknown)?;
         }
-        self.lu.solve(rhs).map_err(|e| e.unknown)
+        self.lu.solve(rhs).map_err(|e| e.unknown)?;
+        self.restore_series_nodes(rhs);
+        Ok(())
+    }
+
+    /// Voltages of the nodes eliminated in series R–L pairs, from their neighbours: the
+    /// resistor carries the inductor's branch current.
+    fn restore_series_nodes(&self, x: &mut [f64]) {
+        for s in &self.series {
+            x[s.node] = x[s.across] - s.drop * x[s.branch];
+        }
     }
 
     /// Make the LU hold the linear part only (junctions left out) for this context, from
@@ -659,7 +745,9 @@ impl<'c> System<'c> {
 
     /// Solve with the current factorisation, in place.
     pub fn solve_factored(&mut self, rhs: &mut [f64]) -> Result<(), Option<usize>> {
-        self.lu.solve(rhs).map_err(|e| e.unknown)
+        self.lu.solve(rhs).map_err(|e| e.unknown)?;
+        self.restore_series_nodes(rhs);
+        Ok(())
     }
 
     /// Number of integration states: capacitors, inductors, diodes.

@@ -10,5 +10,6 @@ mod golden;
 mod output;
 mod parse;
 mod robustness;
+mod series_nodes;
 mod support;
 mod sweep;
