@@ -12,6 +12,17 @@
 //! search). It gives up — the caller then pivots afresh — when a pivot has become small
 //! against its column (`|pivot| < PIVOT_TOLERANCE · max |L column|`), so accuracy stays
 //! that of partial pivoting within a bounded growth factor.
+//!
+//! [`Factors::solve`] applies each triangle entry by entry, `y[row] −= value · y[col]`, in
+//! *dependency levels* rather than column by column: an entry's level is one more than
+//! the levels of the last update to its row and to the entry its column reads, and the
+//! entries are stored sorted by level (stably, so every row receives its updates in the
+//! same order as by columns: the result is bit-identical). Within a level no entry reads
+//! what another writes, so the processor overlaps them; by columns, each column of a
+//! long chain waited for the one before (a store, its reload, a multiply and a subtract:
+//! the arterial deck's solve was bound by that latency). The values are kept in that
+//! order; the by-column view used by the refactorisation and the sparse-vector solve maps
+//! to them through a position array.
 
 use super::Pattern;
 
@@ -30,15 +41,18 @@ pub struct Structure {
     a_ptr: Vec<u32>,
     a_slot: Vec<u32>,
     a_row: Vec<u32>,
-    /// Strictly lower L by columns, rows ascending; each entry's column.
+    /// Strictly lower L by columns, rows ascending; `l_pos[e]`: where by-column entry e
+    /// sits in the level order; `l_level`: (row, column) in level order.
     l_ptr: Vec<u32>,
     l_row: Vec<u32>,
-    l_col: Vec<u32>,
+    l_pos: Vec<u32>,
+    l_level: Vec<[u32; 2]>,
     /// Strictly upper U by columns, rows ascending (a topological order for elimination);
-    /// each entry's column.
+    /// the level order is that of the back substitution (columns last to first).
     u_ptr: Vec<u32>,
     u_row: Vec<u32>,
-    u_col: Vec<u32>,
+    u_pos: Vec<u32>,
+    u_level: Vec<[u32; 2]>,
 }
 
 /// Why a structure could not be built.
@@ -91,11 +105,11 @@ impl Structure {
         }
         let (l_ptr, l_row, l_val, _) = strict_part(l, |i, j| i > j)?;
         let (u_ptr, u_row, mut u_val, diagonal) = strict_part(u, |i, j| i < j)?;
-        let l_col = columns_of(&l_ptr);
-        let u_col = columns_of(&u_ptr);
         for (v, &i) in u_val.iter_mut().zip(&u_row) {
             *v /= diagonal[i as usize];
         }
+        let (l_pos, l_level) = level_order(&l_row, &columns_of(&l_ptr), false, n);
+        let (u_pos, u_level) = level_order(&u_row, &columns_of(&u_ptr), true, n);
         let structure = Structure {
             row_perm: row_perm
                 .iter()
@@ -110,17 +124,19 @@ impl Structure {
             a_row,
             l_ptr,
             l_row,
-            l_col,
+            l_pos,
+            l_level,
             u_ptr,
             u_row,
-            u_col,
+            u_pos,
+            u_level,
         };
         if !structure.is_closed() {
             return Err(StructureError::NotClosed);
         }
         let factors = Factors {
-            l_val,
-            u_val,
+            l_val: in_level_order(&l_val, &structure.l_pos),
+            u_val: in_level_order(&u_val, &structure.u_pos),
             u_diagonal_recip: diagonal.iter().map(|d| 1.0 / d).collect(),
         };
         Ok((structure, factors))
@@ -168,6 +184,42 @@ impl Structure {
     fn u_column(&self, j: usize) -> &[u32] {
         &self.u_row[range(&self.u_ptr, j)]
     }
+}
+
+/// Level order of one triangle's entries (`rows`, `cols` by columns; applied last column
+/// first when `reverse`): each entry's position in it, and (row, column) in it. See the
+/// module docs.
+fn level_order(rows: &[u32], cols: &[u32], reverse: bool, n: usize) -> (Vec<u32>, Vec<[u32; 2]>) {
+    let mut last = vec![0u32; n];
+    let mut level = vec![0u32; rows.len()];
+    let sequence: Vec<usize> = match reverse {
+        true => (0..rows.len()).rev().collect(),
+        false => (0..rows.len()).collect(),
+    };
+    for &e in &sequence {
+        let (i, j) = (rows[e] as usize, cols[e] as usize);
+        let l = last[i].max(last[j]) + 1;
+        last[i] = l;
+        level[e] = l;
+    }
+    let mut order = sequence;
+    order.sort_by_key(|&e| level[e]);
+    let mut pos = vec![0u32; rows.len()];
+    for (p, &e) in order.iter().enumerate() {
+        // Fits: the entry counts were checked against u32 when the rows were built.
+        pos[e] = p as u32;
+    }
+    let pairs = order.iter().map(|&e| [rows[e], cols[e]]).collect();
+    (pos, pairs)
+}
+
+/// By-column values `v` rearranged into the level order `pos`.
+fn in_level_order(v: &[f64], pos: &[u32]) -> Vec<f64> {
+    let mut out = vec![0.0; v.len()];
+    for (&x, &p) in v.iter().zip(pos) {
+        out[p as usize] = x;
+    }
+    out
 }
 
 /// The column of every entry of compressed columns `ptr`.
@@ -233,11 +285,13 @@ pub struct PivotTooSmall;
 
 impl Factors {
     /// Values of matrix `values` (pattern order) factored over `s` with its pivots.
-    /// `work` has `s.size()` zeros and is left zeroed.
+    /// `work` has `s.size()` zeros and is left zeroed; `l_by_columns` is scratch (L's
+    /// values by columns, as the elimination reads them back).
     pub fn refactor(
         s: &Structure,
         values: &[f64],
         work: &mut [f64],
+        l_by_columns: &mut Vec<f64>,
         reuse: Option<Factors>,
     ) -> Result<Factors, PivotTooSmall> {
         let n = s.size();
@@ -249,6 +303,8 @@ impl Factors {
         f.l_val.resize(s.l_row.len(), 0.0);
         f.u_val.resize(s.u_row.len(), 0.0);
         f.u_diagonal_recip.resize(n, 0.0);
+        l_by_columns.resize(s.l_row.len(), 0.0);
+        let l_val = l_by_columns;
         let x = work;
         for j in 0..n {
             for e in range(&s.a_ptr, j) {
@@ -259,9 +315,9 @@ impl Factors {
                 let xk = x[k];
                 x[k] = 0.0;
                 // Ũ = D⁻¹·U: row k's pivot was found at column k < j.
-                f.u_val[e] = xk * f.u_diagonal_recip[k];
+                f.u_val[s.u_pos[e] as usize] = xk * f.u_diagonal_recip[k];
                 let column = range(&s.l_ptr, k);
-                for (&i, &l) in s.l_row[column.clone()].iter().zip(&f.l_val[column]) {
+                for (&i, &l) in s.l_row[column.clone()].iter().zip(&l_val[column]) {
                     x[i as usize] -= l * xk;
                 }
             }
@@ -277,10 +333,13 @@ impl Factors {
             }
             let recip = 1.0 / pivot;
             f.u_diagonal_recip[j] = recip;
-            for (&i, l) in rows.iter().zip(&mut f.l_val[column]) {
+            for (&i, l) in rows.iter().zip(&mut l_val[column]) {
                 *l = x[i as usize] * recip;
                 x[i as usize] = 0.0;
             }
+        }
+        for (&v, &p) in l_val.iter().zip(&s.l_pos) {
+            f.l_val[p as usize] = v;
         }
         Ok(f)
     }
@@ -305,7 +364,7 @@ impl Factors {
             *yi = rhs[row as usize];
         }
         if mostly_nonzero(y) {
-            for ((&i, &j), &v) in s.l_row.iter().zip(&s.l_col).zip(&self.l_val) {
+            for (&[i, j], &v) in s.l_level.iter().zip(&self.l_val) {
                 y[i as usize] -= v * y[j as usize];
             }
         } else {
@@ -313,8 +372,8 @@ impl Factors {
             for (j, w) in columns {
                 let (xj, entries) = (y[j], w[0] as usize..w[1] as usize);
                 if xj != 0.0 {
-                    for (&i, &v) in s.l_row[entries.clone()].iter().zip(&self.l_val[entries]) {
-                        y[i as usize] -= v * xj;
+                    for (&i, &p) in s.l_row[entries.clone()].iter().zip(&s.l_pos[entries]) {
+                        y[i as usize] -= self.l_val[p as usize] * xj;
                     }
                 }
             }
@@ -323,8 +382,7 @@ impl Factors {
             *yi *= d;
         }
         if mostly_nonzero(y) {
-            let entries = s.u_row.iter().zip(&s.u_col).zip(&self.u_val);
-            for ((&i, &j), &v) in entries.rev() {
+            for (&[i, j], &v) in s.u_level.iter().zip(&self.u_val) {
                 y[i as usize] -= v * y[j as usize];
             }
         } else {
@@ -332,8 +390,8 @@ impl Factors {
             for (j, w) in columns {
                 let (xj, entries) = (y[j], w[0] as usize..w[1] as usize);
                 if xj != 0.0 {
-                    for (&i, &v) in s.u_row[entries.clone()].iter().zip(&self.u_val[entries]) {
-                        y[i as usize] -= v * xj;
+                    for (&i, &p) in s.u_row[entries.clone()].iter().zip(&s.u_pos[entries]) {
+                        y[i as usize] -= self.u_val[p as usize] * xj;
                     }
                 }
             }

@@ -93,8 +93,9 @@ pub struct SparseLu {
     /// Slot used by the next `solve`, when it holds a valid factorisation.
     active: Option<usize>,
     clock: u64,
-    /// Workspace of the refactorisation (kept zeroed).
+    /// Workspace of the refactorisation (kept zeroed), and its L values by columns.
     work: Vec<f64>,
+    l_by_columns: Vec<f64>,
     /// Workspace of the solve.
     solve_work: Vec<f64>,
     stats: LuStats,
@@ -132,6 +133,7 @@ impl SparseLu {
             active: None,
             clock: 0,
             work: vec![0.0; n],
+            l_by_columns: Vec::new(),
             solve_work: vec![0.0; n],
             stats: LuStats::default(),
         })
@@ -255,7 +257,13 @@ impl SparseLu {
             let reuse = previous
                 .filter(|(s, _)| Arc::ptr_eq(s, &structure))
                 .map(|(_, f)| f);
-            match Factors::refactor(&structure, values, &mut self.work, reuse) {
+            match Factors::refactor(
+                &structure,
+                values,
+                &mut self.work,
+                &mut self.l_by_columns,
+                reuse,
+            ) {
                 Ok(factors) => {
                     self.stats.refactored += 1;
                     self.slots[slot].lu = Some((structure, factors));
