@@ -62,6 +62,8 @@ pub struct ReducedNewton {
     residual: DVector<f64>,
     current: Vec<f64>,
     conductance: Vec<f64>,
+    /// î: the junction currents linearised at the last load point, at the final voltages.
+    corrected: Vec<f64>,
     candidate: Vec<f64>,
 }
 
@@ -82,6 +84,7 @@ impl ReducedNewton {
             residual: DVector::zeros(m),
             current: vec![0.0; m],
             conductance: vec![0.0; m],
+            corrected: vec![0.0; m],
             candidate: Vec::with_capacity(m),
         })
     }
@@ -236,24 +239,37 @@ impl ReducedNewton {
         options: &SimOptions,
     ) -> Result<(), ReducedFailure> {
         let n = sys.size + 1;
+        let m = self.m;
+        for k in 0..m {
+            self.corrected[k] =
+                self.current[k] + self.conductance[k] * (vd_final[k] - state.junctions.vd[k]);
+        }
+        // x = y − Σₖ zₖ·îₖ, four columns per pass (each entry still subtracts them in
+        // order k = 0, 1, …: the same rounding as one column per pass, less traffic on x).
         state.x.copy_from_slice(&self.y);
-        for k in 0..self.m {
-            let i = self.current[k] + self.conductance[k] * (vd_final[k] - state.junctions.vd[k]);
-            let column = &self.influence[0].1[k * n..(k + 1) * n];
-            for (x, z) in state.x.iter_mut().zip(column) {
+        let z = &self.influence[0].1;
+        let mut k = 0;
+        while k + 4 <= m {
+            let i = &self.corrected[k..k + 4];
+            let column = |c: usize| &z[(k + c) * n..(k + c + 1) * n];
+            let columns = column(0)
+                .iter()
+                .zip(column(1))
+                .zip(column(2))
+                .zip(column(3));
+            for (x, (((z0, z1), z2), z3)) in state.x.iter_mut().zip(columns) {
+                *x = *x - z0 * i[0] - z1 * i[1] - z2 * i[2] - z3 * i[3];
+            }
+            k += 4;
+        }
+        for k in k..m {
+            let i = self.corrected[k];
+            for (x, z) in state.x.iter_mut().zip(&z[k * n..(k + 1) * n]) {
                 *x -= z * i;
             }
         }
         state.x[sys.size] = 0.0;
-        // max |y|, max |x| and a finiteness probe (x·0 is NaN for an infinite or NaN x) in
-        // one pass written so that it vectorises (`f64::max` does not).
-        let (mut scale_y, mut scale_x, mut probe) = (0.0f64, 0.0f64, 0.0f64);
-        for (&x, &y) in state.x.iter().zip(&self.y) {
-            scale_y = if y.abs() > scale_y { y.abs() } else { scale_y };
-            scale_x = if x.abs() > scale_x { x.abs() } else { scale_x };
-            probe += x * 0.0;
-        }
-        if !(scale_x.is_finite() && probe == 0.0) || scale_y > 1e9 * (scale_x + 1.0) {
+        if !sane_scale(&state.x, &self.y) {
             return Err(ReducedFailure::Fallback);
         }
         for k in 0..self.m {
@@ -268,6 +284,31 @@ impl ReducedNewton {
         }
         Ok(())
     }
+}
+
+/// Whether `x` is finite and `y` not vastly larger (`max |y| ≤ 10⁹·(max |x| + 1)`: else
+/// `y − Z·î` cancelled, see the module docs). Four lanes of maxima and a finiteness flag,
+/// so that it vectorises (`f64::max` and a sequential float sum do not).
+fn sane_scale(x: &[f64], y: &[f64]) -> bool {
+    let (mut scale_x, mut scale_y, mut finite) = ([0.0f64; 4], [0.0f64; 4], true);
+    let lanes = x.chunks_exact(4).zip(y.chunks_exact(4));
+    for (xs, ys) in lanes {
+        for l in 0..4 {
+            let (a, b) = (xs[l].abs(), ys[l].abs());
+            scale_x[l] = if a > scale_x[l] { a } else { scale_x[l] };
+            scale_y[l] = if b > scale_y[l] { b } else { scale_y[l] };
+            finite &= a <= f64::MAX;
+        }
+    }
+    let tail = x.chunks_exact(4).remainder().iter();
+    for (a, b) in tail.zip(y.chunks_exact(4).remainder()) {
+        let (a, b) = (a.abs(), b.abs());
+        scale_x[0] = if a > scale_x[0] { a } else { scale_x[0] };
+        scale_y[0] = if b > scale_y[0] { b } else { scale_y[0] };
+        finite &= a <= f64::MAX;
+    }
+    let largest = |s: [f64; 4]| s.iter().fold(0.0f64, |m, &v| m.max(v));
+    finite && largest(scale_y) <= 1e9 * (largest(scale_x) + 1.0)
 }
 
 /// Gaussian elimination with partial pivoting, in place: `b` becomes the solution of

@@ -255,8 +255,13 @@ fn integrate(
             ));
         }
         let coefficients = Coefficients::new(options.method, order, h, h_prev);
-        for (k, hist) in state.history.iter_mut().enumerate() {
-            *hist = coefficients.history(history.s[0][k], history.s[1][k], history.derivative[k]);
+        // Zipped slices (no bounds checks), so these per-state passes vectorise.
+        let accepted = history.s[0]
+            .iter()
+            .zip(&history.s[1])
+            .zip(&history.derivative);
+        for (hist, ((&s0, &s1), &d0)) in state.history.iter_mut().zip(accepted) {
+            *hist = coefficients.history(s0, s1, d0);
         }
         let ctx = LoadContext {
             time: t + h,
@@ -295,8 +300,8 @@ fn integrate(
             }
         }
         sys.states(&state.x, &state.junctions, &mut s_new);
-        for k in 0..n_states {
-            d_new[k] = coefficients.a0 * s_new[k] + state.history[k];
+        for ((d, &s), &hist) in d_new.iter_mut().zip(&s_new).zip(&state.history) {
+            *d = coefficients.a0 * s + hist;
         }
         let h_lte = truncation_limit(
             &history,
