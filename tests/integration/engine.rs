@@ -1,20 +1,13 @@
 //! Integration tests: the engine against closed-form solutions, on circuits built directly
 //! (no parser), so each test isolates the analysis.
 
+use crate::support::resistor;
 use hemospice::analysis::transient;
 use hemospice::circuit::{
-    Capacitor, Circuit, Diode, Inductor, Method, Node, Resistor, SimOptions, Source, TranSpec,
+    Capacitor, Circuit, Diode, Inductor, Method, Node, SimOptions, Source, TranSpec,
 };
 use hemospice::device::diode::{self, DiodeModel};
 use hemospice::output::Waveforms;
-
-fn resistor(name: &str, a: Node, b: Node, r: f64) -> Resistor {
-    Resistor {
-        name: name.into(),
-        nodes: [a, b],
-        resistance: r,
-    }
-}
 
 fn dc_source(name: &str, a: Node, b: Node, v: f64) -> Source {
     Source {

@@ -5,17 +5,10 @@
 
 use std::sync::atomic::AtomicBool;
 
+use crate::support::resistor;
 use hemospice::analysis::{transient, Prepared};
-use hemospice::circuit::{Circuit, Inductor, Node, Resistor, Source, TranSpec};
+use hemospice::circuit::{Circuit, Inductor, Node, Source, TranSpec};
 use hemospice::output::Waveforms;
-
-fn resistor(name: &str, a: Node, b: Node, r: f64) -> Resistor {
-    Resistor {
-        name: name.into(),
-        nodes: [a, b],
-        resistance: r,
-    }
-}
 
 fn inductor(name: &str, a: Node, b: Node, l: f64) -> Inductor {
     Inductor {

@@ -1,5 +1,6 @@
 //! Helpers shared by the test modules.
 
+use hemospice::circuit::{Node, Resistor};
 use std::process::{Command, Stdio};
 
 /// Whether ngspice can be run; panics when it cannot and `REQUIRE_NGSPICE=1` (CI), so a
@@ -17,4 +18,13 @@ pub fn have_ngspice() -> bool {
         eprintln!("skipping: ngspice not on PATH");
     }
     ok
+}
+
+/// A resistor element for circuits built directly in tests (no parser).
+pub fn resistor(name: &str, a: Node, b: Node, r: f64) -> Resistor {
+    Resistor {
+        name: name.into(),
+        nodes: [a, b],
+        resistance: r,
+    }
 }
