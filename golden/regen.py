@@ -94,6 +94,11 @@ CASES = [
     ("regress_inductor_fed_diode", "Regression from the differential test (seed 116): a TT "
      "diode fed only through a 0.5 H inductor must not move before the pulse (junction-space "
      "Newton accuracy on short steps).", None),
+    ("regress_ringing_tt_recovery", "Regression from the differential test (seed 75): a TT "
+     "diode switching at the end of its reverse recovery must not leave the trapezoidal rule "
+     "ringing (src/analysis/ringing.rs).",
+     "places breakpoints only at the raw PWL times (not shifted by td, not repeated), so it "
+     "steps over the corners of later periods"),
     ("sources_mix", "SIN/PULSE/PWL/DC forms on V and I sources, .save, .print (ngspice "
      "ignores .print when it writes a rawfile).", None),
     ("arterial", "The generated arterial tree (hemospice arterial): 135 RLC segments, Shockley "

@@ -5,6 +5,7 @@
 //! - [`reduced`]: the same Newton on the junction voltages only, for nearly linear circuits;
 //! - [`op`]: operating point with gmin and source stepping fallbacks;
 //! - [`integrate`]: backward Euler, trapezoidal and gear-2 companions, truncation error;
+//! - [`ringing`]: trapezoidal ringing after a junction switches (gear-2 restart);
 //! - [`tran`]: the time loop (breakpoints, step control, output);
 //! - [`output`]: which vectors are written.
 
@@ -13,6 +14,7 @@ pub mod newton;
 pub mod op;
 pub mod output;
 pub mod reduced;
+pub mod ringing;
 pub mod system;
 pub mod tran;
 

@@ -15,6 +15,10 @@
 //!   truncation estimate counts the interval before the breakpoint as at most that long
 //!   (`StateWindow::left_span_cap`): the curvature starting at a corner is not diluted by a
 //!   long landing step over the flat stretch before it.
+//! - Trapezoidal ringing: an accepted trapezoidal step whose derivatives depart from the
+//!   slope of the states' cubic (a junction switched inside it, see [`super::ringing`])
+//!   makes the next step a gear-2 step of half the planned length, which restarts the
+//!   trapezoidal recursion from derivatives consistent with the states.
 //! - "Timestep too small" below 10⁻¹¹·TMAX, naming the trouble element.
 //! - Step sizes come from the ladder TMAX/2ᵏ (see [`quantize`]), so factorisations recur.
 //! - Every accepted point from TSTART on is streamed to the sink.
@@ -24,6 +28,7 @@ use super::newton::{self, NewtonFailure, NewtonState};
 use super::op::operating_point;
 use super::output::OutputPlan;
 use super::reduced::{ReducedFailure, ReducedNewton};
+use super::ringing::{RingingGuard, RESTART_STEP};
 use super::system::{LoadContext, System};
 use super::TranStats;
 use crate::circuit::{Circuit, Method};
@@ -216,6 +221,9 @@ fn integrate(
     let mut d_new = vec![0.0; n_states];
     let mut accepted_x = state.x.clone();
     let mut accepted_vd = state.junctions.vd.clone();
+    let mut ringing = RingingGuard::new(sys, &accepted_vd);
+    // The last accepted trapezoidal step rang: the next one restarts with gear-2 (`ringing`).
+    let mut restart = false;
 
     let mut t = 0.0;
     // As ngspice: the operating point is the t = 0 point; a UIC run has none to write.
@@ -254,7 +262,12 @@ fn integrate(
                 last_culprit,
             ));
         }
-        let coefficients = Coefficients::new(options.method, order, h, h_prev);
+        let method = if restart && order == 2 {
+            Method::Gear
+        } else {
+            options.method
+        };
+        let coefficients = Coefficients::new(method, order, h, h_prev);
         for (k, hist) in state.history.iter_mut().enumerate() {
             *hist = coefficients.history(history.s[0][k], history.s[1][k], history.derivative[k]);
         }
@@ -305,7 +318,7 @@ fn integrate(
             t + h,
             h,
             order,
-            options.method,
+            method,
             &tolerances,
             left_span_cap,
         );
@@ -323,6 +336,23 @@ fn integrate(
             h = quantize(h_next, tmax).max(delmin);
             continue;
         }
+        ringing.observe(sys, &state.junctions.vd);
+        let rang = method == Method::Trapezoidal
+            && order == 2
+            && history.depth >= 3
+            && ringing.rings(
+                &StateWindow {
+                    s: [&s_new, &history.s[0], &history.s[1], &history.s[2]],
+                    t: [t + h, history.times[0], history.times[1], history.times[2]],
+                    d_new: &d_new,
+                    d_old: &history.derivative,
+                    left_span_cap: f64::INFINITY,
+                },
+                &tolerances,
+                h,
+            );
+        ringing.accept();
+        restart = rang;
         // Accept.
         t = if at_breakpoint { next_bp } else { t + h };
         stats.accepted_steps += 1;
@@ -341,7 +371,14 @@ fn integrate(
             h = quantize(h_next.min(left_span_cap), tmax);
         } else {
             left_span_cap = f64::INFINITY;
-            h = quantize(h_next, tmax);
+            h = quantize(
+                if restart {
+                    h_next * RESTART_STEP
+                } else {
+                    h_next
+                },
+                tmax,
+            );
             if order == 1 && max_order == 2 && history.depth >= 3 {
                 // Raise the order when order 2 would allow a longer step.
                 let h2 = truncation_order2(&history, options.method, &tolerances, h_prev);
