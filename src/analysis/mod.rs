@@ -6,6 +6,7 @@
 //! - [`series`]: series R–L nodes eliminated from the matrix, restored after each solve;
 //! - [`op`]: operating point with gmin and source stepping fallbacks;
 //! - [`integrate`]: backward Euler, trapezoidal and gear-2 companions, truncation error;
+//! - [`ringing`]: trapezoidal ringing after a junction switches (gear-2 restart);
 //! - [`tran`]: the time loop (breakpoints, step control, output);
 //! - [`output`]: which vectors are written.
 
@@ -14,6 +15,7 @@ pub mod newton;
 pub mod op;
 pub mod output;
 pub mod reduced;
+pub mod ringing;
 pub mod series;
 pub mod system;
 pub mod tran;
