@@ -142,41 +142,31 @@ pub fn truncation_limit(
     }
     let inv = spans.map(|v| 1.0 / v);
     let factor = error_factor(method, order);
-    let [s0, s1, s2, s3] = window.s;
     let charge_scale = tol.reltol / h;
-    // Tolerance of a state (the numerator of its step ratio).
+    // Tolerance of a state (the numerator of its step ratio): the larger of the current and
+    // the charge tolerance.
     let allowed = |s0: f64, s1: f64, d_new: f64, d_old: f64| {
-        let current_tol = tol.abstol + tol.reltol * d_new.abs().max(d_old.abs());
-        let charge_tol = charge_scale * s0.abs().max(s1.abs()).max(tol.chgtol);
-        current_tol.max(charge_tol)
+        let current_tol = tol.abstol + tol.reltol * larger(d_new.abs(), d_old.abs());
+        let charge_tol = charge_scale * larger(larger(s0.abs(), s1.abs()), tol.chgtol);
+        larger(current_tol, charge_tol)
     };
-    // allowed / estimate per state (∞ for an exact state; 0/0 is NaN, which `min` skips);
-    // one branch-free pass over zipped slices, so it vectorises.
+    // allowed / estimate per state (∞ for an exact state; 0/0 is NaN, which the minimum
+    // skips).
     let ratio = |num: f64, dd: f64| num / (factor * dd.abs());
-    let states = s0
-        .iter()
-        .zip(s1)
-        .zip(s2)
-        .zip(s3)
-        .zip(window.d_new.iter().zip(window.d_old));
     let best = if order == 1 {
-        states
-            .map(|((((&a, &b), &c), _), (&dn, &dp))| {
-                let d01 = (a - b) * inv[0];
-                let d12 = (b - c) * inv[1];
-                ratio(allowed(a, b, dn, dp), (d01 - d12) * inv[3])
-            })
-            .fold(f64::INFINITY, f64::min)
+        min_ratio(window, |a, b, c, _, dn, dp| {
+            let d01 = (a - b) * inv[0];
+            let d12 = (b - c) * inv[1];
+            ratio(allowed(a, b, dn, dp), (d01 - d12) * inv[3])
+        })
     } else {
-        states
-            .map(|((((&a, &b), &c), &d), (&dn, &dp))| {
-                let d01 = (a - b) * inv[0];
-                let d12 = (b - c) * inv[1];
-                let d23 = (c - d) * inv[2];
-                let dd = ((d01 - d12) * inv[3] - (d12 - d23) * inv[4]) * inv[5];
-                ratio(allowed(a, b, dn, dp), dd)
-            })
-            .fold(f64::INFINITY, f64::min)
+        min_ratio(window, |a, b, c, d, dn, dp| {
+            let d01 = (a - b) * inv[0];
+            let d12 = (b - c) * inv[1];
+            let d23 = (c - d) * inv[2];
+            let dd = ((d01 - d12) * inv[3] - (d12 - d23) * inv[4]) * inv[5];
+            ratio(allowed(a, b, dn, dp), dd)
+        })
     };
     // No ABSTOL floor under the error estimate (SPICE has one): it mixes units (a current
     // against charge/s^(order+1)) and caps the step near sqrt(TRTOL) seconds once a state
@@ -192,6 +182,50 @@ pub fn truncation_limit(
     } else {
         worst.sqrt()
     }
+}
+
+/// `a` if it is the larger, else `b` (a plain comparison: `f64::max` handles NaN by a
+/// branch and keeps the loops below from vectorising; the values here are finite).
+#[inline(always)]
+fn larger(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// Minimum of `ratio` over the window's states, NaN skipped: four independent running
+/// minima (plain comparisons), so the pass vectorises (`f64::min` folded in sequence
+/// does not); the minimum is exact, so the lanes change nothing but the speed.
+fn min_ratio(window: &StateWindow, ratio: impl Fn(f64, f64, f64, f64, f64, f64) -> f64) -> f64 {
+    let [s0, s1, s2, s3] = window.s.map(|s| s.as_chunks::<4>());
+    let (dn, dp) = (window.d_new.as_chunks::<4>(), window.d_old.as_chunks::<4>());
+    let mut best = [f64::INFINITY; 4];
+    let blocks =
+        s0.0.iter()
+            .zip(s1.0)
+            .zip(s2.0)
+            .zip(s3.0)
+            .zip(dn.0.iter().zip(dp.0));
+    for ((((a, b), c), d), (n, p)) in blocks {
+        for l in 0..4 {
+            let r = ratio(a[l], b[l], c[l], d[l], n[l], p[l]);
+            best[l] = if r < best[l] { r } else { best[l] };
+        }
+    }
+    let tail =
+        s0.1.iter()
+            .zip(s1.1)
+            .zip(s2.1)
+            .zip(s3.1)
+            .zip(dn.1.iter().zip(dp.1));
+    for ((((&a, &b), &c), &d), (&n, &p)) in tail {
+        let r = ratio(a, b, c, d, n, p);
+        best[0] = if r < best[0] { r } else { best[0] };
+    }
+    best.iter()
+        .fold(f64::INFINITY, |m, &v| if v < m { v } else { m })
 }
 
 #[cfg(test)]
