@@ -245,20 +245,34 @@ impl ReducedNewton {
                 self.current[k] + self.conductance[k] * (vd_final[k] - state.junctions.vd[k]);
         }
         // x = y − Σₖ zₖ·îₖ, four columns per pass (each entry still subtracts them in
-        // order k = 0, 1, …: the same rounding as one column per pass, less traffic on x).
-        state.x.copy_from_slice(&self.y);
+        // order k = 0, 1, …: the same rounding as one column per pass, less traffic on x);
+        // the first pass reads y (no copy of y into x first), the later ones x.
         let z = &self.influence[0].1;
-        let mut k = 0;
-        while k + 4 <= m {
-            let i = &self.corrected[k..k + 4];
+        let columns = |k: usize| {
             let column = |c: usize| &z[(k + c) * n..(k + c + 1) * n];
-            let columns = column(0)
+            column(0)
                 .iter()
                 .zip(column(1))
                 .zip(column(2))
-                .zip(column(3));
-            for (x, (((z0, z1), z2), z3)) in state.x.iter_mut().zip(columns) {
-                *x = *x - z0 * i[0] - z1 * i[1] - z2 * i[2] - z3 * i[3];
+                .zip(column(3))
+        };
+        let minus = |x: f64, (((z0, z1), z2), z3): Zs, i: &[f64]| {
+            x - z0 * i[0] - z1 * i[1] - z2 * i[2] - z3 * i[3]
+        };
+        let mut k = 0;
+        if m >= 4 {
+            let i = &self.corrected[..4];
+            for ((x, &y), zs) in state.x.iter_mut().zip(&self.y).zip(columns(0)) {
+                *x = minus(y, zs, i);
+            }
+            k = 4;
+        } else {
+            state.x.copy_from_slice(&self.y);
+        }
+        while k + 4 <= m {
+            let i = &self.corrected[k..k + 4];
+            for (x, zs) in state.x.iter_mut().zip(columns(k)) {
+                *x = minus(*x, zs, i);
             }
             k += 4;
         }
@@ -286,28 +300,33 @@ impl ReducedNewton {
     }
 }
 
+/// Four entries of a block of Z columns, one per column.
+type Zs<'a> = (((&'a f64, &'a f64), &'a f64), &'a f64);
+
 /// Whether `x` is finite and `y` not vastly larger (`max |y| ≤ 10⁹·(max |x| + 1)`: else
-/// `y − Z·î` cancelled, see the module docs). Four lanes of maxima and a finiteness flag,
-/// so that it vectorises (`f64::max` and a sequential float sum do not).
+/// `y − Z·î` cancelled, see the module docs). Four lanes of maxima and of a NaN probe
+/// (`Σ |x|·0` is NaN exactly when some x is not finite) over fixed-size blocks, so that it
+/// vectorises (`f64::max`, a boolean flag and a sequential float sum do not).
 fn sane_scale(x: &[f64], y: &[f64]) -> bool {
-    let (mut scale_x, mut scale_y, mut finite) = ([0.0f64; 4], [0.0f64; 4], true);
-    let lanes = x.chunks_exact(4).zip(y.chunks_exact(4));
-    for (xs, ys) in lanes {
+    let (mut scale_x, mut scale_y, mut probe) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
+    let ((xs, x_tail), (ys, y_tail)) = (x.as_chunks::<4>(), y.as_chunks::<4>());
+    let larger = |a: f64, b: f64| if a > b { a } else { b };
+    for (xs, ys) in xs.iter().zip(ys) {
         for l in 0..4 {
-            let (a, b) = (xs[l].abs(), ys[l].abs());
-            scale_x[l] = if a > scale_x[l] { a } else { scale_x[l] };
-            scale_y[l] = if b > scale_y[l] { b } else { scale_y[l] };
-            finite &= a <= f64::MAX;
+            let a = xs[l].abs();
+            scale_x[l] = larger(a, scale_x[l]);
+            scale_y[l] = larger(ys[l].abs(), scale_y[l]);
+            probe[l] += a * 0.0;
         }
     }
-    let tail = x.chunks_exact(4).remainder().iter();
-    for (a, b) in tail.zip(y.chunks_exact(4).remainder()) {
-        let (a, b) = (a.abs(), b.abs());
-        scale_x[0] = if a > scale_x[0] { a } else { scale_x[0] };
-        scale_y[0] = if b > scale_y[0] { b } else { scale_y[0] };
-        finite &= a <= f64::MAX;
+    for (a, b) in x_tail.iter().zip(y_tail) {
+        let a = a.abs();
+        scale_x[0] = larger(a, scale_x[0]);
+        scale_y[0] = larger(b.abs(), scale_y[0]);
+        probe[0] += a * 0.0;
     }
-    let largest = |s: [f64; 4]| s.iter().fold(0.0f64, |m, &v| m.max(v));
+    let largest = |s: [f64; 4]| s.iter().fold(0.0f64, |m, &v| larger(v, m));
+    let finite = probe.iter().sum::<f64>() == 0.0;
     finite && largest(scale_y) <= 1e9 * (largest(scale_x) + 1.0)
 }
 

@@ -632,9 +632,17 @@ impl<'c> System<'c> {
             rhs[t.b] += i;
         }
         if ctx.coefficients.a0 != 0.0 {
+            // Ground terminals are skipped rather than accumulated into the sink entry (zeroed
+            // below): one long chain of dependent additions there, a capacitor after the other.
+            let ground = self.size;
             for (c, &h) in self.capacitors.iter().zip(history) {
-                rhs[c.terminals.a] -= h;
-                rhs[c.terminals.b] += h;
+                let t = c.terminals;
+                if t.a != ground {
+                    rhs[t.a] -= h;
+                }
+                if t.b != ground {
+                    rhs[t.b] += h;
+                }
             }
             let offset = self.capacitors.len();
             for (l, &h) in self.inductors.iter().zip(&history[offset..]) {
