@@ -1,5 +1,7 @@
-//! Sparse LU kernels on the arterial deck's transient matrix (`netlists/arterial.cir`: 464
-//! unknowns, 4 valves left out, as the junction-space Newton factors it): the first
+//! Sparse LU kernels on the arterial deck's transient matrix (`netlists/arterial.cir`: the
+//! 219 coupled unknowns of 464 — inductor branches and series nodes out, see
+//! `analysis::elimination` — and 4 valves left out, as the junction-space Newton factors
+//! it): the first
 //! factorisation (COLAMD ordering + partial pivoting), and, with the LU as a long run
 //! leaves it (the other ordering tried after `EXPLORE_AFTER_SOLVES` solves), a
 //! refactorisation of a matrix with the same pattern and one solve.
@@ -48,7 +50,8 @@ fn arterial_matrix() -> (Pattern, Vec<f64>) {
         init_junctions: false,
     };
     sys.factor_linear_part(&ctx).expect("linear part");
-    (sys.lu.pattern().clone(), sys.values.clone())
+    let (pattern, values) = sys.factored_matrix();
+    (pattern.clone(), values.to_vec())
 }
 
 /// An LU of `values` after enough solves that the other ordering was tried.

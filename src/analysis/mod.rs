@@ -4,12 +4,15 @@
 //! - [`newton`]: Newton–Raphson with SPICE's convergence test and junction limiting;
 //! - [`reduced`]: the same Newton on the junction voltages only, for nearly linear circuits;
 //! - [`series`]: series R–L nodes eliminated from the matrix, restored after each solve;
+//! - [`elimination`]: inductor branch rows replaced by their companion conductance in a
+//!   transient, the branch currents restored after each solve;
 //! - [`op`]: operating point with gmin and source stepping fallbacks;
 //! - [`integrate`]: backward Euler, trapezoidal and gear-2 companions, truncation error;
 //! - [`ringing`]: trapezoidal ringing after a junction switches (gear-2 restart);
 //! - [`tran`]: the time loop (breakpoints, step control, output);
 //! - [`output`]: which vectors are written.
 
+pub mod elimination;
 pub mod integrate;
 pub mod newton;
 pub mod op;

@@ -19,7 +19,13 @@
 //! A node between one resistor and one inductor only is not solved for ([`series`]): the
 //! inductor's branch row stamps at the resistor's far terminal with `−R` on its diagonal,
 //! the node keeps a lone unit diagonal, and its voltage is restored after every solve.
+//!
+//! In a transient the inductor branch rows leave the coupled system too ([`elimination`]):
+//! each inductor stamps its companion conductance `1/(R + a0·L)` between its terminals, and
+//! the transient matrix is factored over the other unknowns only (the series nodes, whose
+//! unit diagonals then stand alone, left out as well).
 
+use super::elimination::{BranchElimination, BranchSpec};
 use super::integrate::Coefficients;
 use super::series;
 use crate::circuit::{Circuit, Node};
@@ -27,14 +33,14 @@ use crate::device::{diode, sidiode};
 use crate::mna::{EntryId, FactorKey, PatternBuilder, SparseLu};
 
 /// Slots of a two-terminal conductance stamp: [aa, bb, ab, ba].
-type ConductanceSlots = [usize; 4];
+pub(super) type ConductanceSlots = [usize; 4];
 
 fn reserve_conductance(b: &mut PatternBuilder, a: usize, k: usize) -> [EntryId; 4] {
     [b.entry(a, a), b.entry(k, k), b.entry(a, k), b.entry(k, a)]
 }
 
 #[inline]
-fn stamp_conductance(values: &mut [f64], slots: &ConductanceSlots, g: f64) {
+pub(super) fn stamp_conductance(values: &mut [f64], slots: &ConductanceSlots, g: f64) {
     values[slots[0]] += g;
     values[slots[1]] += g;
     values[slots[2]] -= g;
@@ -146,7 +152,7 @@ pub struct System<'c> {
     constant: Vec<f64>,
     reactive: Vec<f64>,
     pub values: Vec<f64>,
-    pub lu: SparseLu,
+    lu: SparseLu,
     /// Conductance holding `.ic` nodes during the operating point, with their targets.
     pub ic_hold: Vec<(usize, f64)>,
     pub ic_hold_active: bool,
@@ -154,6 +160,10 @@ pub struct System<'c> {
     internal_owner: Vec<usize>,
     /// Nodes eliminated in series R–L pairs, restored after each solve.
     series: Vec<SeriesRestore>,
+    /// Inductor branch rows eliminated in a transient (`None` without inductors).
+    elimination: Option<BranchElimination>,
+    /// Whether the LU last factored or activated is the transient one of `elimination`.
+    eliminated_active: bool,
 }
 
 /// How one eliminated series node is restored: `x[node] = x[across] − drop · x[branch]`,
@@ -285,7 +295,7 @@ impl<'c> System<'c> {
         for (t, &j) in vsource_terms.iter().zip(&vsource_branch) {
             incidence(&mut builder, *t, j, &mut constant_stamps);
         }
-        let inductor_ids: Vec<(Terminals, usize, EntryId)> = circuit
+        let inductor_ids: Vec<(Terminals, usize, EntryId, [EntryId; 4])> = circuit
             .inductors
             .iter()
             .enumerate()
@@ -302,7 +312,8 @@ impl<'c> System<'c> {
                 }
                 let j = branch_base + circuit.vsources.len() + k;
                 incidence(&mut builder, t, j, &mut constant_stamps);
-                (t, j, builder.entry(j, j))
+                let companion = reserve_conductance(&mut builder, t.a, t.b);
+                (t, j, builder.entry(j, j), companion)
             })
             .collect();
         let diode_ids: Vec<_> = circuit
@@ -369,7 +380,7 @@ impl<'c> System<'c> {
             .inductors
             .iter()
             .zip(&inductor_ids)
-            .map(|(l, &(t, j, diagonal))| InductorStamp {
+            .map(|(l, &(t, j, diagonal, _))| InductorStamp {
                 terminals: t,
                 branch: j,
                 inductance: l.inductance,
@@ -409,6 +420,26 @@ impl<'c> System<'c> {
                 slots: slots4(ids),
             })
             .collect();
+        let elimination = match circuit.inductors.is_empty() {
+            true => None,
+            false => {
+                let specs = inductor_ids
+                    .iter()
+                    .map(|&(t, branch, diagonal, companion)| BranchSpec {
+                        branch,
+                        a: t.a,
+                        b: t.b,
+                        diagonal: pattern.slot(diagonal),
+                        slots: slots4(&companion),
+                    })
+                    .collect();
+                let nodes: Vec<usize> = series.iter().map(|s| s.node).collect();
+                let e = BranchElimination::new(&pattern, specs, &nodes).map_err(|_| {
+                    "the transient circuit matrix is structurally singular".to_string()
+                })?;
+                Some(e)
+            }
+        };
         let node_diagonals = (0..branch_base).map(|i| pattern.diagonal_slot(i)).collect();
         let values = vec![0.0; pattern.values_len()];
         let lu = SparseLu::new(pattern)
@@ -452,6 +483,8 @@ impl<'c> System<'c> {
                     drop: 0.0,
                 })
                 .collect(),
+            elimination,
+            eliminated_active: false,
         };
         system.rebuild_values();
         Ok(system)
@@ -479,6 +512,16 @@ impl<'c> System<'c> {
         }
         for l in &self.inductors {
             self.reactive[l.slot] -= l.inductance;
+        }
+        if let Some(e) = &mut self.elimination {
+            let mut series_resistance = vec![0.0; self.inductors.len()];
+            for s in &self.series {
+                let k = s.branch - self.branch_base - self.vsource_branch.len();
+                series_resistance[k] = self.resistors[s.resistor].resistance;
+            }
+            for (k, l) in self.inductors.iter().enumerate() {
+                e.set_element(k, series_resistance[k], l.inductance);
+            }
         }
         let sink = self.constant.len() - 1;
         self.constant[sink] = 0.0;
@@ -508,6 +551,25 @@ impl<'c> System<'c> {
     fn values_changed(&mut self) {
         self.rebuild_values();
         self.lu.forget_factorisations();
+        if let Some(e) = &mut self.elimination {
+            e.lu().forget_factorisations();
+        }
+    }
+
+    /// Forget what earlier runs taught the LUs (see [`SparseLu::restart`]).
+    pub fn restart_lu(&mut self) {
+        self.lu.restart();
+        if let Some(e) = &mut self.elimination {
+            e.lu().restart();
+        }
+    }
+
+    /// The transient's eliminated branches, when this context is a transient step.
+    fn eliminating(&mut self, ctx: &LoadContext) -> Option<&mut BranchElimination> {
+        let a0 = ctx.coefficients.a0;
+        let e = self.elimination.as_mut().filter(|_| a0 != 0.0)?;
+        e.set_step(a0);
+        Some(e)
     }
 
     /// True when no element depends on the solution: one solve per time point suffices.
@@ -606,6 +668,10 @@ impl<'c> System<'c> {
         {
             *v = c + a0 * r;
         }
+        if let Some(e) = self.elimination.as_mut().filter(|_| a0 != 0.0) {
+            e.set_step(a0);
+            e.stamp(&mut self.values);
+        }
         if ctx.gshunt > 0.0 {
             for &s in &self.node_diagonals {
                 self.values[s] += ctx.gshunt;
@@ -621,7 +687,7 @@ impl<'c> System<'c> {
     }
 
     /// Right-hand side of the linear part: sources, integration history, `.ic` hold.
-    pub fn linear_rhs(&self, ctx: &LoadContext, history: &[f64], rhs: &mut [f64]) {
+    pub fn linear_rhs(&mut self, ctx: &LoadContext, history: &[f64], rhs: &mut [f64]) {
         rhs.iter_mut().for_each(|v| *v = 0.0);
         for (source, &j) in self.circuit.vsources.iter().zip(&self.vsource_branch) {
             rhs[j] = Self::source_value(source, ctx);
@@ -645,8 +711,8 @@ impl<'c> System<'c> {
                 }
             }
             let offset = self.capacitors.len();
-            for (l, &h) in self.inductors.iter().zip(&history[offset..]) {
-                rhs[l.branch] = h;
+            if let Some(e) = self.eliminating(ctx) {
+                e.rhs(&history[offset..], rhs);
             }
         }
         if self.ic_hold_active {
@@ -705,7 +771,41 @@ impl<'c> System<'c> {
     /// True when the LU holds (or has cached, and now activates) exactly the linear part for
     /// this context, with no junction stamps.
     fn linear_factor_matches(&mut self, ctx: &LoadContext) -> bool {
-        !self.ic_hold_active && self.lu.activate(Self::linear_key(ctx))
+        if self.ic_hold_active {
+            return false;
+        }
+        let key = Self::linear_key(ctx);
+        self.eliminated_active = false;
+        match self.eliminating(ctx) {
+            Some(e) => {
+                let found = e.lu().activate(key);
+                self.eliminated_active = found;
+                found
+            }
+            None => self.lu.activate(key),
+        }
+    }
+
+    /// Factor the assembled values with the LU for this context: the transient one (values
+    /// gathered) in a transient step, else the full one. Kept under `key` when given.
+    fn factor_values(
+        &mut self,
+        ctx: &LoadContext,
+        key: Option<FactorKey>,
+    ) -> Result<(), Option<usize>> {
+        self.eliminated_active = false;
+        let values = &self.values;
+        let a0 = ctx.coefficients.a0;
+        let outcome = match self.elimination.as_mut().filter(|_| a0 != 0.0) {
+            Some(e) => e.factor(key, values).map(|_| true),
+            None => match key {
+                Some(key) => self.lu.factor_keyed(key, values),
+                None => self.lu.factor(values),
+            }
+            .map(|_| false),
+        };
+        self.eliminated_active = outcome.map_err(|e| e.unknown)?;
+        Ok(())
     }
 
     /// Factor the matrix assembled by [`load`](Self::load) (skipped when a linear circuit's
@@ -714,16 +814,12 @@ impl<'c> System<'c> {
         let linear_only = self.is_linear() && !self.ic_hold_active;
         if linear_only {
             if !self.linear_factor_matches(ctx) {
-                self.lu
-                    .factor_keyed(Self::linear_key(ctx), &self.values)
-                    .map_err(|e| e.unknown)?;
+                self.factor_values(ctx, Some(Self::linear_key(ctx)))?;
             }
         } else {
-            self.lu.factor(&self.values).map_err(|e| e.unknown)?;
+            self.factor_values(ctx, None)?;
         }
-        self.lu.solve(rhs).map_err(|e| e.unknown)?;
-        self.restore_series_nodes(rhs);
-        Ok(())
+        self.solve_factored(rhs)
     }
 
     /// Voltages of the nodes eliminated in series R–L pairs, from their neighbours: the
@@ -745,17 +841,29 @@ impl<'c> System<'c> {
             return Ok((key, false));
         }
         self.assemble_linear_matrix(ctx);
-        self.lu
-            .factor_keyed(key, &self.values)
-            .map_err(|e| e.unknown)?;
+        self.factor_values(ctx, Some(key))?;
         Ok((key, true))
     }
 
     /// Solve with the current factorisation, in place.
     pub fn solve_factored(&mut self, rhs: &mut [f64]) -> Result<(), Option<usize>> {
-        self.lu.solve(rhs).map_err(|e| e.unknown)?;
+        match self.elimination.as_mut().filter(|_| self.eliminated_active) {
+            // The branch currents are restored there, before the series nodes need them.
+            Some(e) => e.solve(rhs),
+            None => self.lu.solve(rhs),
+        }
+        .map_err(|e| e.unknown)?;
         self.restore_series_nodes(rhs);
         Ok(())
+    }
+
+    /// The pattern and values of the matrix last factored (after a transient step's
+    /// factorisation, the transient one over the coupled unknowns only).
+    pub fn factored_matrix(&self) -> (&crate::mna::Pattern, &[f64]) {
+        match self.elimination.as_ref().filter(|_| self.eliminated_active) {
+            Some(e) => e.matrix(),
+            None => (self.lu.pattern(), &self.values),
+        }
     }
 
     /// Number of integration states: capacitors, inductors, diodes.

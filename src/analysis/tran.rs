@@ -135,7 +135,7 @@ pub fn run_system(
     stop: &AtomicBool,
 ) -> Result<TranStats, SimError> {
     // The run depends on its own matrices only, not on the system's earlier runs.
-    sys.lu.restart();
+    sys.restart_lu();
     let circuit = sys.circuit;
     let spec = circuit.tran.clone().ok_or_else(|| SimError {
         message: "the deck has no .tran card".into(),

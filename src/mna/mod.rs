@@ -134,4 +134,49 @@ impl Pattern {
     pub fn diagonal_slot(&self, i: usize) -> usize {
         self.diagonal[i]
     }
+
+    /// The pattern of the unknowns `kept` (ascending; renumbered `0..kept.len()` in that
+    /// order) and of the entries between them for which `keep(row, col)` holds (diagonals
+    /// always kept), with, for each of its value slots, the slot of the same entry here (the
+    /// sink mapping to the sink): its values are gathered from a value array of this pattern.
+    /// It has no reserved entries of its own.
+    pub fn restricted(
+        &self,
+        kept: &[usize],
+        keep: impl Fn(usize, usize) -> bool,
+    ) -> (Pattern, Vec<usize>) {
+        let mut renumber = vec![None; self.size];
+        kept.iter()
+            .enumerate()
+            .for_each(|(k, &i)| renumber[i] = Some(k));
+        let mut col_ptr = Vec::with_capacity(kept.len() + 1);
+        let (mut row_idx, mut gather) = (Vec::new(), Vec::new());
+        let mut diagonal = Vec::with_capacity(kept.len());
+        col_ptr.push(0);
+        for &c in kept {
+            for slot in self.col_ptr[c]..self.col_ptr[c + 1] {
+                let r = self.row_idx[slot];
+                let Some(new_row) = renumber[r] else {
+                    continue;
+                };
+                if r == c {
+                    diagonal.push(row_idx.len());
+                } else if !keep(r, c) {
+                    continue;
+                }
+                row_idx.push(new_row);
+                gather.push(slot);
+            }
+            col_ptr.push(row_idx.len());
+        }
+        gather.push(self.nnz());
+        let pattern = Pattern {
+            size: kept.len(),
+            col_ptr,
+            row_idx,
+            slots: Vec::new(),
+            diagonal,
+        };
+        (pattern, gather)
+    }
 }

@@ -2,6 +2,7 @@
 
 mod arterial;
 mod cli;
+mod companion_inductors;
 mod devices;
 mod differential;
 mod elaborate;
