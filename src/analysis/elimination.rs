@@ -21,8 +21,8 @@
 //! factorisations are cached per step size), over the constant + a0·reactive values. The
 //! transient matrix is factored over its own, smaller pattern: the system's without the
 //! branch unknowns and without the nodes of series R–L pairs (their unit diagonals stand
-//! alone once the branch rows are gone), its values gathered from the system's array; a
-//! solve gathers the coupled unknowns' right-hand side and scatters their solution back.
+//! alone once the branch rows are gone), its values gathered from the system's array; its
+//! solves read and write the coupled unknowns' entries of the system's vectors in place.
 
 use super::system::{stamp_conductance, ConductanceSlots};
 use crate::mna::{FactorKey, Pattern, Singular, SparseLu};
@@ -57,8 +57,6 @@ pub struct BranchElimination {
     /// For each value slot of the LU's pattern, the system slot it is gathered from.
     gather: Vec<usize>,
     values: Vec<f64>,
-    /// The right-hand side of the coupled unknowns (and the ground sink).
-    work: Vec<f64>,
 }
 
 /// What [`BranchElimination::new`] needs to know of one inductor.
@@ -98,8 +96,7 @@ impl BranchElimination {
                 })
                 .collect(),
             a0: f64::NAN,
-            lu: SparseLu::new(reduced)?,
-            work: vec![0.0; coupled.len() + 1],
+            lu: SparseLu::new_embedded(reduced, &coupled)?,
             coupled,
             gather,
             values,
@@ -146,21 +143,12 @@ impl BranchElimination {
         }
     }
 
-    /// Solve in place with the active factorisation (system numbering, ground sink last):
-    /// the coupled unknowns through the LU, the branch entries left holding `hist`, then
-    /// the branch currents restored from the node voltages. Series nodes are the caller's.
+    /// Solve in place with the active factorisation (system numbering, ground sink last,
+    /// left zero): the coupled unknowns through the LU (embedded in the system's vector),
+    /// the branch entries left holding `hist`, then the branch currents restored from the
+    /// node voltages. Series nodes are the caller's.
     pub fn solve(&mut self, rhs: &mut [f64]) -> Result<(), Singular> {
-        let ground = rhs.len() - 1;
-        for (w, &i) in self.work.iter_mut().zip(&self.coupled) {
-            *w = rhs[i];
-        }
-        self.lu.solve(&mut self.work).map_err(|e| Singular {
-            unknown: e.unknown.map(|k| self.coupled[k]),
-        })?;
-        for (&w, &i) in self.work.iter().zip(&self.coupled) {
-            rhs[i] = w;
-        }
-        rhs[ground] = 0.0;
+        self.lu.solve(rhs)?;
         for (&[j, a, b], &g) in self.terminals.iter().zip(&self.g) {
             rhs[j] = g * (rhs[a] - rhs[b] - rhs[j]);
         }

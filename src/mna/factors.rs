@@ -37,6 +37,10 @@ pub struct Structure {
     pub row_perm: Vec<u32>,
     /// Permuted column j is original column `col_perm[j]`.
     pub col_perm: Vec<u32>,
+    /// Where the solve reads permuted row i and writes permuted column j in the caller's
+    /// vector: `row_perm`/`col_perm`, or their images under an embedding ([`Self::embed`]).
+    rhs_row: Vec<u32>,
+    rhs_col: Vec<u32>,
     /// Permuted column j of A: entries `a_ptr[j]..a_ptr[j + 1]` of (value slot, permuted row).
     a_ptr: Vec<u32>,
     a_slot: Vec<u32>,
@@ -110,15 +114,19 @@ impl Structure {
         }
         let (l_pos, l_level) = level_order(&l_row, &columns_of(&l_ptr), false, n);
         let (u_pos, u_level) = level_order(&u_row, &columns_of(&u_ptr), true, n);
+        let row_perm: Vec<u32> = row_perm
+            .iter()
+            .map(|&r| index(r))
+            .collect::<Result<_, _>>()?;
+        let col_perm: Vec<u32> = col_perm
+            .iter()
+            .map(|&c| index(c))
+            .collect::<Result<_, _>>()?;
         let structure = Structure {
-            row_perm: row_perm
-                .iter()
-                .map(|&r| index(r))
-                .collect::<Result<_, _>>()?,
-            col_perm: col_perm
-                .iter()
-                .map(|&c| index(c))
-                .collect::<Result<_, _>>()?,
+            rhs_row: row_perm.clone(),
+            rhs_col: col_perm.clone(),
+            row_perm,
+            col_perm,
             a_ptr,
             a_slot,
             a_row,
@@ -144,6 +152,20 @@ impl Structure {
 
     pub fn size(&self) -> usize {
         self.row_perm.len()
+    }
+
+    /// Solve in a larger vector: unknown i of this matrix is entry `embedding[i]` there.
+    pub fn embed(&mut self, embedding: &[u32]) {
+        self.rhs_row = self
+            .row_perm
+            .iter()
+            .map(|&r| embedding[r as usize])
+            .collect();
+        self.rhs_col = self
+            .col_perm
+            .iter()
+            .map(|&c| embedding[c as usize])
+            .collect();
     }
 
     /// Entries of L and U together, diagonals included.
@@ -360,7 +382,7 @@ impl Factors {
     /// - mostly zero (a wave that has not yet travelled far down a long line): by columns,
     ///   skipping those whose solution entry is zero.
     pub fn solve(&self, s: &Structure, rhs: &mut [f64], y: &mut [f64]) {
-        for (yi, &row) in y.iter_mut().zip(&s.row_perm) {
+        for (yi, &row) in y.iter_mut().zip(&s.rhs_row) {
             *yi = rhs[row as usize];
         }
         if mostly_nonzero(y) {
@@ -396,7 +418,7 @@ impl Factors {
                 }
             }
         }
-        for (&col, &yj) in s.col_perm.iter().zip(y.iter()) {
+        for (&col, &yj) in s.rhs_col.iter().zip(y.iter()) {
             rhs[col as usize] = yj;
         }
     }

@@ -98,6 +98,9 @@ pub struct SparseLu {
     l_by_columns: Vec<f64>,
     /// Workspace of the solve.
     solve_work: Vec<f64>,
+    /// Where each unknown sits in the vectors solved, when they are larger than the
+    /// matrix ([`new_embedded`](Self::new_embedded)).
+    embedding: Option<Vec<u32>>,
     stats: LuStats,
 }
 
@@ -135,8 +138,22 @@ impl SparseLu {
             work: vec![0.0; n],
             l_by_columns: Vec::new(),
             solve_work: vec![0.0; n],
+            embedding: None,
             stats: LuStats::default(),
         })
+    }
+
+    /// An LU of `pattern` whose solves work in place on vectors of another numbering:
+    /// unknown i is entry `embedding[i]` there (distinct entries), the last entry is the
+    /// ground sink, and the other entries are left as they are.
+    pub fn new_embedded(pattern: Pattern, embedding: &[usize]) -> Result<Self, Singular> {
+        let mut lu = Self::new(pattern)?;
+        let embedding = embedding
+            .iter()
+            .map(|&i| u32::try_from(i).map_err(|_| Singular { unknown: None }))
+            .collect::<Result<_, _>>()?;
+        lu.embedding = Some(embedding);
+        Ok(lu)
     }
 
     pub fn pattern(&self) -> &Pattern {
@@ -356,17 +373,25 @@ impl SparseLu {
         }
         let (l, u) = (p.lu.l_factor_unsorted(), p.lu.u_factor_unsorted());
         // An index overflow or an unclosed pattern cannot be refactored or solved here.
-        Structure::from_factors(&self.pattern, &p.row_perm, &q.forward, &raw(l), &raw(u))
-            .map_err(|_| Singular { unknown: None })
+        let mut structure =
+            Structure::from_factors(&self.pattern, &p.row_perm, &q.forward, &raw(l), &raw(u))
+                .map_err(|_| Singular { unknown: None })?;
+        if let Some(embedding) = &self.embedding {
+            structure.0.embed(embedding);
+        }
+        Ok(structure)
     }
 
     /// Solve A·x = rhs in place using the active factorisation. `rhs` has the pattern's size
-    /// plus the ground sink at the end (left zero).
+    /// plus the ground sink at the end (left zero); embedded, the size of the vectors solved.
     pub fn solve(&mut self, rhs: &mut [f64]) -> Result<(), Singular> {
         let Some((structure, factors)) = self.active.and_then(|a| self.slots[a].lu.as_ref()) else {
             return Err(Singular { unknown: None });
         };
-        let n = self.pattern.size;
+        let n = match self.embedding {
+            Some(_) => rhs.len().saturating_sub(1),
+            None => self.pattern.size,
+        };
         factors.solve(structure, rhs, &mut self.solve_work);
         self.stats.solves += 1;
         if let Some(sink) = rhs.get_mut(n) {
