@@ -3,6 +3,7 @@
 //! solve): an inductor alone fed a current ramp, an RL response in both orientations, an LC
 //! tank and a diode fed through an inductor, against closed forms.
 
+use crate::support::{column, max_error};
 use hemospice::output::Waveforms;
 
 fn simulate(deck: &str) -> Waveforms {
@@ -10,19 +11,6 @@ fn simulate(deck: &str) -> Waveforms {
     let path = dir.path().join("deck.cir");
     std::fs::write(&path, deck).unwrap_or_else(|e| panic!("{e}"));
     hemospice::simulate_file(&path).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn column<'a>(w: &'a Waveforms, name: &str) -> &'a [f64] {
-    &w.data[w.find(name).unwrap_or_else(|| panic!("no vector {name}"))]
-}
-
-/// Largest |simulated − exact| over the output points.
-fn max_error(w: &Waveforms, name: &str, exact: impl Fn(f64) -> f64) -> f64 {
-    column(w, name)
-        .iter()
-        .zip(&w.data[0])
-        .map(|(v, &t)| (v - exact(t)).abs())
-        .fold(0.0, f64::max)
 }
 
 /// A current ramp of 10 A/s into 1 mH alone (no series resistance: g = 1/(a0·L)):

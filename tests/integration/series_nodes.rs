@@ -5,7 +5,7 @@
 
 use std::sync::atomic::AtomicBool;
 
-use crate::support::resistor;
+use crate::support::{column, max_error, resistor};
 use hemospice::analysis::{transient, Prepared};
 use hemospice::circuit::{Circuit, Inductor, Node, Source, TranSpec};
 use hemospice::output::Waveforms;
@@ -49,19 +49,6 @@ fn rl_step(r: f64, inductor_from_mid: bool) -> Circuit {
         }),
         ..Circuit::default()
     }
-}
-
-fn column<'a>(w: &'a Waveforms, name: &str) -> &'a [f64] {
-    &w.data[w.find(name).unwrap_or_else(|| panic!("no vector {name}"))]
-}
-
-/// Largest |simulated − exact| over the output points.
-fn max_error(w: &Waveforms, name: &str, exact: impl Fn(f64) -> f64) -> f64 {
-    column(w, name)
-        .iter()
-        .zip(&w.data[0])
-        .map(|(v, &t)| (v - exact(t)).abs())
-        .fold(0.0, f64::max)
 }
 
 fn check_rl(w: &Waveforms, r: f64, sign: f64) {

@@ -1,6 +1,7 @@
 //! Helpers shared by the test modules.
 
 use hemospice::circuit::{Node, Resistor};
+use hemospice::output::Waveforms;
 use std::process::{Command, Stdio};
 
 /// Whether ngspice can be run; panics when it cannot and `REQUIRE_NGSPICE=1` (CI), so a
@@ -27,4 +28,18 @@ pub fn resistor(name: &str, a: Node, b: Node, r: f64) -> Resistor {
         nodes: [a, b],
         resistance: r,
     }
+}
+
+/// The vector `name` of `w`; panics naming it when it is missing.
+pub fn column<'a>(w: &'a Waveforms, name: &str) -> &'a [f64] {
+    &w.data[w.find(name).unwrap_or_else(|| panic!("no vector {name}"))]
+}
+
+/// Largest |simulated − exact| of vector `name` over the output points.
+pub fn max_error(w: &Waveforms, name: &str, exact: impl Fn(f64) -> f64) -> f64 {
+    column(w, name)
+        .iter()
+        .zip(&w.data[0])
+        .map(|(v, &t)| (v - exact(t)).abs())
+        .fold(0.0, f64::max)
 }
