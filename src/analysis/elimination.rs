@@ -81,7 +81,7 @@ impl BranchElimination {
         specs.iter().for_each(|s| alone[s.branch] = true);
         series_nodes.iter().for_each(|&m| alone[m] = true);
         let coupled: Vec<usize> = (0..pattern.size()).filter(|&i| !alone[i]).collect();
-        let (reduced, gather) = pattern.restricted(&coupled, |_, _| true);
+        let (reduced, gather) = pattern.restricted(&coupled);
         let values = vec![0.0; reduced.values_len()];
         Ok(BranchElimination {
             terminals: specs.iter().map(|s| [s.branch, s.a, s.b]).collect(),

@@ -143,13 +143,7 @@ pub fn truncation_limit(
     let inv = spans.map(|v| 1.0 / v);
     let factor = error_factor(method, order);
     let charge_scale = tol.reltol / h;
-    // Tolerance of a state (the numerator of its step ratio): the larger of the current and
-    // the charge tolerance.
-    let allowed = |s0: f64, s1: f64, d_new: f64, d_old: f64| {
-        let current_tol = tol.abstol + tol.reltol * larger(d_new.abs(), d_old.abs());
-        let charge_tol = charge_scale * larger(larger(s0.abs(), s1.abs()), tol.chgtol);
-        larger(current_tol, charge_tol)
-    };
+    let allowed = |s0, s1, d_new, d_old| state_tolerance(tol, charge_scale, s0, s1, d_new, d_old);
     // allowed / estimate per state (∞ for an exact state; 0/0 is NaN, which the minimum
     // skips).
     let ratio = |num: f64, dd: f64| num / (factor * dd.abs());
@@ -182,6 +176,23 @@ pub fn truncation_limit(
     } else {
         worst.sqrt()
     }
+}
+
+/// Truncation tolerance of a state (the numerator of its step ratio): the larger of the
+/// current tolerance `abstol + reltol·max(|d_new|, |d_old|)` and the charge tolerance
+/// `charge_scale·max(|s0|, |s1|, chgtol)`, `charge_scale` being `reltol / h`.
+#[inline(always)]
+pub fn state_tolerance(
+    tol: &TruncationTolerances,
+    charge_scale: f64,
+    s0: f64,
+    s1: f64,
+    d_new: f64,
+    d_old: f64,
+) -> f64 {
+    let current_tol = tol.abstol + tol.reltol * larger(d_new.abs(), d_old.abs());
+    let charge_tol = charge_scale * larger(larger(s0.abs(), s1.abs()), tol.chgtol);
+    larger(current_tol, charge_tol)
 }
 
 /// `a` if it is the larger, else `b` (a plain comparison: `f64::max` handles NaN by a

@@ -21,7 +21,7 @@
 //! [`WATCH_STEPS`] steps after a junction's static conductance changed by more than
 //! [`SWITCH_RATIO`] within a step.
 
-use super::integrate::{StateWindow, TruncationTolerances};
+use super::integrate::{state_tolerance, StateWindow, TruncationTolerances};
 use super::system::System;
 
 /// Departure of a trapezoidal derivative from the cubic slope, in state tolerances, above
@@ -116,6 +116,7 @@ pub fn derivative_mismatch(
         return 0.0;
     }
     let [s0, s1, s2, s3] = window.s;
+    let charge_scale = tol.reltol / h;
     let mut worst = 0.0f64;
     for k in from..s0.len() {
         // Newton form of the cubic; its derivative at t[0].
@@ -127,9 +128,8 @@ pub fn derivative_mismatch(
         let d0123 = (d012 - d123) / h03;
         let slope = d01 + d012 * h01 + d0123 * h01 * h02;
         let (d_new, d_old) = (window.d_new[k], window.d_old[k]);
-        let current_tol = tol.abstol + tol.reltol * d_new.abs().max(d_old.abs());
-        let charge_tol = tol.reltol / h * s0[k].abs().max(s1[k].abs()).max(tol.chgtol);
-        worst = worst.max((d_new - slope).abs() / current_tol.max(charge_tol));
+        let allowed = state_tolerance(tol, charge_scale, s0[k], s1[k], d_new, d_old);
+        worst = worst.max((d_new - slope).abs() / allowed);
     }
     worst
 }

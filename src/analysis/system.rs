@@ -564,10 +564,15 @@ impl<'c> System<'c> {
         }
     }
 
-    /// The transient's eliminated branches, when this context is a transient step.
-    fn eliminating(&mut self, ctx: &LoadContext) -> Option<&mut BranchElimination> {
+    /// The transient's eliminated branches, their conductances set for `ctx`'s step, when
+    /// `ctx` is a transient step (a0 ≠ 0). Takes the field, not `self`, so that callers
+    /// can borrow the value arrays beside it.
+    fn eliminating<'e>(
+        elimination: &'e mut Option<BranchElimination>,
+        ctx: &LoadContext,
+    ) -> Option<&'e mut BranchElimination> {
         let a0 = ctx.coefficients.a0;
-        let e = self.elimination.as_mut().filter(|_| a0 != 0.0)?;
+        let e = elimination.as_mut().filter(|_| a0 != 0.0)?;
         e.set_step(a0);
         Some(e)
     }
@@ -668,8 +673,7 @@ impl<'c> System<'c> {
         {
             *v = c + a0 * r;
         }
-        if let Some(e) = self.elimination.as_mut().filter(|_| a0 != 0.0) {
-            e.set_step(a0);
+        if let Some(e) = Self::eliminating(&mut self.elimination, ctx) {
             e.stamp(&mut self.values);
         }
         if ctx.gshunt > 0.0 {
@@ -711,7 +715,7 @@ impl<'c> System<'c> {
                 }
             }
             let offset = self.capacitors.len();
-            if let Some(e) = self.eliminating(ctx) {
+            if let Some(e) = Self::eliminating(&mut self.elimination, ctx) {
                 e.rhs(&history[offset..], rhs);
             }
         }
@@ -776,7 +780,7 @@ impl<'c> System<'c> {
         }
         let key = Self::linear_key(ctx);
         self.eliminated_active = false;
-        match self.eliminating(ctx) {
+        match Self::eliminating(&mut self.elimination, ctx) {
             Some(e) => {
                 let found = e.lu().activate(key);
                 self.eliminated_active = found;
@@ -795,8 +799,7 @@ impl<'c> System<'c> {
     ) -> Result<(), Option<usize>> {
         self.eliminated_active = false;
         let values = &self.values;
-        let a0 = ctx.coefficients.a0;
-        let outcome = match self.elimination.as_mut().filter(|_| a0 != 0.0) {
+        let outcome = match Self::eliminating(&mut self.elimination, ctx) {
             Some(e) => e.factor(key, values).map(|_| true),
             None => match key {
                 Some(key) => self.lu.factor_keyed(key, values),

@@ -136,15 +136,10 @@ impl Pattern {
     }
 
     /// The pattern of the unknowns `kept` (ascending; renumbered `0..kept.len()` in that
-    /// order) and of the entries between them for which `keep(row, col)` holds (diagonals
-    /// always kept), with, for each of its value slots, the slot of the same entry here (the
-    /// sink mapping to the sink): its values are gathered from a value array of this pattern.
-    /// It has no reserved entries of its own.
-    pub fn restricted(
-        &self,
-        kept: &[usize],
-        keep: impl Fn(usize, usize) -> bool,
-    ) -> (Pattern, Vec<usize>) {
+    /// order) and of all entries between them, with, for each of its value slots, the slot
+    /// of the same entry here (the sink mapping to the sink): its values are gathered from
+    /// a value array of this pattern. It has no reserved entries of its own.
+    pub fn restricted(&self, kept: &[usize]) -> (Pattern, Vec<usize>) {
         let mut renumber = vec![None; self.size];
         kept.iter()
             .enumerate()
@@ -161,8 +156,6 @@ impl Pattern {
                 };
                 if r == c {
                     diagonal.push(row_idx.len());
-                } else if !keep(r, c) {
-                    continue;
                 }
                 row_idx.push(new_row);
                 gather.push(slot);
