@@ -18,6 +18,7 @@
 //! would cap steps near √TRTOL s on slow decks). Error constants: trapezoidal ½ (order 1) and 1/12
 //! (order 2), gear ½ and 2/9.
 
+use super::wide;
 use crate::circuit::Method;
 
 /// The companion coefficients of one time step.
@@ -147,21 +148,27 @@ pub fn truncation_limit(
     // allowed / estimate per state (∞ for an exact state; 0/0 is NaN, which the minimum
     // skips).
     let ratio = |num: f64, dd: f64| num / (factor * dd.abs());
-    let best = if order == 1 {
-        min_ratio(window, |a, b, c, _, dn, dp| {
-            let d01 = (a - b) * inv[0];
-            let d12 = (b - c) * inv[1];
-            ratio(allowed(a, b, dn, dp), (d01 - d12) * inv[3])
-        })
-    } else {
-        min_ratio(window, |a, b, c, d, dn, dp| {
-            let d01 = (a - b) * inv[0];
-            let d12 = (b - c) * inv[1];
-            let d23 = (c - d) * inv[2];
-            let dd = ((d01 - d12) * inv[3] - (d12 - d23) * inv[4]) * inv[5];
-            ratio(allowed(a, b, dn, dp), dd)
-        })
-    };
+    // The pass over every state, with wide vectors where the processor has them.
+    let best = wide::run(
+        #[inline(always)]
+        || {
+            if order == 1 {
+                min_ratio(window, |a, b, c, _, dn, dp| {
+                    let d01 = (a - b) * inv[0];
+                    let d12 = (b - c) * inv[1];
+                    ratio(allowed(a, b, dn, dp), (d01 - d12) * inv[3])
+                })
+            } else {
+                min_ratio(window, |a, b, c, d, dn, dp| {
+                    let d01 = (a - b) * inv[0];
+                    let d12 = (b - c) * inv[1];
+                    let d23 = (c - d) * inv[2];
+                    let dd = ((d01 - d12) * inv[3] - (d12 - d23) * inv[4]) * inv[5];
+                    ratio(allowed(a, b, dn, dp), dd)
+                })
+            }
+        },
+    );
     // No ABSTOL floor under the error estimate (SPICE has one): it mixes units (a current
     // against charge/s^(order+1)) and caps the step near sqrt(TRTOL) seconds once a state
     // settles, so slow decks (hours of simulated time) would crawl. Instead a state whose
@@ -206,13 +213,19 @@ fn larger(a: f64, b: f64) -> f64 {
     }
 }
 
-/// Minimum of `ratio` over the window's states, NaN skipped: four independent running
+/// Independent running minima in [`min_ratio`]: two 256-bit registers' worth (with four,
+/// the AVX2 copy stayed on 128-bit registers).
+const LANES: usize = 8;
+
+/// Minimum of `ratio` over the window's states, NaN skipped: [`LANES`] independent running
 /// minima (plain comparisons), so the pass vectorises (`f64::min` folded in sequence
-/// does not); the minimum is exact, so the lanes change nothing but the speed.
+/// does not); the minimum is exact, so the lanes change nothing but the speed. Always
+/// inlined, so that it is compiled with its caller's wide vectors ([`wide`]).
+#[inline(always)]
 fn min_ratio(window: &StateWindow, ratio: impl Fn(f64, f64, f64, f64, f64, f64) -> f64) -> f64 {
-    let [s0, s1, s2, s3] = window.s.map(|s| s.as_chunks::<4>());
-    let (dn, dp) = (window.d_new.as_chunks::<4>(), window.d_old.as_chunks::<4>());
-    let mut best = [f64::INFINITY; 4];
+    let [s0, s1, s2, s3] = window.s.map(|s| s.as_chunks::<LANES>());
+    let (dn, dp) = (window.d_new.as_chunks::<LANES>(), window.d_old.as_chunks::<LANES>());
+    let mut best = [f64::INFINITY; LANES];
     let blocks =
         s0.0.iter()
             .zip(s1.0)
@@ -220,7 +233,7 @@ fn min_ratio(window: &StateWindow, ratio: impl Fn(f64, f64, f64, f64, f64, f64) 
             .zip(s3.0)
             .zip(dn.0.iter().zip(dp.0));
     for ((((a, b), c), d), (n, p)) in blocks {
-        for l in 0..4 {
+        for l in 0..LANES {
             let r = ratio(a[l], b[l], c[l], d[l], n[l], p[l]);
             best[l] = if r < best[l] { r } else { best[l] };
         }

@@ -10,7 +10,8 @@
 //! - [`integrate`]: backward Euler, trapezoidal and gear-2 companions, truncation error;
 //! - [`ringing`]: trapezoidal ringing after a junction switches (gear-2 restart);
 //! - [`tran`]: the time loop (breakpoints, step control, output);
-//! - [`output`]: which vectors are written.
+//! - [`output`]: which vectors are written;
+//! - [`wide`]: AVX2 copies of the per-state passes, chosen at run time.
 
 pub mod elimination;
 pub mod integrate;
@@ -22,6 +23,7 @@ pub mod ringing;
 pub mod series;
 pub mod system;
 pub mod tran;
+pub mod wide;
 
 use crate::circuit::Circuit;
 use crate::error::SimError;

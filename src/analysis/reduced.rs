@@ -24,6 +24,7 @@
 
 use super::newton::{NewtonFailure, NewtonState};
 use super::system::{LoadContext, System};
+use super::wide;
 use crate::circuit::SimOptions;
 use crate::mna::FactorKey;
 use nalgebra::{DMatrix, DVector};
@@ -238,52 +239,22 @@ impl ReducedNewton {
         vd_final: &[f64],
         options: &SimOptions,
     ) -> Result<(), ReducedFailure> {
-        let n = sys.size + 1;
         let m = self.m;
         for k in 0..m {
             self.corrected[k] =
                 self.current[k] + self.conductance[k] * (vd_final[k] - state.junctions.vd[k]);
         }
-        // x = y − Σₖ zₖ·îₖ, four columns per pass (each entry still subtracts them in
-        // order k = 0, 1, …: the same rounding as one column per pass, less traffic on x);
-        // the first pass reads y (no copy of y into x first), the later ones x.
-        let z = &self.influence[0].1;
-        let columns = |k: usize| {
-            let column = |c: usize| &z[(k + c) * n..(k + c + 1) * n];
-            column(0)
-                .iter()
-                .zip(column(1))
-                .zip(column(2))
-                .zip(column(3))
-        };
-        let minus = |x: f64, (((z0, z1), z2), z3): Zs, i: &[f64]| {
-            x - z0 * i[0] - z1 * i[1] - z2 * i[2] - z3 * i[3]
-        };
-        let mut k = 0;
-        if m >= 4 {
-            let i = &self.corrected[..4];
-            for ((x, &y), zs) in state.x.iter_mut().zip(&self.y).zip(columns(0)) {
-                *x = minus(y, zs, i);
-            }
-            k = 4;
-        } else {
-            state.x.copy_from_slice(&self.y);
-        }
-        while k + 4 <= m {
-            let i = &self.corrected[k..k + 4];
-            for (x, zs) in state.x.iter_mut().zip(columns(k)) {
-                *x = minus(*x, zs, i);
-            }
-            k += 4;
-        }
-        for k in k..m {
-            let i = self.corrected[k];
-            for (x, z) in state.x.iter_mut().zip(&z[k * n..(k + 1) * n]) {
-                *x -= z * i;
-            }
-        }
-        state.x[sys.size] = 0.0;
-        if !sane_scale(&state.x, &self.y) {
+        // x = y − Σₖ zₖ·îₖ, with wide vectors where the processor has them.
+        let (z, y, corrected) = (&self.influence[0].1, &self.y, &self.corrected);
+        let sane = wide::run(
+            #[inline(always)]
+            || {
+                subtract_columns(&mut state.x, y, z, corrected);
+                state.x[sys.size] = 0.0;
+                sane_scale(&state.x, y)
+            },
+        );
+        if !sane {
             return Err(ReducedFailure::Fallback);
         }
         for k in 0..self.m {
@@ -300,13 +271,58 @@ impl ReducedNewton {
     }
 }
 
+/// `x = y − Σₖ zₖ·iₖ` over the columns `zₖ` of `z` (each `y.len()` long), four columns per
+/// pass (each entry still subtracts them in order k = 0, 1, …: the same rounding as one
+/// column per pass, less traffic on x); the first pass reads y (no copy of y into x first),
+/// the later ones x. Always inlined, so that it is compiled with its caller's wide vectors.
+#[inline(always)]
+fn subtract_columns(x: &mut [f64], y: &[f64], z: &[f64], i: &[f64]) {
+    let n = y.len();
+    let m = i.len();
+    let columns = |k: usize| {
+        let column = |c: usize| &z[(k + c) * n..(k + c + 1) * n];
+        column(0)
+            .iter()
+            .zip(column(1))
+            .zip(column(2))
+            .zip(column(3))
+    };
+    let minus = |x: f64, (((z0, z1), z2), z3): Zs, i: &[f64]| {
+        x - z0 * i[0] - z1 * i[1] - z2 * i[2] - z3 * i[3]
+    };
+    let mut k = 0;
+    if m >= 4 {
+        let i = &i[..4];
+        for ((x, &y), zs) in x.iter_mut().zip(y).zip(columns(0)) {
+            *x = minus(y, zs, i);
+        }
+        k = 4;
+    } else {
+        x.copy_from_slice(y);
+    }
+    while k + 4 <= m {
+        let i = &i[k..k + 4];
+        for (x, zs) in x.iter_mut().zip(columns(k)) {
+            *x = minus(*x, zs, i);
+        }
+        k += 4;
+    }
+    for (k, &ik) in i.iter().enumerate().skip(k) {
+        for (x, z) in x.iter_mut().zip(&z[k * n..(k + 1) * n]) {
+            *x -= z * ik;
+        }
+    }
+}
+
 /// Four entries of a block of Z columns, one per column.
 type Zs<'a> = (((&'a f64, &'a f64), &'a f64), &'a f64);
 
 /// Whether `x` is finite and `y` not vastly larger (`max |y| ≤ 10⁹·(max |x| + 1)`: else
 /// `y − Z·î` cancelled, see the module docs). Four lanes of maxima and of a NaN probe
 /// (`Σ |x|·0` is NaN exactly when some x is not finite) over fixed-size blocks, so that it
-/// vectorises (`f64::max`, a boolean flag and a sequential float sum do not).
+/// vectorises (`f64::max`, a boolean flag and a sequential float sum do not). Always
+/// inlined, so that it is compiled with its caller's wide vectors.
+#[inline(always)]
 fn sane_scale(x: &[f64], y: &[f64]) -> bool {
     let (mut scale_x, mut scale_y, mut probe) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
     let ((xs, x_tail), (ys, y_tail)) = (x.as_chunks::<4>(), y.as_chunks::<4>());
