@@ -185,10 +185,11 @@ impl ReducedNewton {
                 self.conductance[k] = g;
             }
             // F = vd + S·i − w ; J = I + S·diag(g)
+            let s = &self.influence[0].2;
             for j in 0..self.m {
                 let mut f = state.junctions.vd[j] - self.w[j];
                 for k in 0..self.m {
-                    let s_jk = self.influence[0].2[(j, k)];
+                    let s_jk = s[(j, k)];
                     f += s_jk * self.current[k];
                     self.jacobian[(j, k)] = s_jk * self.conductance[k];
                 }
@@ -213,7 +214,7 @@ impl ReducedNewton {
                         <= options.reltol * predicted.abs().max(id.abs()) + options.abstol;
                     if !(v_ok && i_ok) {
                         converged = false;
-                        culprit = Some(sys.junction_name(k).to_string());
+                        culprit = Some(k);
                     }
                 }
             }
@@ -225,7 +226,7 @@ impl ReducedNewton {
         }
         self.candidate = candidate;
         Err(ReducedFailure::Newton(NewtonFailure::NoConvergence {
-            culprit,
+            culprit: culprit.map(|k| sys.junction_name(k).to_string()),
         }))
     }
 
