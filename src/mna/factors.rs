@@ -168,6 +168,11 @@ impl Structure {
             .collect();
     }
 
+    /// Where the solve writes permuted column `p` in the caller's vector.
+    pub fn solved_entry(&self, p: usize) -> usize {
+        self.rhs_col[p] as usize
+    }
+
     /// Entries of L and U together, diagonals included.
     pub fn entries(&self) -> usize {
         self.l_row.len() + self.u_row.len() + 2 * self.size()

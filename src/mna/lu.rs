@@ -397,9 +397,15 @@ impl SparseLu {
         if let Some(sink) = rhs.get_mut(n) {
             *sink = 0.0;
         }
-        // One pass without early exit (vectorised); the position only when something failed.
-        if rhs[..n].iter().fold(false, |bad, v| bad | !v.is_finite()) {
-            let unknown = rhs[..n].iter().position(|v| !v.is_finite());
+        // Over the solved entries (the permuted solution left in the workspace; embedded, the
+        // caller's other entries are its own): one pass without early exit (vectorised), the
+        // position only when something failed.
+        let solved = &self.solve_work;
+        if solved.iter().fold(false, |bad, v| bad | !v.is_finite()) {
+            let unknown = solved
+                .iter()
+                .position(|v| !v.is_finite())
+                .map(|p| structure.solved_entry(p));
             return Err(Singular { unknown });
         }
         Ok(())
