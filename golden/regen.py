@@ -99,6 +99,11 @@ CASES = [
      "ringing (src/analysis/ringing.rs).",
      "places breakpoints only at the raw PWL times (not shifted by td, not repeated), so it "
      "steps over the corners of later periods"),
+    ("regress_snap_tt_recovery", "Regression from the differential test (seed 184, shrunk): a "
+     "TT diode whose reverse-recovery current collapses inside a trapezoidal step; that step "
+     "must be retried with the collapse in the middle of a step (src/analysis/ringing.rs).",
+     "places breakpoints only at the raw PWL times (not shifted by td, not repeated), so it "
+     "steps over the corners of later periods"),
     ("sources_mix", "SIN/PULSE/PWL/DC forms on V and I sources, .save, .print (ngspice "
      "ignores .print when it writes a rawfile).", None),
     ("arterial", "The generated arterial tree (hemospice arterial): 135 RLC segments, Shockley "

@@ -19,6 +19,10 @@
 //!   slope of the states' cubic (a junction switched inside it, see [`super::ringing`])
 //!   makes the next step a gear-2 step of half the planned length, which restarts the
 //!   trapezoidal recursion from derivatives consistent with the states.
+//! - TT diode snap-off: a trapezoidal step in which a diode's static conductance fell by
+//!   30–1000× (caught mid-collapse, see [`super::ringing`]) is rejected and retried so that
+//!   the kink sits in the middle of a step, where the trapezoidal endpoint error vanishes;
+//!   none again until [`SNAP_COOLDOWN`] accepted steps without a snap.
 //! - "Timestep too small" below 10⁻¹¹·TMAX, naming the trouble element.
 //! - Step sizes come from the ladder TMAX/2ᵏ (see [`quantize`]), so factorisations recur.
 //! - Every accepted point from TSTART on is streamed to the sink.
@@ -28,7 +32,7 @@ use super::newton::{self, NewtonFailure, NewtonState};
 use super::op::operating_point;
 use super::output::OutputPlan;
 use super::reduced::{ReducedFailure, ReducedNewton};
-use super::ringing::{RingingGuard, RESTART_STEP};
+use super::ringing::{place_snap_step, RingingGuard, SnapStep, RESTART_STEP, SNAP_COOLDOWN};
 use super::system::{LoadContext, System};
 use super::TranStats;
 use crate::circuit::{Circuit, Method};
@@ -224,6 +228,10 @@ fn integrate(
     let mut ringing = RingingGuard::new(sys, &accepted_vd);
     // The last accepted trapezoidal step rang: the next one restarts with gear-2 (`ringing`).
     let mut restart = false;
+    // Accepted steps before a snap step may be re-placed again, and the snap time (with the
+    // longest step allowed across it) the next step is to be centred on.
+    let mut snap_cooldown = 0usize;
+    let mut snap_kink: Option<(f64, f64)> = None;
 
     let mut t = 0.0;
     // As ngspice: the operating point is the t = 0 point; a UIC run has none to write.
@@ -342,6 +350,31 @@ fn integrate(
             continue;
         }
         ringing.observe(sys, &state.junctions.vd);
+        let mid_collapse = ringing
+            .mid_collapse()
+            .filter(|_| method == Method::Trapezoidal && order == 2)
+            .filter(|_| !at_breakpoint && h > delmin && snap_cooldown == 0);
+        if let Some(k) = mid_collapse {
+            let js = sys.capacitors.len() + sys.inductors.len() + k;
+            let (q0, q1, d0) = (history.s[0][js], s_new[js], history.derivative[js]);
+            snap_cooldown = SNAP_COOLDOWN;
+            stats.rejected_steps += 1;
+            state.x.copy_from_slice(&accepted_x);
+            state.junctions.vd.copy_from_slice(&accepted_vd);
+            h = match place_snap_step(t, h, q0, q1, d0) {
+                SnapStep::Centred(step) => step,
+                SnapStep::Before { step, kink, max } => {
+                    snap_kink = Some((kink, max));
+                    step
+                }
+                SnapStep::Halve => quantize(0.5 * h, tmax),
+            }
+            .max(delmin);
+            continue;
+        }
+        if !ringing.fell() {
+            snap_cooldown = snap_cooldown.saturating_sub(1);
+        }
         let rang = method == Method::Trapezoidal
             && order == 2
             && history.depth >= 3
@@ -391,6 +424,13 @@ fn integrate(
                     order = 2;
                     h = quantize(h2.min(2.0 * h_prev), tmax);
                 }
+            }
+        }
+        if let Some((kink, max)) = snap_kink.take() {
+            // The step before a snap was accepted: centre the next one on the snap.
+            let centred = 2.0 * (kink - t);
+            if !at_breakpoint && order == 2 && centred > 0.0 && centred <= max * (1.0 + 1e-9) {
+                h = centred;
             }
         }
     }

@@ -70,7 +70,7 @@ const OWN_FACTOR: f64 = 2.0;
 /// Seeds (from 1) whose disagreement is open and reported to the engine owner (see
 /// the README, "Open disagreements"): printed on every run, not counted as failures, and
 /// not counted towards the 200 decks that must agree. Remove a seed once it agrees.
-const KNOWN_DISAGREEMENTS: [u64; 1] = [184];
+const KNOWN_DISAGREEMENTS: [u64; 0] = [];
 /// Allowed error as a fraction of a vector's largest |value|, on top of the swing-relative
 /// tolerance: a 90 µV ripple on a 0.94 V diode (seed 116) cannot be judged against its swing
 /// alone, since both simulators converge each point only to RELTOL·|v| (1e-3) + VNTOL.
