@@ -24,6 +24,7 @@
 //! alone once the branch rows are gone), its values gathered from the system's array; its
 //! solves read and write the coupled unknowns' entries of the system's vectors in place.
 
+use super::storage::compact;
 use super::system::{stamp_conductance, ConductanceSlots};
 use crate::mna::{FactorKey, Pattern, Singular, SparseLu};
 
@@ -44,8 +45,9 @@ struct Element {
 pub struct BranchElimination {
     elements: Vec<Element>,
     /// Per inductor: branch unknown and terminals (ground = the system size, whose
-    /// right-hand-side and solution entries are zero), after series elimination.
-    terminals: Vec<[usize; 3]>,
+    /// right-hand-side and solution entries are zero), after series elimination; `u32`, as
+    /// the per-step passes over them stream these from memory on large circuits.
+    terminals: Vec<[u32; 3]>,
     /// Per inductor: g = 1/(R + a0·L) at the current a0.
     g: Vec<f64>,
     /// The a0 the conductances were computed for (NaN: none yet).
@@ -84,7 +86,10 @@ impl BranchElimination {
         let (reduced, gather) = pattern.restricted(&coupled);
         let values = vec![0.0; reduced.values_len()];
         Ok(BranchElimination {
-            terminals: specs.iter().map(|s| [s.branch, s.a, s.b]).collect(),
+            terminals: specs
+                .iter()
+                .map(|s| [s.branch, s.a, s.b].map(compact))
+                .collect(),
             g: vec![0.0; specs.len()],
             elements: specs
                 .into_iter()
@@ -137,9 +142,9 @@ impl BranchElimination {
     /// inductor k's.
     pub fn rhs(&self, history: &[f64], rhs: &mut [f64]) {
         for ((&[j, a, b], &g), &h) in self.terminals.iter().zip(&self.g).zip(history) {
-            rhs[j] = h;
-            rhs[a] += g * h;
-            rhs[b] -= g * h;
+            rhs[j as usize] = h;
+            rhs[a as usize] += g * h;
+            rhs[b as usize] -= g * h;
         }
     }
 
@@ -150,6 +155,7 @@ impl BranchElimination {
     pub fn solve(&mut self, rhs: &mut [f64]) -> Result<(), Singular> {
         self.lu.solve(rhs)?;
         for (&[j, a, b], &g) in self.terminals.iter().zip(&self.g) {
+            let (j, a, b) = (j as usize, a as usize, b as usize);
             rhs[j] = g * (rhs[a] - rhs[b] - rhs[j]);
         }
         Ok(())

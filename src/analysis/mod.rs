@@ -3,6 +3,7 @@
 //! - [`system`]: MNA unknowns, stamp slots and assembly;
 //! - [`newton`]: Newton–Raphson with SPICE's convergence test and junction limiting;
 //! - [`reduced`]: the same Newton on the junction voltages only, for nearly linear circuits;
+//! - [`storage`]: capacitors and inductors in compact arrays, their per-step passes;
 //! - [`series`]: series R–L nodes eliminated from the matrix, restored after each solve;
 //! - [`elimination`]: inductor branch rows replaced by their companion conductance in a
 //!   transient, the branch currents restored after each solve;
@@ -20,6 +21,7 @@ pub mod output;
 pub mod reduced;
 pub mod ringing;
 pub mod series;
+pub mod storage;
 pub mod system;
 pub mod tran;
 

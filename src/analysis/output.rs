@@ -23,8 +23,8 @@ impl OutputPlan {
         for (i, n) in c.nodes.iter().enumerate() {
             all.push((voltage(n), i));
         }
-        for (l, stamp) in c.inductors.iter().zip(&sys.inductors).rev() {
-            all.push((current(&l.name), stamp.branch));
+        for (k, l) in c.inductors.iter().enumerate().rev() {
+            all.push((current(&l.name), sys.inductors.branch(k)));
         }
         for (v, &j) in c.vsources.iter().zip(&sys.vsource_branch).rev() {
             all.push((current(&v.name), j));

@@ -28,6 +28,7 @@
 use super::elimination::{BranchElimination, BranchSpec};
 use super::integrate::Coefficients;
 use super::series;
+use super::storage::{compact, Capacitors, Inductors};
 use crate::circuit::{Circuit, Node};
 use crate::device::{diode, sidiode};
 use crate::mna::{EntryId, FactorKey, PatternBuilder, SparseLu};
@@ -68,23 +69,6 @@ enum ResistorSlots {
     Conductance(ConductanceSlots),
     /// `−R` on the diagonal of the inductor branch it is in series with ([`series`]).
     Series(usize),
-}
-
-#[derive(Debug, Clone)]
-pub struct CapacitorStamp {
-    pub terminals: Terminals,
-    pub capacitance: f64,
-    /// Slots of its a0-proportional stamp.
-    slots: ConductanceSlots,
-}
-
-#[derive(Debug, Clone)]
-pub struct InductorStamp {
-    pub terminals: Terminals,
-    pub branch: usize,
-    pub inductance: f64,
-    /// Slot of the −L entry on its branch row's diagonal.
-    slot: usize,
 }
 
 #[derive(Debug, Clone)]
@@ -138,8 +122,8 @@ pub struct System<'c> {
     /// First branch unknown (voltage sources first, then inductors).
     pub branch_base: usize,
     pub resistors: Vec<ResistorStamp>,
-    pub capacitors: Vec<CapacitorStamp>,
-    pub inductors: Vec<InductorStamp>,
+    pub capacitors: Capacitors,
+    pub inductors: Inductors,
     pub vsource_branch: Vec<usize>,
     pub vsource_terms: Vec<Terminals>,
     pub isource_terms: Vec<Terminals>,
@@ -158,25 +142,33 @@ pub struct System<'c> {
     pub ic_hold_active: bool,
     /// Diode owning each internal node (index `i - node_count`).
     internal_owner: Vec<usize>,
-    /// Nodes eliminated in series R–L pairs, restored after each solve.
-    series: Vec<SeriesRestore>,
+    /// Nodes eliminated in series R–L pairs, restored after each solve: what each is
+    /// restored from (compact, read every solve) and the resistor setting its drop.
+    series: SeriesRestore,
+    series_resistor: Vec<SeriesResistor>,
     /// Inductor branch rows eliminated in a transient (`None` without inductors).
     elimination: Option<BranchElimination>,
     /// Whether the LU last factored or activated is the transient one of `elimination`.
     eliminated_active: bool,
 }
 
-/// How one eliminated series node is restored: `x[node] = x[across] − drop · x[branch]`,
-/// `drop` being ±R (see [`series`]).
-#[derive(Debug, Clone, Copy)]
+/// How the eliminated series nodes are restored: `x[node] = x[across] − drop · x[branch]`,
+/// `drop` being ±R (see [`series`]), in compact arrays (one pass per solve).
+#[derive(Debug, Clone, Default)]
 struct SeriesRestore {
-    node: usize,
-    across: usize,
-    branch: usize,
+    /// `[node, across, branch]` per eliminated node.
+    unknowns: Vec<[u32; 3]>,
+    drop: Vec<f64>,
+}
+
+/// The resistor that sets an eliminated series node's drop.
+#[derive(Debug, Clone, Copy)]
+struct SeriesResistor {
     resistor: usize,
+    /// Inductor index (into `circuit.inductors`).
+    inductor: usize,
     /// +1 when the node is the inductor's first terminal, else −1.
     sign: f64,
-    drop: f64,
 }
 
 /// Conductance (S) that holds an `.ic` node at its value during the operating point.
@@ -238,6 +230,10 @@ impl<'c> System<'c> {
         };
         let branch_base = node_count + internal.iter().flatten().count();
         let size = branch_base + circuit.vsources.len() + circuit.inductors.len();
+        // The compact per-element arrays hold unknown indices, ground included, as u32.
+        if u32::try_from(size).is_err() {
+            return Err(format!("the circuit has too many unknowns ({size})"));
+        }
         let term = |nodes: &[Node; 2]| Terminals {
             a: unknown(nodes[0], size),
             b: unknown(nodes[1], size),
@@ -376,27 +372,14 @@ impl<'c> System<'c> {
                 },
             })
             .collect();
-        let inductors = circuit
-            .inductors
-            .iter()
-            .zip(&inductor_ids)
-            .map(|(l, &(t, j, diagonal, _))| InductorStamp {
-                terminals: t,
-                branch: j,
-                inductance: l.inductance,
-                slot: pattern.slot(diagonal),
-            })
-            .collect();
-        let capacitors = circuit
-            .capacitors
-            .iter()
-            .zip(&capacitor_ids)
-            .map(|(c, (t, ids))| CapacitorStamp {
-                terminals: *t,
-                capacitance: c.capacitance,
-                slots: slots4(ids),
-            })
-            .collect();
+        let mut inductors = Inductors::default();
+        for (l, &(_, j, diagonal, _)) in circuit.inductors.iter().zip(&inductor_ids) {
+            inductors.push(j, l.inductance, pattern.slot(diagonal));
+        }
+        let mut capacitors = Capacitors::default();
+        for (c, (t, ids)) in circuit.capacitors.iter().zip(&capacitor_ids) {
+            capacitors.push(t.a, t.b, c.capacitance, slots4(ids));
+        }
         let diodes = circuit
             .diodes
             .iter()
@@ -471,16 +454,23 @@ impl<'c> System<'c> {
                 .enumerate()
                 .filter_map(|(d, inner)| inner.map(|_| d))
                 .collect(),
-            series: series
+            series: SeriesRestore {
+                unknowns: series
+                    .iter()
+                    .map(|s| {
+                        let branch = branch_base + circuit.vsources.len() + s.inductor;
+                        [s.node, s.across, branch].map(compact)
+                    })
+                    .collect(),
+                // Set by `rebuild_values`.
+                drop: vec![0.0; series.len()],
+            },
+            series_resistor: series
                 .iter()
-                .map(|s| SeriesRestore {
-                    node: s.node,
-                    across: s.across,
-                    branch: branch_base + circuit.vsources.len() + s.inductor,
+                .map(|s| SeriesResistor {
                     resistor: s.resistor,
+                    inductor: s.inductor,
                     sign: if s.inductor_starts_here { 1.0 } else { -1.0 },
-                    // Set by `rebuild_values`.
-                    drop: 0.0,
                 })
                 .collect(),
             elimination,
@@ -503,24 +493,19 @@ impl<'c> System<'c> {
                 ResistorSlots::Series(slot) => self.constant[*slot] -= r.resistance,
             }
         }
-        for s in &mut self.series {
-            s.drop = s.sign * self.resistors[s.resistor].resistance;
+        for (drop, s) in self.series.drop.iter_mut().zip(&self.series_resistor) {
+            *drop = s.sign * self.resistors[s.resistor].resistance;
         }
         self.reactive.iter_mut().for_each(|v| *v = 0.0);
-        for c in &self.capacitors {
-            stamp_conductance(&mut self.reactive, &c.slots, c.capacitance);
-        }
-        for l in &self.inductors {
-            self.reactive[l.slot] -= l.inductance;
-        }
+        self.capacitors.stamp_reactive(&mut self.reactive);
+        self.inductors.stamp_reactive(&mut self.reactive);
         if let Some(e) = &mut self.elimination {
             let mut series_resistance = vec![0.0; self.inductors.len()];
-            for s in &self.series {
-                let k = s.branch - self.branch_base - self.vsource_branch.len();
-                series_resistance[k] = self.resistors[s.resistor].resistance;
+            for s in &self.series_resistor {
+                series_resistance[s.inductor] = self.resistors[s.resistor].resistance;
             }
-            for (k, l) in self.inductors.iter().enumerate() {
-                e.set_element(k, series_resistance[k], l.inductance);
+            for (k, &r) in series_resistance.iter().enumerate() {
+                e.set_element(k, r, self.inductors.inductance(k));
             }
         }
         let sink = self.constant.len() - 1;
@@ -538,13 +523,13 @@ impl<'c> System<'c> {
 
     /// Change capacitor `k` in place (see [`set_resistance`](Self::set_resistance)).
     pub fn set_capacitance(&mut self, k: usize, farads: f64) {
-        self.capacitors[k].capacitance = farads;
+        self.capacitors.set_capacitance(k, farads);
         self.values_changed();
     }
 
     /// Change inductor `k` in place (see [`set_resistance`](Self::set_resistance)).
     pub fn set_inductance(&mut self, k: usize, henries: f64) {
-        self.inductors[k].inductance = henries;
+        self.inductors.set_inductance(k, henries);
         self.values_changed();
     }
 
@@ -702,18 +687,7 @@ impl<'c> System<'c> {
             rhs[t.b] += i;
         }
         if ctx.coefficients.a0 != 0.0 {
-            // Ground terminals are skipped rather than accumulated into the sink entry (zeroed
-            // below): one long chain of dependent additions there, a capacitor after the other.
-            let ground = self.size;
-            for (c, &h) in self.capacitors.iter().zip(history) {
-                let t = c.terminals;
-                if t.a != ground {
-                    rhs[t.a] -= h;
-                }
-                if t.b != ground {
-                    rhs[t.b] += h;
-                }
-            }
+            self.capacitors.history_currents(history, self.size, rhs);
             let offset = self.capacitors.len();
             if let Some(e) = Self::eliminating(&mut self.elimination, ctx) {
                 e.rhs(&history[offset..], rhs);
@@ -828,8 +802,8 @@ impl<'c> System<'c> {
     /// Voltages of the nodes eliminated in series R–L pairs, from their neighbours: the
     /// resistor carries the inductor's branch current.
     fn restore_series_nodes(&self, x: &mut [f64]) {
-        for s in &self.series {
-            x[s.node] = x[s.across] - s.drop * x[s.branch];
+        for (&[node, across, branch], &drop) in self.series.unknowns.iter().zip(&self.series.drop) {
+            x[node as usize] = x[across as usize] - drop * x[branch as usize];
         }
     }
 
@@ -874,7 +848,8 @@ impl<'c> System<'c> {
         self.capacitors.len() + self.inductors.len() + self.diodes.len()
     }
 
-    /// State values (charges and fluxes) at solution `x`.
+    /// State values (charges and fluxes) at solution `x` into `s`, and their derivatives
+    /// `a0·s + history` into `d` (one pass per element family).
     ///
     /// A junction's charge is its linearisation at the last load point `junctions.vd`,
     /// evaluated at the solution's junction voltage: `q(vd) + C(vd)·(vd(x) − vd)`. That is
@@ -883,21 +858,30 @@ impl<'c> System<'c> {
     /// by up to C·(the last Newton update), and that difference reappears as a spurious
     /// current `C·δ/h` on the next step: a visible glitch on high-impedance nodes after the
     /// operating point, where δ may be as large as the convergence tolerance.)
-    pub fn states(&self, x: &[f64], junctions: &JunctionState, out: &mut [f64]) {
-        let mut k = 0;
-        for c in &self.capacitors {
-            out[k] = c.capacitance * (x[c.terminals.a] - x[c.terminals.b]);
-            k += 1;
-        }
-        for l in &self.inductors {
-            out[k] = l.inductance * x[l.branch];
-            k += 1;
-        }
-        for (d, &vd) in self.diodes.iter().zip(&junctions.vd) {
-            let op = d.junction.evaluate(vd, 0.0);
-            let solved = x[d.terminals.a] - x[d.terminals.b];
-            out[k] = op.charge + op.capacitance * (solved - vd);
-            k += 1;
+    pub fn states(
+        &self,
+        x: &[f64],
+        junctions: &JunctionState,
+        a0: f64,
+        history: &[f64],
+        s: &mut [f64],
+        d: &mut [f64],
+    ) {
+        let (nc, nl) = (self.capacitors.len(), self.inductors.len());
+        let (s_c, s) = s.split_at_mut(nc);
+        let (d_c, d) = d.split_at_mut(nc);
+        let (h_c, history) = history.split_at(nc);
+        self.capacitors.states(x, a0, h_c, s_c, d_c);
+        let (s_l, s_j) = s.split_at_mut(nl);
+        let (d_l, d_j) = d.split_at_mut(nl);
+        let (h_l, h_j) = history.split_at(nl);
+        self.inductors.states(x, a0, h_l, s_l, d_l);
+        let each = self.diodes.iter().zip(&junctions.vd).zip(h_j);
+        for (((diode, &vd), &hist), (s, d)) in each.zip(s_j.iter_mut().zip(d_j)) {
+            let op = diode.junction.evaluate(vd, 0.0);
+            let solved = x[diode.terminals.a] - x[diode.terminals.b];
+            *s = op.charge + op.capacitance * (solved - vd);
+            *d = a0 * *s + hist;
         }
     }
 

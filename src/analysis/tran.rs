@@ -213,12 +213,25 @@ fn integrate(
     }
     let n_states = sys.state_count();
     let mut s_new = vec![0.0; n_states];
-    sys.states(&state.x, &state.junctions, &mut s_new);
+    let mut d_new = vec![0.0; n_states];
+    // The derivatives written here (a0 = 0, no history) are not used: the history starts
+    // with zero derivatives.
+    sys.states(
+        &state.x,
+        &state.junctions,
+        0.0,
+        &state.history,
+        &mut s_new,
+        &mut d_new,
+    );
     if spec.uic {
         seed_uic_states(sys, &mut s_new);
     }
     let mut history = StateHistory::new(&s_new, 0.0);
-    let mut d_new = vec![0.0; n_states];
+    // A linear solve does not start from the previous iterate (it reads no junction
+    // voltages), so a linear circuit has no iterate to restore after a rejected step and
+    // skips the copy of the whole solution per step.
+    let restores_iterate = !sys.is_linear();
     let mut accepted_x = state.x.clone();
     let mut accepted_vd = state.junctions.vd.clone();
     let mut ringing = RingingGuard::new(sys, &accepted_vd);
@@ -302,7 +315,9 @@ fn integrate(
                 stats.newton_iterations += options.itl4;
                 stats.rejected_steps += 1;
                 last_culprit = failure.culprit().map(str::to_string).or(last_culprit);
-                state.x.copy_from_slice(&accepted_x);
+                if restores_iterate {
+                    state.x.copy_from_slice(&accepted_x);
+                }
                 state.junctions.vd.copy_from_slice(&accepted_vd);
                 h /= 8.0;
                 order = 1;
@@ -312,10 +327,15 @@ fn integrate(
                 continue;
             }
         }
-        sys.states(&state.x, &state.junctions, &mut s_new);
-        for ((d, &s), &hist) in d_new.iter_mut().zip(&s_new).zip(&state.history) {
-            *d = coefficients.a0 * s + hist;
-        }
+        let a0 = coefficients.a0;
+        sys.states(
+            &state.x,
+            &state.junctions,
+            a0,
+            &state.history,
+            &mut s_new,
+            &mut d_new,
+        );
         let h_lte = truncation_limit(
             &history,
             &s_new,
@@ -336,7 +356,9 @@ fn integrate(
         };
         if h_next < 0.9 * h && h > delmin {
             stats.rejected_steps += 1;
-            state.x.copy_from_slice(&accepted_x);
+            if restores_iterate {
+                state.x.copy_from_slice(&accepted_x);
+            }
             state.junctions.vd.copy_from_slice(&accepted_vd);
             h = quantize(h_next, tmax).max(delmin);
             continue;
@@ -362,7 +384,9 @@ fn integrate(
         t = if at_breakpoint { next_bp } else { t + h };
         stats.accepted_steps += 1;
         history.accept(&mut s_new, &mut d_new, t);
-        accepted_x.copy_from_slice(&state.x);
+        if restores_iterate {
+            accepted_x.copy_from_slice(&state.x);
+        }
         accepted_vd.copy_from_slice(&state.junctions.vd);
         if t >= spec.tstart * (1.0 - 1e-12) {
             plan.fill(t, &state.x, &mut row);
@@ -470,9 +494,9 @@ fn apply_uic(sys: &System, state: &mut NewtonState) {
             *x = value;
         }
     }
-    for (l, stamp) in sys.circuit.inductors.iter().zip(&sys.inductors) {
+    for (k, l) in sys.circuit.inductors.iter().enumerate() {
         if let Some(i) = l.ic {
-            state.x[stamp.branch] = i;
+            state.x[sys.inductors.branch(k)] = i;
         }
     }
     for (k, d) in sys.diodes.iter().enumerate() {
@@ -483,16 +507,16 @@ fn apply_uic(sys: &System, state: &mut NewtonState) {
 
 /// UIC: capacitor charges from their `ic=` where given, diode charges at their `ic=`.
 fn seed_uic_states(sys: &System, states: &mut [f64]) {
-    for ((c, stamp), state) in sys
+    for (k, (c, state)) in sys
         .circuit
         .capacitors
         .iter()
-        .zip(&sys.capacitors)
         .zip(states.iter_mut())
+        .enumerate()
     {
         if let Some(v) = c.ic {
-            // The stamp holds the current value (a prepared system may have changed it).
-            *state = stamp.capacitance * v;
+            // The system holds the current value (a prepared system may have changed it).
+            *state = sys.capacitors.capacitance(k) * v;
         }
     }
     let first_diode = sys.capacitors.len() + sys.inductors.len();
