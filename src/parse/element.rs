@@ -20,12 +20,23 @@ struct Form<'n> {
     usage: &'static str,
 }
 
-impl Form<'_> {
-    fn expected(&self, thing: &str) -> String {
-        format!(
-            "expected {thing} for {} {} ({})",
-            self.noun, self.name, self.usage
-        )
+/// "expected THING for resistor R1 (R n+ n- value)", formatted only when displayed (on the
+/// error path).
+struct Expected<'f, 'n> {
+    form: &'f Form<'n>,
+    thing: &'static str,
+}
+
+impl std::fmt::Display for Expected<'_, '_> {
+    fn fmt(&self, out: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let Form { noun, name, usage } = self.form;
+        write!(out, "expected {} for {noun} {name} ({usage})", self.thing)
+    }
+}
+
+impl<'n> Form<'n> {
+    fn expected(&self, thing: &'static str) -> Expected<'_, 'n> {
+        Expected { form: self, thing }
     }
 
     fn after(&self, last: &str) -> String {
@@ -109,7 +120,7 @@ fn leftover(f: &Fields<'_, '_>, form: &Form<'_>, last: &str) -> Diag {
         ),
         None => match f.expect_end(&form.after(last)) {
             Err(e) => e,
-            Ok(()) => f.error_here(form.expected("nothing more")),
+            Ok(()) => f.error_here(form.expected("nothing more").to_string()),
         },
     }
 }
@@ -199,10 +210,13 @@ fn code_model(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, Di
         }
     }
     let Some(model) = words.pop() else {
-        return Err(f.error_here(form.expected("nodes and a model name")));
+        return Err(f.error_here(form.expected("nodes and a model name").to_string()));
     };
     if words.is_empty() {
-        return Err(f.error_here(form.expected("at least one node before the model name")));
+        return Err(f.error_here(
+            form.expected("at least one node before the model name")
+                .to_string(),
+        ));
     }
     Ok(ElementKind::CodeModel {
         nodes: words,

@@ -96,7 +96,9 @@ impl<'c, 'a> Fields<'c, 'a> {
     }
 
     /// "expected …": at the next field (saying what was found there) or past the card's end.
-    pub fn expected(&self, what: &str) -> Diag {
+    /// `what` is formatted only here, on the error path: the callers pass descriptions
+    /// built lazily, which a large deck would otherwise format once per field.
+    pub fn expected(&self, what: impl std::fmt::Display) -> Diag {
         match self.peek() {
             Some(t) => self.error_here(format!("{what}, found '{}'", t.display())),
             None => self.error_here(what.to_string()),
@@ -104,7 +106,7 @@ impl<'c, 'a> Fields<'c, 'a> {
     }
 
     /// The next field as a word (name, node, keyword).
-    pub fn word(&mut self, what: &str) -> Result<Token<'a>, Diag> {
+    pub fn word(&mut self, what: impl std::fmt::Display) -> Result<Token<'a>, Diag> {
         match self.peek() {
             Some(t) if t.is_word() => {
                 self.pos += 1;
@@ -138,7 +140,7 @@ impl<'c, 'a> Fields<'c, 'a> {
     }
 
     /// The next field as a value; `what` says what was expected if it is not one.
-    pub fn value(&mut self, what: &str, unit: Unit) -> Result<Value, Diag> {
+    pub fn value(&mut self, what: impl std::fmt::Display, unit: Unit) -> Result<Value, Diag> {
         let Some(token) = self.peek() else {
             return Err(self.expected(what));
         };
