@@ -19,24 +19,35 @@ pub struct OutputPlan {
 impl OutputPlan {
     pub fn new(sys: &System) -> Self {
         let c = sys.circuit;
-        let mut all: Vec<(Variable, usize)> = Vec::new();
-        for (i, n) in c.nodes.iter().enumerate() {
-            all.push((voltage(n), i));
-        }
-        for (k, l) in c.inductors.iter().enumerate().rev() {
-            all.push((current(&l.name), sys.inductors.branch(k)));
-        }
-        for (v, &j) in c.vsources.iter().zip(&sys.vsource_branch).rev() {
-            all.push((current(&v.name), j));
-        }
-        let chosen: Vec<(Variable, usize)> = if c.saves.is_empty() {
-            all
+        // Every vector that can be written, in the default order; names are formatted only
+        // for those chosen (a large circuit with a short `.save` list would otherwise format
+        // a name per node and branch).
+        let nodes = c.nodes.iter().enumerate();
+        let all: Vec<Candidate> = nodes
+            .map(|(i, n)| Candidate::new(VarKind::Voltage, n, i))
+            .chain((0..c.inductors.len()).rev().map(|k| {
+                Candidate::new(
+                    VarKind::Current,
+                    &c.inductors[k].name,
+                    sys.inductors.branch(k),
+                )
+            }))
+            .chain(
+                c.vsources
+                    .iter()
+                    .zip(&sys.vsource_branch)
+                    .rev()
+                    .map(|(v, &j)| Candidate::new(VarKind::Current, &v.name, j)),
+            )
+            .collect();
+        let chosen: Vec<&Candidate> = if c.saves.is_empty() {
+            all.iter().collect()
         } else {
             c.saves
                 .iter()
                 .filter_map(|name| {
                     let wanted = normalise(name);
-                    all.iter().find(|(v, _)| v.name == wanted).cloned()
+                    all.iter().find(|v| v.is(&wanted))
                 })
                 .collect()
         };
@@ -45,9 +56,9 @@ impl OutputPlan {
             kind: VarKind::Time,
         }];
         let mut sources = Vec::with_capacity(chosen.len());
-        for (v, i) in chosen {
-            variables.push(v);
-            sources.push(i);
+        for v in chosen {
+            variables.push(v.variable());
+            sources.push(v.unknown);
         }
         OutputPlan { variables, sources }
     }
@@ -65,17 +76,43 @@ impl OutputPlan {
     }
 }
 
-fn voltage(node: &str) -> Variable {
-    Variable {
-        name: format!("v({node})"),
-        kind: VarKind::Voltage,
-    }
+/// A vector that can be written: `v(node)` or `i(element)`, and the unknown it reads.
+struct Candidate<'c> {
+    kind: VarKind,
+    /// The node or element named inside the parentheses.
+    inner: &'c str,
+    unknown: usize,
 }
 
-fn current(element: &str) -> Variable {
-    Variable {
-        name: format!("i({element})"),
-        kind: VarKind::Current,
+impl<'c> Candidate<'c> {
+    fn new(kind: VarKind, inner: &'c str, unknown: usize) -> Self {
+        Candidate {
+            kind,
+            inner,
+            unknown,
+        }
+    }
+
+    fn prefix(&self) -> &'static str {
+        match self.kind {
+            VarKind::Current => "i(",
+            _ => "v(",
+        }
+    }
+
+    /// Whether its name is `wanted`, without formatting the name.
+    fn is(&self, wanted: &str) -> bool {
+        wanted
+            .strip_prefix(self.prefix())
+            .and_then(|rest| rest.strip_suffix(')'))
+            == Some(self.inner)
+    }
+
+    fn variable(&self) -> Variable {
+        Variable {
+            name: format!("{}{})", self.prefix(), self.inner),
+            kind: self.kind,
+        }
     }
 }
 
