@@ -109,7 +109,7 @@ fn tran(f: &mut Fields<'_, '_>) -> Result<TranCard, Diag> {
                     format!("extra field '{}' after .tran TMAX {USAGE}", t.text),
                 ));
             };
-            values.push(f.value(&format!("expected {name} for .tran {USAGE}"), Unit::Other)?);
+            values.push(f.value(format!("expected {name} for .tran {USAGE}"), Unit::Other)?);
         } else if t.kind == Kind::Word {
             // Reports inf/nan as such, anything else as an unknown word.
             f.value_of(&t, Unit::Other)?;
@@ -155,13 +155,13 @@ fn ic(f: &mut Fields<'_, '_>) -> Result<Vec<IcEntry>, Diag> {
         }
         let node = f.word(WHAT)?;
         if !f.eat_punct(')') {
-            return Err(f.expected(&format!("expected ')' after v({} in .ic", node.text)));
+            return Err(f.expected(format!("expected ')' after v({} in .ic", node.text)));
         }
         if !f.eat_punct('=') {
-            return Err(f.expected(&format!("expected '=' after v({}) in .ic", node.text)));
+            return Err(f.expected(format!("expected '=' after v({}) in .ic", node.text)));
         }
         let value = f.value(
-            &format!("expected a value for v({}) in .ic", node.text),
+            format!("expected a value for v({}) in .ic", node.text),
             Unit::Other,
         )?;
         entries.push(IcEntry {
@@ -263,7 +263,7 @@ fn vectors(f: &mut Fields<'_, '_>, card: &str) -> Result<Vec<String>, Diag> {
 fn model(f: &mut Fields<'_, '_>) -> Result<ModelDef, Diag> {
     let span = f.span();
     let name = f.word("expected a model name after .model (.model NAME TYPE(p=v …))")?;
-    let kind = f.word(&format!(
+    let kind = f.word(format!(
         "expected a model type after .model {} (e.g. D, sidiode)",
         name.text
     ))?;
@@ -307,7 +307,7 @@ fn params(f: &mut Fields<'_, '_>) -> Result<Vec<ParamAssign>, Diag> {
         }
         let name = f.word("expected name=value in .param")?;
         if !f.eat_punct('=') {
-            return Err(f.expected(&format!("expected '=' after '{}' in .param", name.text)));
+            return Err(f.expected(format!("expected '=' after '{}' in .param", name.text)));
         }
         let Some(t) = f.next() else {
             return Err(f.error_here(format!("expected a value for '{}' in .param", name.text)));

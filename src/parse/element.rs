@@ -103,8 +103,8 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Element,
 }
 
 fn two_nodes(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<[String; 2], Diag> {
-    let plus = f.word(&form.expected("node n+"))?;
-    let minus = f.word(&form.expected("node n-"))?;
+    let plus = f.word(form.expected("node n+"))?;
+    let minus = f.word(form.expected("node n-"))?;
     Ok([plus.text.to_string(), minus.text.to_string()])
 }
 
@@ -130,7 +130,7 @@ fn resistor(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, Diag
     let _ = f
         .eat_assign_of("r")
         .or_else(|| f.eat_assign_of("resistance"));
-    let value = f.value(&form.expected("a value"), Unit::Other)?;
+    let value = f.value(form.expected("a value"), Unit::Other)?;
     if !f.at_end() {
         return Err(leftover(f, form, "value"));
     }
@@ -144,11 +144,11 @@ fn storage(
     unit: Unit,
 ) -> Result<([String; 2], Value, Option<Value>), Diag> {
     let nodes = two_nodes(f, form)?;
-    let value = f.value(&form.expected("a value"), unit)?;
+    let value = f.value(form.expected("a value"), unit)?;
     let mut ic = None;
     while !f.at_end() {
         if ic.is_none() && f.eat_assign_of("ic").is_some() {
-            ic = Some(f.value(&form.expected("a value after ic="), Unit::Other)?);
+            ic = Some(f.value(form.expected("a value after ic="), Unit::Other)?);
         } else {
             return Err(leftover(f, form, if ic.is_some() { "ic" } else { "value" }));
         }
@@ -158,18 +158,18 @@ fn storage(
 
 fn diode(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, Diag> {
     let nodes = two_nodes(f, form)?;
-    let model = f.word(&form.expected("a model name"))?.text.to_string();
+    let model = f.word(form.expected("a model name"))?.text.to_string();
     let (mut area, mut off, mut ic) = (None, false, None);
     while !f.at_end() {
         if area.is_none() && f.value_ahead() {
-            area = Some(f.value(&form.expected("an area"), Unit::Other)?);
+            area = Some(f.value(form.expected("an area"), Unit::Other)?);
         } else if area.is_none() && f.eat_assign_of("area").is_some() {
-            area = Some(f.value(&form.expected("a value after area="), Unit::Other)?);
+            area = Some(f.value(form.expected("a value after area="), Unit::Other)?);
         } else if !off && f.peek().is_some_and(|t| t.is_keyword("off")) {
             f.next();
             off = true;
         } else if ic.is_none() && f.eat_assign_of("ic").is_some() {
-            ic = Some(f.value(&form.expected("a value after ic="), Unit::Other)?);
+            ic = Some(f.value(form.expected("a value after ic="), Unit::Other)?);
         } else {
             return Err(leftover(f, form, "model"));
         }
@@ -241,7 +241,7 @@ fn subckt_call(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, D
         }
     }
     let Some(subckt) = words.pop() else {
-        return Err(f.expected(&form.expected("a subcircuit name")));
+        return Err(f.expected(form.expected("a subcircuit name")));
     };
     let mut params: Vec<ParamAssign> = Vec::new();
     let owner = format!("subcircuit call {}", form.name);
