@@ -15,6 +15,9 @@
 //!
 //! The constant part (resistors, incidences, GMIN) and the part proportional to a0 are kept
 //! as two value arrays, so assembling the linear matrix for a step is one fused pass.
+//! Capacitors and inductors are kept in compact per-element arrays
+//! ([`storage`](super::storage)), which the per-step passes (states, the right-hand side's
+//! history currents) stream.
 //!
 //! A node between one resistor and one inductor only is not solved for ([`series`]): the
 //! inductor's branch row stamps at the resistor's far terminal with `−R` on its diagonal,
