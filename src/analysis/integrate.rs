@@ -224,7 +224,10 @@ const LANES: usize = 8;
 #[inline(always)]
 fn min_ratio(window: &StateWindow, ratio: impl Fn(f64, f64, f64, f64, f64, f64) -> f64) -> f64 {
     let [s0, s1, s2, s3] = window.s.map(|s| s.as_chunks::<LANES>());
-    let (dn, dp) = (window.d_new.as_chunks::<LANES>(), window.d_old.as_chunks::<LANES>());
+    let (dn, dp) = (
+        window.d_new.as_chunks::<LANES>(),
+        window.d_old.as_chunks::<LANES>(),
+    );
     let mut best = [f64::INFINITY; LANES];
     let blocks =
         s0.0.iter()

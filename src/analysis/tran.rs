@@ -34,6 +34,7 @@ use super::output::OutputPlan;
 use super::reduced::{ReducedFailure, ReducedNewton};
 use super::ringing::{place_snap_step, RingingGuard, SnapStep, RESTART_STEP, SNAP_COOLDOWN};
 use super::system::{LoadContext, System};
+use super::wide;
 use super::TranStats;
 use crate::circuit::{Circuit, Method};
 use crate::device::source::Waveform;
@@ -289,14 +290,20 @@ fn integrate(
             options.method
         };
         let coefficients = Coefficients::new(method, order, h, h_prev);
-        // Zipped slices (no bounds checks), so these per-state passes vectorise.
+        // Zipped slices (no bounds checks), so this per-state pass vectorises (wide where
+        // the processor allows).
         let accepted = history.s[0]
             .iter()
             .zip(&history.s[1])
             .zip(&history.derivative);
-        for (hist, ((&s0, &s1), &d0)) in state.history.iter_mut().zip(accepted) {
-            *hist = coefficients.history(s0, s1, d0);
-        }
+        wide::run(
+            #[inline(always)]
+            || {
+                for (hist, ((&s0, &s1), &d0)) in state.history.iter_mut().zip(accepted) {
+                    *hist = coefficients.history(s0, s1, d0);
+                }
+            },
+        );
         let ctx = LoadContext {
             time: t + h,
             coefficients,
