@@ -190,9 +190,13 @@ impl OutputSink for RawWriter {
         Ok(())
     }
 
+    /// Writes the last points and the final count. No `fsync`: like ngspice (and our CSV
+    /// writer), the file is left to the operating system's cache; durability across an OS
+    /// crash is not promised, and the sync cost 16 ms per arterial run (8 MB), 10–15 % of
+    /// its wall time.
     fn finish(&mut self) -> io::Result<()> {
         self.flush_points()?;
         self.plot = None;
-        self.file.sync_data()
+        Ok(())
     }
 }
