@@ -10,7 +10,8 @@
 //!   steps double only when `h' ≥ 3·h` (hysteresis against grow-reject cycles) and never
 //!   exceed TMAX.
 //! - Breakpoints (every source corner, repeated PWL periods included, and TSTOP) are hit
-//!   exactly; after one the order drops to 1 and the next step is at most a tenth of the
+//!   exactly (the step landing there rounded to a grid of TMAX·2⁻³⁰, so that the landings
+//!   of a periodic source recur, see [`landing_step`]); after one the order drops to 1 and the next step is at most a tenth of the
 //!   smaller of the previous step and the gap to the following breakpoint. That step's
 //!   truncation estimate counts the interval before the breakpoint as at most that long
 //!   (`StateWindow::left_span_cap`): the curvature starting at a corner is not diluted by a
@@ -272,7 +273,7 @@ fn integrate(
         let h_free = h;
         let mut at_breakpoint = false;
         if t + h >= next_bp - delmin {
-            h = next_bp - t;
+            h = landing_step(next_bp - t, tmax);
             at_breakpoint = true;
         }
         if t + h <= t {
@@ -466,6 +467,29 @@ fn integrate(
         }
     }
     Ok(stats)
+}
+
+/// Landing steps are rounded to multiples of TMAX·2^−LANDING_GRID_BITS.
+const LANDING_GRID_BITS: i32 = 30;
+
+/// The step that lands on a breakpoint `gap` ahead, rounded to a multiple of
+/// TMAX·2⁻³⁰ (≈ 1e-9 of TMAX; the time itself still lands on the breakpoint exactly).
+///
+/// A landing step is off the ladder of [`quantize`], so it costs a factorisation of its
+/// own. With a periodic source (the heartbeat), the landing gaps of later periods equal
+/// those of earlier ones but for the rounding of the absolute times (an ulp of t, 1e-15 s
+/// at t ≈ 6 s); rounded to the grid they repeat bit for bit, and their factorisations are
+/// found in the cache. The step's length then differs from the interval it spans by at
+/// most half a grid cell, ~5e-9 of a sub-TMAX step: far below any tolerance of the
+/// integration.
+fn landing_step(gap: f64, tmax: f64) -> f64 {
+    let grid = tmax * (-LANDING_GRID_BITS as f64).exp2();
+    let rounded = (gap / grid).round() * grid;
+    if rounded > 0.0 {
+        rounded
+    } else {
+        gap
+    }
 }
 
 /// A step doubles only when the truncation error allows this much more than the double.

@@ -31,8 +31,10 @@ pub struct Singular {
 pub type FactorKey = (u64, u64);
 
 /// How many keyed factorisations are kept at most (least recently used is replaced): enough
-/// for every rung of the step-size ladder at both integration orders …
-pub const CACHED_FACTORS: usize = 32;
+/// for every rung of the step-size ladder at both integration orders and for the landing
+/// steps onto a periodic source's breakpoints (the arterial deck's heartbeat: about 80
+/// distinct ones) …
+pub const CACHED_FACTORS: usize = 128;
 
 /// … unless their L and U together would hold more values than this (≈ 64 MB), as for very
 /// large circuits, where fewer are kept.
