@@ -470,23 +470,25 @@ fn integrate(
     Ok(stats)
 }
 
-/// Landing steps are rounded to multiples of TMAX·2^−LANDING_GRID_BITS.
+/// Landing steps are rounded to multiples of TMAX·2^−LANDING_GRID_BITS…
 const LANDING_GRID_BITS: i32 = 30;
+/// …where that changes them by at most this fraction.
+const LANDING_TOLERANCE: f64 = 1e-6;
 
-/// The step that lands on a breakpoint `gap` ahead, rounded to a multiple of
-/// TMAX·2⁻³⁰ (≈ 1e-9 of TMAX; the time itself still lands on the breakpoint exactly).
+/// The step that lands on a breakpoint `gap` ahead, rounded to a multiple of TMAX·2⁻³⁰
+/// (≈ 1e-9 of TMAX) when that changes it by at most [`LANDING_TOLERANCE`] of itself (gaps
+/// from about 5e-4·TMAX up); the time itself still lands on the breakpoint exactly.
 ///
 /// A landing step is off the ladder of [`quantize`], so it costs a factorisation of its
 /// own. With a periodic source (the heartbeat), the landing gaps of later periods equal
 /// those of earlier ones but for the rounding of the absolute times (an ulp of t, 1e-15 s
 /// at t ≈ 6 s); rounded to the grid they repeat bit for bit, and their factorisations are
-/// found in the cache. The step's length then differs from the interval it spans by at
-/// most half a grid cell, ~5e-9 of a sub-TMAX step: far below any tolerance of the
-/// integration.
+/// found in the cache. The rungs of the ladder are multiples of the grid, so they stay as
+/// they are; shorter gaps keep their exact length.
 fn landing_step(gap: f64, tmax: f64) -> f64 {
     let grid = tmax * (-LANDING_GRID_BITS as f64).exp2();
     let rounded = (gap / grid).round() * grid;
-    if rounded > 0.0 {
+    if (rounded - gap).abs() <= LANDING_TOLERANCE * gap {
         rounded
     } else {
         gap
@@ -602,5 +604,29 @@ fn seed_uic_states(sys: &System, states: &mut [f64]) {
         if let Some(v) = d.ic {
             *state = stamp.junction.evaluate(v, 0.0).charge;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn landing_steps_change_by_rounding_only_and_recur() {
+        let tmax = 1e-3;
+        for &gap in &[3.7e-4, 1.234_567_891_234e-5, 0.999_999_999e-3, 6e-7, 5e-13] {
+            let h = landing_step(gap, tmax);
+            assert!((h - gap).abs() <= LANDING_TOLERANCE * gap, "{gap} -> {h}");
+        }
+        // Gaps a few ulps of t apart (a later heartbeat's rounding) give the same step.
+        let gap = 2.345_678_9e-4;
+        assert_eq!(landing_step(gap, tmax), landing_step(gap + 4e-16, tmax));
+        assert_eq!(landing_step(gap, tmax), landing_step(gap - 4e-16, tmax));
+        // Ladder rungs, short gaps and degenerate ones stay as they are.
+        assert_eq!(landing_step(tmax / 8.0, tmax), tmax / 8.0);
+        assert_eq!(landing_step(tmax, tmax), tmax);
+        assert_eq!(landing_step(1.3e-12, tmax), 1.3e-12);
+        assert_eq!(landing_step(0.0, tmax), 0.0);
+        assert!(landing_step(f64::NAN, tmax).is_nan());
     }
 }
