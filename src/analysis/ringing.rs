@@ -112,7 +112,7 @@ impl RingingGuard {
         RingingGuard {
             candidate: accepted.clone(),
             accepted,
-            first_junction_state: sys.capacitors.len() + sys.inductors.len(),
+            first_junction_state: sys.junction_state(0),
             watch: 0,
             switched: false,
             shockley: sys.diodes.len(),

@@ -627,8 +627,7 @@ impl<'c> System<'c> {
                 let op = d.junction.evaluate(vd, self.circuit.options.gmin);
                 let (mut i, mut g) = (op.current, op.conductance);
                 if a0 != 0.0 {
-                    let states = self.capacitors.len() + self.inductors.len();
-                    i += a0 * op.charge + history[states + k];
+                    i += a0 * op.charge + history[self.junction_state(k)];
                     g += a0 * op.capacitance;
                 }
                 (i, g)
@@ -844,6 +843,12 @@ impl<'c> System<'c> {
             Some(e) => e.matrix(),
             None => (self.lu.pattern(), &self.values),
         }
+    }
+
+    /// Index of junction `k`'s charge among the integration states (capacitors and
+    /// inductors come first).
+    pub fn junction_state(&self, k: usize) -> usize {
+        self.capacitors.len() + self.inductors.len() + k
     }
 
     /// Number of integration states: capacitors, inductors, diodes.

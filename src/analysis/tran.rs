@@ -44,6 +44,38 @@ use crate::error::SimError;
 use crate::output::OutputSink;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+/// The Newton iterate at the last accepted point, restored after a rejected step: the
+/// junction voltages always, the solution only where a solve starts from it. A linear solve
+/// reads no previous iterate, so a linear circuit keeps no copy and skips copying its
+/// whole solution every step.
+struct AcceptedIterate {
+    x: Option<Vec<f64>>,
+    vd: Vec<f64>,
+}
+
+impl AcceptedIterate {
+    fn new(sys: &System, state: &NewtonState) -> Self {
+        AcceptedIterate {
+            x: (!sys.is_linear()).then(|| state.x.clone()),
+            vd: state.junctions.vd.clone(),
+        }
+    }
+
+    fn save(&mut self, state: &NewtonState) {
+        if let Some(x) = &mut self.x {
+            x.copy_from_slice(&state.x);
+        }
+        self.vd.copy_from_slice(&state.junctions.vd);
+    }
+
+    fn restore(&self, state: &mut NewtonState) {
+        if let Some(x) = &self.x {
+            state.x.copy_from_slice(x);
+        }
+        state.junctions.vd.copy_from_slice(&self.vd);
+    }
+}
+
 /// Accepted history of every state: values at the last 4 accepted points (newest first) and
 /// the derivative at the newest.
 struct StateHistory {
@@ -61,6 +93,24 @@ impl StateHistory {
             derivative: vec![0.0; initial.len()],
             times: [t0, t0, t0, t0],
             depth: 1,
+        }
+    }
+
+    /// The window of a candidate point (`s_new`, `d_new` at `t_new`) and the last three
+    /// accepted ones.
+    fn window_at<'a>(
+        &'a self,
+        s_new: &'a [f64],
+        d_new: &'a [f64],
+        t_new: f64,
+        left_span_cap: f64,
+    ) -> StateWindow<'a> {
+        StateWindow {
+            s: [s_new, &self.s[0], &self.s[1], &self.s[2]],
+            t: [t_new, self.times[0], self.times[1], self.times[2]],
+            d_new,
+            d_old: &self.derivative,
+            left_span_cap,
         }
     }
 
@@ -235,13 +285,8 @@ fn integrate(
         seed_uic_states(sys, &mut s_new);
     }
     let mut history = StateHistory::new(&s_new, 0.0);
-    // A linear solve does not start from the previous iterate (it reads no junction
-    // voltages), so a linear circuit has no iterate to restore after a rejected step and
-    // skips the copy of the whole solution per step.
-    let restores_iterate = !sys.is_linear();
-    let mut accepted_x = state.x.clone();
-    let mut accepted_vd = state.junctions.vd.clone();
-    let mut ringing = RingingGuard::new(sys, &accepted_vd);
+    let mut last_accepted = AcceptedIterate::new(sys, &state);
+    let mut ringing = RingingGuard::new(sys, &state.junctions.vd);
     // The last accepted trapezoidal step rang: the next one restarts with gear-2 (`ringing`).
     let mut restart = false;
     // Accepted steps before a snap step may be re-placed again, and the snap time (with the
@@ -332,10 +377,7 @@ fn integrate(
                 stats.newton_iterations += options.itl4;
                 stats.rejected_steps += 1;
                 last_culprit = failure.culprit().map(str::to_string).or(last_culprit);
-                if restores_iterate {
-                    state.x.copy_from_slice(&accepted_x);
-                }
-                state.junctions.vd.copy_from_slice(&accepted_vd);
+                last_accepted.restore(&mut state);
                 h /= 8.0;
                 order = 1;
                 if h < delmin {
@@ -373,10 +415,7 @@ fn integrate(
         };
         if h_next < 0.9 * h && h > delmin {
             stats.rejected_steps += 1;
-            if restores_iterate {
-                state.x.copy_from_slice(&accepted_x);
-            }
-            state.junctions.vd.copy_from_slice(&accepted_vd);
+            last_accepted.restore(&mut state);
             h = quantize(h_next, tmax).max(delmin);
             continue;
         }
@@ -386,12 +425,11 @@ fn integrate(
             .filter(|_| method == Method::Trapezoidal && order == 2)
             .filter(|_| !at_breakpoint && h > delmin && snap_cooldown == 0);
         if let Some(k) = mid_collapse {
-            let js = sys.capacitors.len() + sys.inductors.len() + k;
+            let js = sys.junction_state(k);
             let (q0, q1, d0) = (history.s[0][js], s_new[js], history.derivative[js]);
             snap_cooldown = SNAP_COOLDOWN;
             stats.rejected_steps += 1;
-            state.x.copy_from_slice(&accepted_x);
-            state.junctions.vd.copy_from_slice(&accepted_vd);
+            last_accepted.restore(&mut state);
             h = match place_snap_step(t, h, q0, q1, d0) {
                 SnapStep::Centred(step) => step,
                 SnapStep::Before { step, kink, max } => {
@@ -410,13 +448,7 @@ fn integrate(
             && order == 2
             && history.depth >= 3
             && ringing.rings(
-                &StateWindow {
-                    s: [&s_new, &history.s[0], &history.s[1], &history.s[2]],
-                    t: [t + h, history.times[0], history.times[1], history.times[2]],
-                    d_new: &d_new,
-                    d_old: &history.derivative,
-                    left_span_cap: f64::INFINITY,
-                },
+                &history.window_at(&s_new, &d_new, t + h, f64::INFINITY),
                 &tolerances,
                 h,
             );
@@ -426,10 +458,7 @@ fn integrate(
         t = if at_breakpoint { next_bp } else { t + h };
         stats.accepted_steps += 1;
         history.accept(&mut s_new, &mut d_new, t);
-        if restores_iterate {
-            accepted_x.copy_from_slice(&state.x);
-        }
-        accepted_vd.copy_from_slice(&state.junctions.vd);
+        last_accepted.save(&state);
         if t >= spec.tstart * (1.0 - 1e-12) {
             plan.fill(t, &state.x, &mut row);
             sink.push(&row).map_err(|e| io_error(&e))?;
@@ -533,13 +562,7 @@ fn truncation_limit(
     if history.depth < order + 1 {
         return f64::INFINITY;
     }
-    let window = StateWindow {
-        s: [s_new, &history.s[0], &history.s[1], &history.s[2]],
-        t: [t_new, history.times[0], history.times[1], history.times[2]],
-        d_new,
-        d_old: &history.derivative,
-        left_span_cap,
-    };
+    let window = history.window_at(s_new, d_new, t_new, left_span_cap);
     integrate::truncation_limit(method, order, &window, h, tol)
 }
 
@@ -593,7 +616,7 @@ fn seed_uic_states(sys: &System, states: &mut [f64]) {
             *state = sys.capacitors.capacitance(k) * v;
         }
     }
-    let first_diode = sys.capacitors.len() + sys.inductors.len();
+    let first_diode = sys.junction_state(0);
     for ((d, stamp), state) in sys
         .circuit
         .diodes
