@@ -184,19 +184,23 @@ impl ReducedNewton {
                 self.current[k] = i;
                 self.conductance[k] = g;
             }
-            // F = vd + S·i − w ; J = I + S·diag(g)
-            let s = &self.influence[0].2;
-            for j in 0..self.m {
-                let mut f = state.junctions.vd[j] - self.w[j];
-                for k in 0..self.m {
-                    let s_jk = s[(j, k)];
-                    f += s_jk * self.current[k];
-                    self.jacobian[(j, k)] = s_jk * self.conductance[k];
+            // F = vd + S·i − w ; J = I + S·diag(g), over the column-major storage as plain
+            // slices (nalgebra's checked indexing through `self` reloaded every field on
+            // every entry).
+            let (m, s) = (self.m, self.influence[0].2.as_slice());
+            let (jacobian, residual) = (self.jacobian.as_mut_slice(), self.residual.as_mut_slice());
+            let (w, current, conductance) = (self.w.as_slice(), &self.current, &self.conductance);
+            for j in 0..m {
+                let mut f = state.junctions.vd[j] - w[j];
+                for k in 0..m {
+                    let s_jk = s[k * m + j];
+                    f += s_jk * current[k];
+                    jacobian[k * m + j] = s_jk * conductance[k];
                 }
-                self.jacobian[(j, j)] += 1.0;
-                self.residual[j] = -f;
+                jacobian[j * m + j] += 1.0;
+                residual[j] = -f;
             }
-            if !solve_dense_in_place(&mut self.jacobian, &mut self.residual) {
+            if !solve_dense_in_place(jacobian, residual) {
                 return Err(ReducedFailure::Fallback);
             }
             let step = &self.residual;
@@ -348,26 +352,29 @@ fn sane_scale(x: &[f64], y: &[f64]) -> bool {
 }
 
 /// Gaussian elimination with partial pivoting, in place: `b` becomes the solution of
-/// `a·x = b`. False when singular or not finite.
-fn solve_dense_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
+/// `a·x = b`, `a` being m×m column-major (m = `b.len()`). False when singular or not finite.
+fn solve_dense_in_place(a: &mut [f64], b: &mut [f64]) -> bool {
     let m = b.len();
+    let at = |row: usize, col: usize| col * m + row;
     for col in 0..m {
         let pivot = (col..m)
-            .max_by(|&i, &j| a[(i, col)].abs().total_cmp(&a[(j, col)].abs()))
+            .max_by(|&i, &j| a[at(i, col)].abs().total_cmp(&a[at(j, col)].abs()))
             .unwrap_or(col);
-        let p = a[(pivot, col)];
+        let p = a[at(pivot, col)];
         if p == 0.0 || !p.is_finite() {
             return false;
         }
         if pivot != col {
-            a.swap_rows(pivot, col);
-            b.swap_rows(pivot, col);
+            for k in 0..m {
+                a.swap(at(pivot, k), at(col, k));
+            }
+            b.swap(pivot, col);
         }
         for row in col + 1..m {
-            let factor = a[(row, col)] / p;
+            let factor = a[at(row, col)] / p;
             if factor != 0.0 {
                 for k in col..m {
-                    a[(row, k)] -= factor * a[(col, k)];
+                    a[at(row, k)] -= factor * a[at(col, k)];
                 }
                 b[row] -= factor * b[col];
             }
@@ -376,9 +383,9 @@ fn solve_dense_in_place(a: &mut DMatrix<f64>, b: &mut DVector<f64>) -> bool {
     for col in (0..m).rev() {
         let mut v = b[col];
         for k in col + 1..m {
-            v -= a[(col, k)] * b[k];
+            v -= a[at(col, k)] * b[k];
         }
-        b[col] = v / a[(col, col)];
+        b[col] = v / a[at(col, col)];
     }
     b.iter().all(|v| v.is_finite())
 }
@@ -393,7 +400,7 @@ mod tests {
         let b = DVector::from_row_slice(&[1.0, 2.0, 3.0]);
         let expect = a.clone().lu().solve(&b).unwrap();
         let (mut a2, mut b2) = (a, b);
-        assert!(solve_dense_in_place(&mut a2, &mut b2));
+        assert!(solve_dense_in_place(a2.as_mut_slice(), b2.as_mut_slice()));
         assert!((b2 - expect).norm() < 1e-12);
     }
 }

@@ -130,6 +130,9 @@ pub struct System<'c> {
     pub vsource_branch: Vec<usize>,
     pub vsource_terms: Vec<Terminals>,
     pub isource_terms: Vec<Terminals>,
+    /// Each source's PWL segment at the last evaluation (voltage sources, then current
+    /// sources), where the next one starts looking.
+    source_hints: Vec<usize>,
     pub diodes: Vec<DiodeStamp>,
     pub ideal_diodes: Vec<IdealDiodeStamp>,
     /// Slots of node diagonals (for gshunt and `.ic` forcing).
@@ -442,6 +445,7 @@ impl<'c> System<'c> {
             vsource_branch,
             vsource_terms,
             isource_terms: circuit.isources.iter().map(|s| term(&s.nodes)).collect(),
+            source_hints: vec![0; circuit.vsources.len() + circuit.isources.len()],
             diodes,
             ideal_diodes,
             node_diagonals,
@@ -570,10 +574,13 @@ impl<'c> System<'c> {
         self.diodes.is_empty() && self.ideal_diodes.is_empty()
     }
 
-    /// Source value at `time`, scaled for source stepping.
-    fn source_value(source: &crate::circuit::Source, ctx: &LoadContext) -> f64 {
+    /// Source value at `time`, scaled for source stepping; `hint` is the source's PWL
+    /// segment from the previous call ([`Waveform::value_hinted`]).
+    ///
+    /// [`Waveform::value_hinted`]: crate::device::source::Waveform::value_hinted
+    fn source_value(source: &crate::circuit::Source, ctx: &LoadContext, hint: &mut usize) -> f64 {
         let v = match &source.waveform {
-            Some(w) => w.value(ctx.time),
+            Some(w) => w.value_hinted(ctx.time, hint),
             None => source.dc,
         };
         v * ctx.source_scale
@@ -680,11 +687,14 @@ impl<'c> System<'c> {
     /// Right-hand side of the linear part: sources, integration history, `.ic` hold.
     pub fn linear_rhs(&mut self, ctx: &LoadContext, history: &[f64], rhs: &mut [f64]) {
         rhs.iter_mut().for_each(|v| *v = 0.0);
-        for (source, &j) in self.circuit.vsources.iter().zip(&self.vsource_branch) {
-            rhs[j] = Self::source_value(source, ctx);
+        let (v_hints, i_hints) = self.source_hints.split_at_mut(self.circuit.vsources.len());
+        let vsources = self.circuit.vsources.iter().zip(&self.vsource_branch);
+        for ((source, &j), hint) in vsources.zip(v_hints) {
+            rhs[j] = Self::source_value(source, ctx, hint);
         }
-        for (source, t) in self.circuit.isources.iter().zip(&self.isource_terms) {
-            let i = Self::source_value(source, ctx);
+        let isources = self.circuit.isources.iter().zip(&self.isource_terms);
+        for ((source, t), hint) in isources.zip(i_hints) {
+            let i = Self::source_value(source, ctx, hint);
             rhs[t.a] -= i;
             rhs[t.b] += i;
         }

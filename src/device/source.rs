@@ -191,11 +191,20 @@ impl Waveform {
 
     /// Value at time `t` (s).
     pub fn value(&self, t: f64) -> f64 {
+        self.value_hinted(t, &mut 0)
+    }
+
+    /// [`value`](Self::value), a PWL's segment search starting at `hint`, the segment of
+    /// the previous call (updated): a transient asks at times that only grow, so the segment
+    /// is nearly always the same or the next one, and the binary search (a chain of
+    /// dependent loads, a tenth of the arterial deck's right-hand-side assembly) is skipped.
+    /// The segment found, and so the value, is the same for any hint.
+    pub fn value_hinted(&self, t: f64, hint: &mut usize) -> f64 {
         match self {
             Waveform::Dc(v) => *v,
             Waveform::Pulse(p) => p.value(t),
             Waveform::Sin(s) => s.value(t),
-            Waveform::Pwl(p) => p.value(t),
+            Waveform::Pwl(p) => p.value(t, hint),
         }
     }
 
@@ -363,7 +372,7 @@ impl Pwl {
         Some((from, end - start))
     }
 
-    fn value(&self, t: f64) -> f64 {
+    fn value(&self, t: f64, hint: &mut usize) -> f64 {
         let mut s = t - self.delay;
         if let (Some((from, period)), Some(&end)) = (self.repeat(), self.times.last()) {
             if s > end {
@@ -377,13 +386,14 @@ impl Pwl {
                 }
             }
         }
-        self.base_value(s)
+        self.base_value(s, hint)
     }
 
-    /// Value of the unrepeated waveform at local time `s`.
-    fn base_value(&self, s: f64) -> f64 {
+    /// Value of the unrepeated waveform at local time `s` (segment search from `hint`).
+    fn base_value(&self, s: f64, hint: &mut usize) -> f64 {
         // First point at or after s; the segment (j−1, j) has t[j−1] < s ≤ t[j].
-        let j = self.times.partition_point(|&ti| ti < s);
+        let j = self.first_at_or_after(s, *hint);
+        *hint = j;
         match (j.checked_sub(1), self.times.get(j)) {
             (Some(i), Some(&tj)) => {
                 let (ti, vi, vj) = (self.times[i], self.values[i], self.values[j]);
@@ -391,6 +401,24 @@ impl Pwl {
             }
             (None, _) => self.values.first().copied().unwrap_or(0.0),
             (Some(_), None) => self.values.last().copied().unwrap_or(0.0),
+        }
+    }
+
+    /// The index of the first time point at or after `s` (`partition_point(ti < s)`): `hint`
+    /// or `hint + 1` when one of them is it, else by binary search. For non-decreasing times
+    /// `j` is that index exactly when every point before it is below `s` and none from it is
+    /// (a NaN `s` fails the test and is searched).
+    fn first_at_or_after(&self, s: f64, hint: usize) -> usize {
+        let t = &self.times;
+        let is_first = |j: usize| {
+            j <= t.len() && (j == 0 || t[j - 1] < s) && t.get(j).is_none_or(|&tj| tj >= s)
+        };
+        match [hint, hint.saturating_add(1)]
+            .into_iter()
+            .find(|&j| is_first(j))
+        {
+            Some(j) => j,
+            None => t.partition_point(|&ti| ti < s),
         }
     }
 
@@ -416,5 +444,41 @@ impl Pwl {
             }
         }
         None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The value with the segment search started anywhere equals the binary search's.
+    #[test]
+    fn hinted_pwl_lookup_matches_the_search_from_any_hint() {
+        let points = [(0.0, 1.0), (0.1, 3.0), (0.1, -2.0), (0.25, 0.5), (0.4, 4.0)];
+        let pwl = Waveform::pwl(&points, Some(0.1), Some(0.05)).unwrap();
+        let mut carried = 0;
+        for step in 0..2000 {
+            let t = step as f64 * 7.3e-4;
+            let searched = pwl.value_hinted(t, &mut { usize::MAX });
+            assert_eq!(
+                pwl.value_hinted(t, &mut carried).to_bits(),
+                searched.to_bits()
+            );
+            for start in 0..=points.len() + 1 {
+                let mut hint = start;
+                assert_eq!(pwl.value_hinted(t, &mut hint).to_bits(), searched.to_bits());
+            }
+        }
+        // Corners themselves, the vertical step and beyond the ends.
+        for &t in &[-1.0, 0.05, 0.15, 0.3, 0.45, 10.0] {
+            let searched = pwl.value_hinted(t, &mut { usize::MAX });
+            assert_eq!(
+                pwl.value_hinted(t, &mut 2).to_bits(),
+                searched.to_bits(),
+                "{t}"
+            );
+        }
+        // At the vertical step's time the value is the earlier one.
+        assert_eq!(pwl.value(0.15), 3.0);
     }
 }

@@ -202,6 +202,11 @@ impl SparseLu {
     /// Make the factorisation made for `key` active again; false when it is not cached.
     pub fn activate(&mut self, key: FactorKey) -> bool {
         self.clock += 1;
+        // Most steps repeat the last step size: try the active slot before the scan.
+        if let Some(i) = self.active.filter(|&i| self.slots[i].key == Some(key)) {
+            self.slots[i].last_used = self.clock;
+            return true;
+        }
         match self.slots.iter().position(|s| s.key == Some(key)) {
             Some(i) => {
                 self.slots[i].last_used = self.clock;
