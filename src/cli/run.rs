@@ -7,7 +7,9 @@
 use crate::cli::plot::UnitsArg;
 use crate::error::Error;
 use crate::output::plot::default_vectors;
-use crate::output::{open_sink, plot_png, OutputSink, PlotOptions, Units, Variable, Waveforms};
+use crate::output::{
+    open_sink, plot_png, BackgroundSink, OutputSink, PlotOptions, Units, Variable, Waveforms,
+};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -57,7 +59,9 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         .output
         .clone()
         .unwrap_or_else(|| default_output(&args.deck));
-    let mut file = open_sink(&output, args.ascii)?;
+    // Written on a thread of its own, beside the simulation.
+    let mut file = BackgroundSink::new(open_sink(&output, args.ascii)?)
+        .map_err(|e| Error::io(output.display().to_string(), e))?;
     let mut recorder = args
         .plot
         .as_ref()
@@ -67,7 +71,7 @@ pub fn execute(args: Args) -> Result<u8, Error> {
     INTERRUPTED.store(false, Ordering::SeqCst);
     let result = {
         let mut tee = Tee {
-            first: file.as_mut(),
+            first: &mut file,
             second: recorder.as_mut().map(|r| r as &mut dyn OutputSink),
         };
         crate::analysis::transient_until(circuit, &mut tee, &INTERRUPTED)

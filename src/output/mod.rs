@@ -1,8 +1,10 @@
 //! Waveform data and where it goes: ngspice rawfiles (read/write, ASCII/binary), CSV, PNG plots.
 //!
 //! Simulations stream points into an [`OutputSink`]; readers return [`Waveforms`].
-//! [`open_sink`] picks a writer by file extension, [`read_results`] a reader by content.
+//! [`open_sink`] picks a writer by file extension, [`read_results`] a reader by content;
+//! [`BackgroundSink`] runs a writer on its own thread.
 
+pub mod background;
 mod cformat;
 pub mod compare;
 pub mod csv;
@@ -10,6 +12,7 @@ pub mod plot;
 pub mod raw_read;
 pub mod raw_write;
 
+pub use background::BackgroundSink;
 pub use compare::{compare, CompareOptions, CompareReport, Grid};
 pub use csv::{read_csv, CsvWriter};
 pub use plot::{plot_panels, plot_png, Panel, PlotOptions, Units};
@@ -101,7 +104,7 @@ fn extension(path: &Path) -> String {
 
 /// A writer for `path` chosen by its extension: `.raw` → rawfile (ASCII when `ascii`, else
 /// binary), `.csv` → CSV. Any other extension is a usage error. The file is created now.
-pub fn open_sink(path: &Path, ascii: bool) -> Result<Box<dyn OutputSink>, Error> {
+pub fn open_sink(path: &Path, ascii: bool) -> Result<Box<dyn OutputSink + Send>, Error> {
     match extension(path).as_str() {
         "raw" => {
             let format = if ascii {

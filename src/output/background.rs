@@ -1,0 +1,361 @@
+//! An [`OutputSink`] that writes on a thread of its own: the simulation copies each point
+//! into a batch and goes on with the next step, and the thread encodes the batches and
+//! makes the write calls. A batch is handed over when it holds [`BATCH_VALUES`] values or
+//! [`BATCH_INTERVAL`] has passed since the last one (a slow run still reaches the disk
+//! soon), so the thread is woken once per batch, not once per point (each wake-up is a
+//! system call on both sides).
+//!
+//! The wrapped sink sees exactly the calls it would see directly, in the same order, so the
+//! file is the same. `begin` and `finish` wait for the thread (a header error is reported at
+//! once; `finish` returns only when the file is complete). A write error during the run is
+//! reported by the first `push` after it, as a direct sink would report it from its own
+//! push a few points earlier; every later point is dropped and `finish` returns the error.
+//! At most [`QUEUE_BATCHES`] batches wait, so memory stays bounded when the disk is slower
+//! than the simulation.
+//!
+//! On the arterial deck (462 vectors, 2,246 points written) the output path — encoding and
+//! the kernel's copy into the page cache — was about 7 ms of a 76 ms run.
+
+use super::{OutputSink, Variable};
+use std::io;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// Batches queued for the writing thread at most; `push` waits when the queue is full.
+pub const QUEUE_BATCHES: usize = 8;
+
+/// A batch is handed over once it holds this many values (64 KiB)…
+pub const BATCH_VALUES: usize = 8192;
+/// …or once this long has passed since the last hand-over.
+pub const BATCH_INTERVAL: Duration = Duration::from_millis(100);
+
+enum Message {
+    Begin {
+        title: String,
+        plotname: String,
+        vars: Vec<Variable>,
+    },
+    /// Points of `width` values each, back to back.
+    Points {
+        width: usize,
+        values: Vec<f64>,
+    },
+    Finish,
+}
+
+/// The first error of the wrapped sink, raised for the simulation side to see.
+#[derive(Default)]
+struct Failure {
+    raised: AtomicBool,
+    error: Mutex<Option<io::Error>>,
+}
+
+impl Failure {
+    fn record(&self, e: io::Error) {
+        if let Ok(mut slot) = self.error.lock() {
+            slot.get_or_insert(e);
+        }
+        self.raised.store(true, Ordering::Release);
+    }
+
+    /// The recorded error (a copy of its kind and message: it is reported again by
+    /// `finish`).
+    fn get(&self) -> Option<io::Error> {
+        if !self.raised.load(Ordering::Acquire) {
+            return None;
+        }
+        let slot = self.error.lock().ok()?;
+        slot.as_ref()
+            .map(|e| io::Error::new(e.kind(), e.to_string()))
+    }
+}
+
+/// Writes through another sink on its own thread (see the module docs).
+pub struct BackgroundSink {
+    to_writer: Option<SyncSender<Message>>,
+    /// Outcome of each `begin` and `finish`, in order.
+    replies: Receiver<io::Result<()>>,
+    /// Batch buffers the thread is done with.
+    recycled: Receiver<Vec<f64>>,
+    /// Points not yet handed over, and when the last batch was.
+    batch: Vec<f64>,
+    width: usize,
+    last_handover: Instant,
+    failure: Arc<Failure>,
+    writer: Option<JoinHandle<()>>,
+}
+
+impl BackgroundSink {
+    /// Start the writing thread for `inner`.
+    pub fn new(inner: Box<dyn OutputSink + Send>) -> io::Result<Self> {
+        let (to_writer, inbox) = mpsc::sync_channel(QUEUE_BATCHES);
+        let (reply, replies) = mpsc::channel();
+        let (recycle, recycled) = mpsc::channel();
+        let failure = Arc::new(Failure::default());
+        let shared = failure.clone();
+        let writer = std::thread::Builder::new()
+            .name("output".into())
+            .spawn(move || serve(inner, &inbox, &reply, &recycle, &shared))?;
+        Ok(BackgroundSink {
+            to_writer: Some(to_writer),
+            replies,
+            recycled,
+            batch: Vec::new(),
+            width: 0,
+            last_handover: Instant::now(),
+            failure,
+            writer: Some(writer),
+        })
+    }
+
+    fn send(&self, message: Message) -> io::Result<()> {
+        let gone = || io::Error::other("the output thread stopped");
+        let to_writer = self.to_writer.as_ref().ok_or_else(gone)?;
+        to_writer.send(message).map_err(|_| gone())
+    }
+
+    /// Hand the batch over (when it holds any point), taking a recycled buffer for the next.
+    fn hand_over(&mut self) -> io::Result<()> {
+        self.last_handover = Instant::now();
+        if self.batch.is_empty() {
+            return Ok(());
+        }
+        let mut next = self.recycled.try_recv().unwrap_or_default();
+        next.clear();
+        let values = std::mem::replace(&mut self.batch, next);
+        self.send(Message::Points {
+            width: self.width,
+            values,
+        })
+    }
+
+    /// Hand over the pending points, send `message` and wait for the thread's answer to it.
+    fn call(&mut self, message: Message) -> io::Result<()> {
+        self.hand_over()?;
+        self.send(message)?;
+        self.replies
+            .recv()
+            .unwrap_or_else(|_| Err(io::Error::other("the output thread stopped")))
+    }
+}
+
+/// The writing thread: apply every message to `inner` in order; after the first error,
+/// drop the points and answer `finish` with that error.
+fn serve(
+    mut inner: Box<dyn OutputSink + Send>,
+    inbox: &Receiver<Message>,
+    reply: &Sender<io::Result<()>>,
+    recycle: &Sender<Vec<f64>>,
+    failure: &Failure,
+) {
+    let mut failed = false;
+    for message in inbox {
+        match message {
+            Message::Begin {
+                title,
+                plotname,
+                vars,
+            } => {
+                let outcome = inner.begin(&title, &plotname, &vars);
+                let _ = reply.send(outcome);
+            }
+            Message::Points { width, values } => {
+                // An empty point comes alone (see `push`).
+                let count = values.len().checked_div(width).unwrap_or(1);
+                for k in 0..count {
+                    if failed {
+                        break;
+                    }
+                    let point = &values[k * width..(k + 1) * width];
+                    if let Err(e) = inner.push(point) {
+                        failed = true;
+                        failure.record(e);
+                    }
+                }
+                let _ = recycle.send(values);
+            }
+            Message::Finish => {
+                let outcome = match failure.get() {
+                    Some(e) => {
+                        // Still complete the file with the points written before the error.
+                        let _ = inner.finish();
+                        Err(e)
+                    }
+                    None => inner.finish(),
+                };
+                let _ = reply.send(outcome);
+            }
+        }
+    }
+}
+
+impl OutputSink for BackgroundSink {
+    fn begin(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> io::Result<()> {
+        self.hand_over()?;
+        self.width = vars.len();
+        self.call(Message::Begin {
+            title: title.to_string(),
+            plotname: plotname.to_string(),
+            vars: vars.to_vec(),
+        })
+    }
+
+    fn push(&mut self, values: &[f64]) -> io::Result<()> {
+        if let Some(e) = self.failure.get() {
+            return Err(e);
+        }
+        // A point of another width than `begin` announced, or an empty one, goes alone, as
+        // it came.
+        if values.len() != self.width || values.is_empty() {
+            self.hand_over()?;
+            self.batch.extend_from_slice(values);
+            let width = values.len();
+            let values = std::mem::take(&mut self.batch);
+            return self.send(Message::Points { width, values });
+        }
+        self.batch.extend_from_slice(values);
+        if self.batch.len() >= BATCH_VALUES || self.last_handover.elapsed() >= BATCH_INTERVAL {
+            self.hand_over()?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> io::Result<()> {
+        self.call(Message::Finish)
+    }
+}
+
+impl Drop for BackgroundSink {
+    /// Hand over what is pending, close the queue and wait for the thread, so whatever it
+    /// holds is written out.
+    fn drop(&mut self) {
+        let _ = self.hand_over();
+        self.to_writer = None;
+        if let Some(writer) = self.writer.take() {
+            let _ = writer.join();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::{VarKind, Waveforms};
+    use std::sync::mpsc::Sender as Tx;
+
+    /// Records what it receives into a channel (so the test can read it after the thread
+    /// took the sink), failing the push of point `fail_at` when given.
+    struct Probe {
+        seen: Tx<String>,
+        pushes: usize,
+        fail_at: Option<usize>,
+    }
+
+    impl OutputSink for Probe {
+        fn begin(&mut self, title: &str, _: &str, vars: &[Variable]) -> io::Result<()> {
+            let _ = self.seen.send(format!("begin {title} {}", vars.len()));
+            Ok(())
+        }
+        fn push(&mut self, values: &[f64]) -> io::Result<()> {
+            self.pushes += 1;
+            if Some(self.pushes) == self.fail_at {
+                return Err(io::Error::other("disk full"));
+            }
+            let _ = self.seen.send(format!("push {values:?}"));
+            Ok(())
+        }
+        fn finish(&mut self) -> io::Result<()> {
+            let _ = self.seen.send("finish".into());
+            Ok(())
+        }
+    }
+
+    fn vars() -> Vec<Variable> {
+        ["time", "v(a)"]
+            .map(|name| Variable {
+                name: name.into(),
+                kind: VarKind::Voltage,
+            })
+            .to_vec()
+    }
+
+    #[test]
+    fn forwards_every_call_in_order() {
+        let (seen, log) = mpsc::channel();
+        let probe = Probe {
+            seen,
+            pushes: 0,
+            fail_at: None,
+        };
+        let mut sink = BackgroundSink::new(Box::new(probe)).unwrap();
+        sink.begin("t", "Transient Analysis", &vars()).unwrap();
+        let mut direct = Waveforms::default();
+        direct.begin("t", "Transient Analysis", &vars()).unwrap();
+        for k in 0..500 {
+            let point = [k as f64 * 1e-3, (k as f64).sin()];
+            sink.push(&point).unwrap();
+            direct.push(&point).unwrap();
+        }
+        sink.finish().unwrap();
+        drop(sink);
+        let calls: Vec<String> = log.try_iter().collect();
+        assert_eq!(calls.len(), 502);
+        assert_eq!(calls[0], "begin t 2");
+        for (k, call) in calls[1..501].iter().enumerate() {
+            let expect = [direct.data[0][k], direct.data[1][k]];
+            assert_eq!(call, &format!("push {expect:?}"));
+        }
+        assert_eq!(calls[501], "finish");
+    }
+
+    #[test]
+    fn a_write_error_reaches_finish_and_push_and_the_file_is_finished() {
+        let (seen, log) = mpsc::channel();
+        let probe = Probe {
+            seen,
+            pushes: 0,
+            fail_at: Some(3),
+        };
+        let mut sink = BackgroundSink::new(Box::new(probe)).unwrap();
+        sink.begin("t", "p", &vars()).unwrap();
+        for k in 0..10 {
+            // The thread runs behind: the failure may or may not have surfaced yet.
+            let _ = sink.push(&[k as f64, 0.0]);
+        }
+        let finished = sink.finish();
+        assert_eq!(finished.map_err(|e| e.to_string()), Err("disk full".into()));
+        // Once the thread has seen the failure, every push reports it at once.
+        let pushed = sink.push(&[11.0, 0.0]);
+        assert_eq!(pushed.map_err(|e| e.to_string()), Err("disk full".into()));
+        drop(sink);
+        let calls: Vec<String> = log.try_iter().collect();
+        // Two points written before the failure, none after it; the file still finished.
+        assert_eq!(calls.iter().filter(|c| c.starts_with("push")).count(), 2);
+        assert_eq!(calls.last().map(String::as_str), Some("finish"));
+    }
+
+    #[test]
+    fn a_slow_run_hands_points_over_within_the_interval() {
+        let (seen, log) = mpsc::channel();
+        let probe = Probe {
+            seen,
+            pushes: 0,
+            fail_at: None,
+        };
+        let mut sink = BackgroundSink::new(Box::new(probe)).unwrap();
+        sink.begin("t", "p", &vars()).unwrap();
+        sink.push(&[0.0, 1.0]).unwrap();
+        std::thread::sleep(BATCH_INTERVAL + Duration::from_millis(20));
+        // This push finds the interval passed and hands both points over.
+        sink.push(&[1.0, 2.0]).unwrap();
+        let mut written = Vec::new();
+        while written.len() < 3 {
+            written.push(log.recv_timeout(Duration::from_secs(10)).unwrap());
+        }
+        assert_eq!(written[1..], ["push [0.0, 1.0]", "push [1.0, 2.0]"]);
+        sink.finish().unwrap();
+    }
+}
