@@ -92,7 +92,9 @@ impl RawWriter {
         self.buffer.clear();
         let end = self.file.stream_position()?;
         self.file.seek(SeekFrom::Start(plot.count_offset))?;
-        write!(self.file, "{:<width$}", plot.points, width = COUNT_WIDTH)?;
+        // One write: `write!` on the unbuffered file made a system call per padding blank.
+        let count = format!("{:<width$}", plot.points, width = COUNT_WIDTH);
+        self.file.write_all(count.as_bytes())?;
         self.file.seek(SeekFrom::Start(end))?;
         self.file.flush()?;
         plot.last_flush = Instant::now();
