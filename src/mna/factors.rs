@@ -390,7 +390,8 @@ impl Factors {
         for (yi, &row) in y.iter_mut().zip(&s.rhs_row) {
             *yi = rhs[row as usize];
         }
-        if mostly_nonzero(y) {
+        let dense = mostly_nonzero(y);
+        if dense {
             for (&[i, j], &v) in s.l_level.iter().zip(&self.l_val) {
                 y[i as usize] -= v * y[j as usize];
             }
@@ -408,7 +409,9 @@ impl Factors {
         for (yi, &d) in y.iter_mut().zip(&self.u_diagonal_recip) {
             *yi *= d;
         }
-        if mostly_nonzero(y) {
+        // L only fills y in, so a vector that was mostly non-zero still is (not counted
+        // again); either path gives the same result, only its speed differs.
+        if dense || mostly_nonzero(y) {
             for (&[i, j], &v) in s.u_level.iter().zip(&self.u_val) {
                 y[i as usize] -= v * y[j as usize];
             }
