@@ -13,8 +13,9 @@
 //! At most [`QUEUE_BATCHES`] batches wait, so memory stays bounded when the disk is slower
 //! than the simulation.
 //!
-//! On the arterial deck (462 vectors, 2,246 points written) the output path — encoding and
-//! the kernel's copy into the page cache — was about 7 ms of a 76 ms run.
+//! What it buys is the encoding and the kernel's copy into the page cache, off the
+//! simulation's thread: a few per cent of the arterial run (462 vectors, 2,246 points
+//! written), 8 % of a ladder run writing 74 MB (README, Performance).
 
 use super::{OutputSink, Variable};
 use std::io;
