@@ -283,16 +283,23 @@ mod tests {
             .to_vec()
     }
 
-    #[test]
-    fn forwards_every_call_in_order() {
+    /// A background sink over a [`Probe`] (failing at push `fail_at`), its plot begun, and
+    /// the log of what the probe received.
+    fn started(fail_at: Option<usize>) -> (BackgroundSink, mpsc::Receiver<String>) {
         let (seen, log) = mpsc::channel();
         let probe = Probe {
             seen,
             pushes: 0,
-            fail_at: None,
+            fail_at,
         };
         let mut sink = BackgroundSink::new(Box::new(probe)).unwrap();
         sink.begin("t", "Transient Analysis", &vars()).unwrap();
+        (sink, log)
+    }
+
+    #[test]
+    fn forwards_every_call_in_order() {
+        let (mut sink, log) = started(None);
         let mut direct = Waveforms::default();
         direct.begin("t", "Transient Analysis", &vars()).unwrap();
         for k in 0..500 {
@@ -314,14 +321,7 @@ mod tests {
 
     #[test]
     fn a_write_error_reaches_finish_and_push_and_the_file_is_finished() {
-        let (seen, log) = mpsc::channel();
-        let probe = Probe {
-            seen,
-            pushes: 0,
-            fail_at: Some(3),
-        };
-        let mut sink = BackgroundSink::new(Box::new(probe)).unwrap();
-        sink.begin("t", "p", &vars()).unwrap();
+        let (mut sink, log) = started(Some(3));
         for k in 0..10 {
             // The thread runs behind: the failure may or may not have surfaced yet.
             let _ = sink.push(&[k as f64, 0.0]);
@@ -340,14 +340,7 @@ mod tests {
 
     #[test]
     fn a_slow_run_hands_points_over_within_the_interval() {
-        let (seen, log) = mpsc::channel();
-        let probe = Probe {
-            seen,
-            pushes: 0,
-            fail_at: None,
-        };
-        let mut sink = BackgroundSink::new(Box::new(probe)).unwrap();
-        sink.begin("t", "p", &vars()).unwrap();
+        let (mut sink, log) = started(None);
         sink.push(&[0.0, 1.0]).unwrap();
         std::thread::sleep(BATCH_INTERVAL + Duration::from_millis(20));
         // This push finds the interval passed and hands both points over.
