@@ -863,7 +863,7 @@ impl<'c> System<'c> {
 
     /// Number of integration states: capacitors, inductors, diodes.
     pub fn state_count(&self) -> usize {
-        self.capacitors.len() + self.inductors.len() + self.diodes.len()
+        self.junction_state(self.diodes.len())
     }
 
     /// State values (charges and fluxes) at solution `x` into `s`, and their derivatives

@@ -409,8 +409,9 @@ impl Factors {
         for (yi, &d) in y.iter_mut().zip(&self.u_diagonal_recip) {
             *yi *= d;
         }
-        // L only fills y in, so a vector that was mostly non-zero still is (not counted
-        // again); either path gives the same result, only its speed differs.
+        // Forward substitution fills y in (an exact cancellation to zero aside), so a vector
+        // that was mostly non-zero still is and is not counted again; either path gives the
+        // same result, only its speed differs.
         if dense || mostly_nonzero(y) {
             for (&[i, j], &v) in s.u_level.iter().zip(&self.u_val) {
                 y[i as usize] -= v * y[j as usize];

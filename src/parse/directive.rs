@@ -109,7 +109,10 @@ fn tran(f: &mut Fields<'_, '_>) -> Result<TranCard, Diag> {
                     format!("extra field '{}' after .tran TMAX {USAGE}", t.text),
                 ));
             };
-            values.push(f.value(format!("expected {name} for .tran {USAGE}"), Unit::Other)?);
+            values.push(f.value(
+                format_args!("expected {name} for .tran {USAGE}"),
+                Unit::Other,
+            )?);
         } else if t.kind == Kind::Word {
             // Reports inf/nan as such, anything else as an unknown word.
             f.value_of(&t, Unit::Other)?;
@@ -161,7 +164,7 @@ fn ic(f: &mut Fields<'_, '_>) -> Result<Vec<IcEntry>, Diag> {
             return Err(f.expected(format!("expected '=' after v({}) in .ic", node.text)));
         }
         let value = f.value(
-            format!("expected a value for v({}) in .ic", node.text),
+            format_args!("expected a value for v({}) in .ic", node.text),
             Unit::Other,
         )?;
         entries.push(IcEntry {
@@ -263,7 +266,7 @@ fn vectors(f: &mut Fields<'_, '_>, card: &str) -> Result<Vec<String>, Diag> {
 fn model(f: &mut Fields<'_, '_>) -> Result<ModelDef, Diag> {
     let span = f.span();
     let name = f.word("expected a model name after .model (.model NAME TYPE(p=v …))")?;
-    let kind = f.word(format!(
+    let kind = f.word(format_args!(
         "expected a model type after .model {} (e.g. D, sidiode)",
         name.text
     ))?;

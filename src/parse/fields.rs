@@ -240,12 +240,12 @@ impl<'c, 'a> Fields<'c, 'a> {
 
     /// `name = value`, where `owner` names the card for messages (".param", "model D1").
     pub fn assignment(&mut self, owner: &str, unit: Unit) -> Result<ParamAssign, Diag> {
-        let name = self.word(format!("expected name=value in {owner}"))?;
+        let name = self.word(format_args!("expected name=value in {owner}"))?;
         if !self.eat_punct('=') {
             return Err(self.expected(format!("expected '=' after '{}' in {owner}", name.text)));
         }
         let value = self.value(
-            format!("expected a value for '{}' in {owner}", name.text),
+            format_args!("expected a value for '{}' in {owner}", name.text),
             unit,
         )?;
         Ok(ParamAssign {

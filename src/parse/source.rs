@@ -56,7 +56,10 @@ pub(crate) fn parse(f: &mut Fields<'_, '_>, noun: &str, name: &str) -> Result<So
             if spec.dc.is_some() {
                 return Err(f.error_at(&t, format!("DC value given twice for {who}")));
             }
-            spec.dc = Some(f.value(format!("expected a value after DC for {who}"), Unit::Other)?);
+            spec.dc = Some(f.value(
+                format_args!("expected a value after DC for {who}"),
+                Unit::Other,
+            )?);
         } else if t.is_keyword("ac") {
             f.next();
             for _ in 0..2 {
@@ -130,7 +133,7 @@ fn pwl_option(
     f.next();
     f.next();
     *slot = Some(f.value(
-        format!("expected a time after '{}=' for {who}", key.text),
+        format_args!("expected a time after '{}=' for {who}", key.text),
         Unit::Other,
     )?);
     Ok(())
@@ -164,7 +167,7 @@ fn transient(
                     pwl_option(f, &key, &mut repeat, &mut delay, who)?
                 }
                 _ => values.push(f.value(
-                    format!("expected a value in {label}(…) of {who}"),
+                    format_args!("expected a value in {label}(…) of {who}"),
                     Unit::Other,
                 )?),
             }
