@@ -2,7 +2,8 @@
 //!
 //! Simulations stream points into an [`OutputSink`]; readers return [`Waveforms`].
 //! [`open_sink`] picks a writer by file extension, [`read_results`] a reader by content;
-//! [`BackgroundSink`] runs a writer on its own thread.
+//! [`BackgroundSink`] runs a writer on its own thread; [`replace::create`] opens an output
+//! file over an old one without waiting for the old one to be freed.
 
 pub mod background;
 mod cformat;
@@ -11,6 +12,7 @@ pub mod csv;
 pub mod plot;
 pub mod raw_read;
 pub mod raw_write;
+pub mod replace;
 
 pub use background::BackgroundSink;
 pub use compare::{compare, CompareOptions, CompareReport, Grid};

@@ -67,9 +67,10 @@ struct OpenPlot {
 }
 
 impl RawWriter {
-    /// Create (truncate) `path` now, so an unwritable destination fails before simulating.
+    /// Create (or replace, see [`super::replace`]) `path` now, so an unwritable destination fails before simulating.
     pub fn create(path: &Path, format: RawFormat) -> Result<Self, Error> {
-        let file = File::create(path).map_err(|e| Error::io(path.display().to_string(), e))?;
+        let file =
+            super::replace::create(path).map_err(|e| Error::io(path.display().to_string(), e))?;
         Ok(RawWriter {
             path: path.to_path_buf(),
             file,
