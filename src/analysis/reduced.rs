@@ -50,13 +50,27 @@ pub enum ReducedFailure {
     Newton(NewtonFailure),
 }
 
+/// Z and S of one linear-part factorisation.
+#[derive(Debug, Clone)]
+struct Influence {
+    /// The factorisation's key (`None`: not computed, or left half-computed by a failure).
+    key: Option<FactorKey>,
+    /// Z, column-major (size + 1) × m, ground entries 0.
+    z: Vec<f64>,
+    s: DMatrix<f64>,
+    last_used: u64,
+}
+
 /// Workspace of the reduced Newton, sized once.
 #[derive(Debug, Clone)]
 pub struct ReducedNewton {
     m: usize,
-    /// Z = A⁻¹·U and S = UᵀZ per linear-part factorisation, most recent first (at most
-    /// as many as the LU caches). Z is column-major (size + 1) × m, ground entries 0.
-    influence: Vec<(FactorKey, Vec<f64>, DMatrix<f64>)>,
+    /// Z = A⁻¹·U and S = UᵀZ per linear-part factorisation (at most as many as the LU
+    /// caches), each kept in place; `active` is the one the current step uses.
+    influence: Vec<Influence>,
+    active: usize,
+    /// Counts selections, for least-recently-used replacement.
+    clock: u64,
     y: Vec<f64>,
     w: DVector<f64>,
     jacobian: DMatrix<f64>,
@@ -79,6 +93,8 @@ impl ReducedNewton {
         Some(ReducedNewton {
             m,
             influence: Vec::new(),
+            active: 0,
+            clock: 0,
             y: vec![0.0; n],
             w: DVector::zeros(m),
             jacobian: DMatrix::zeros(m, m),
@@ -90,22 +106,22 @@ impl ReducedNewton {
         })
     }
 
-    /// Compute Z and S for the factorisation now active in the LU, keeping them under `key`.
+    /// Compute Z and S for the factorisation now active in the LU into entry `slot`
+    /// (filled in place), keeping them under `key`.
     fn compute_influence(
         &mut self,
         sys: &mut System,
         key: FactorKey,
+        slot: usize,
     ) -> Result<(), ReducedFailure> {
         let n = sys.size + 1;
-        let (mut z, mut s) = if self.influence.len() >= INFLUENCE_CACHE {
-            let (_, z, s) = self.influence.pop().ok_or(ReducedFailure::Fallback)?;
-            (z, s)
-        } else {
-            (vec![0.0; n * self.m], DMatrix::zeros(self.m, self.m))
-        };
+        let entry = &mut self.influence[slot];
+        // Not valid until the columns are all solved.
+        entry.key = None;
+        entry.z.resize(n * self.m, 0.0);
         for k in 0..self.m {
             let t = sys.junction_terminals(k);
-            let column = &mut z[k * n..(k + 1) * n];
+            let column = &mut entry.z[k * n..(k + 1) * n];
             column.iter_mut().for_each(|v| *v = 0.0);
             column[t.a] += 1.0;
             column[t.b] -= 1.0;
@@ -116,33 +132,54 @@ impl ReducedNewton {
         for j in 0..self.m {
             let t = sys.junction_terminals(j);
             for k in 0..self.m {
-                let column = &z[k * n..(k + 1) * n];
-                s[(j, k)] = column[t.a] - column[t.b];
+                let column = &entry.z[k * n..(k + 1) * n];
+                entry.s[(j, k)] = column[t.a] - column[t.b];
             }
         }
-        self.influence.insert(0, (key, z, s));
+        entry.key = Some(key);
         Ok(())
     }
 
-    /// Bring the influence matrices of `key` to the front (computing them if needed).
+    /// Make the influence matrices of `key` the active ones, computing them when they are
+    /// not kept or the factorisation under `key` was just `refactored`. Entries stay where
+    /// they are (a new one takes a free or the least recently used place), so switching
+    /// between step sizes moves no memory.
     fn select_influence(
         &mut self,
         sys: &mut System,
         key: FactorKey,
         refactored: bool,
     ) -> Result<(), ReducedFailure> {
-        if refactored {
-            self.influence.retain(|(k, _, _)| *k != key);
-        }
-        match self.influence.iter().position(|(k, _, _)| *k == key) {
-            Some(0) => Ok(()),
-            Some(i) => {
-                let entry = self.influence.remove(i);
-                self.influence.insert(0, entry);
-                Ok(())
+        self.clock += 1;
+        let found = match self.influence.get(self.active) {
+            Some(e) if e.key == Some(key) => Some(self.active),
+            _ => self.influence.iter().position(|e| e.key == Some(key)),
+        };
+        let slot = match found {
+            Some(slot) => slot,
+            None if self.influence.len() < INFLUENCE_CACHE => {
+                self.influence.push(Influence {
+                    key: None,
+                    z: Vec::new(),
+                    s: DMatrix::zeros(self.m, self.m),
+                    last_used: 0,
+                });
+                self.influence.len() - 1
             }
-            None => self.compute_influence(sys, key),
+            None => self
+                .influence
+                .iter()
+                .enumerate()
+                .min_by_key(|(_, e)| (e.key.is_some(), e.last_used))
+                .map(|(i, _)| i)
+                .ok_or(ReducedFailure::Fallback)?,
+        };
+        self.active = slot;
+        self.influence[slot].last_used = self.clock;
+        if refactored || found.is_none() {
+            self.compute_influence(sys, key, slot)?;
         }
+        Ok(())
     }
 
     /// Solve one time point into `state.x`; returns the iterations spent.
@@ -187,7 +224,7 @@ impl ReducedNewton {
             // F = vd + S·i − w ; J = I + S·diag(g), over the column-major storage as plain
             // slices (nalgebra's checked indexing through `self` reloaded every field on
             // every entry).
-            let (m, s) = (self.m, self.influence[0].2.as_slice());
+            let (m, s) = (self.m, self.influence[self.active].s.as_slice());
             let (jacobian, residual) = (self.jacobian.as_mut_slice(), self.residual.as_mut_slice());
             let (w, current, conductance) = (self.w.as_slice(), &self.current, &self.conductance);
             for j in 0..m {
@@ -250,7 +287,7 @@ impl ReducedNewton {
                 self.current[k] + self.conductance[k] * (vd_final[k] - state.junctions.vd[k]);
         }
         // x = y − Σₖ zₖ·îₖ, with wide vectors where the processor has them.
-        let (z, y, corrected) = (&self.influence[0].1, &self.y, &self.corrected);
+        let (z, y, corrected) = (&self.influence[self.active].z, &self.y, &self.corrected);
         let sane = wide::run(
             #[inline(always)]
             || {
