@@ -36,6 +36,7 @@
 
 use super::integrate::{state_tolerance, StateWindow, TruncationTolerances};
 use super::system::System;
+use super::wide;
 
 /// Departure of a trapezoidal derivative from the cubic slope, in state tolerances, above
 /// which the step counts as ringing.
@@ -185,6 +186,9 @@ fn conductance(sys: &System, k: usize, vd: f64) -> f64 {
 /// from the slope at `t[0]` of the cubic through the window's four values, to the state's
 /// truncation tolerance (as in [`super::integrate::truncation_limit`]). 0 when the window's
 /// times are not distinct.
+///
+/// The spans are inverted once for all states, and the pass runs over zipped slices with a
+/// plain-comparison maximum, so that it vectorises (wide where the processor allows).
 pub fn derivative_mismatch(
     window: &StateWindow,
     tol: &TruncationTolerances,
@@ -197,23 +201,39 @@ pub fn derivative_mismatch(
     if [h01, h12, h23].iter().any(|&v| v <= 0.0) {
         return 0.0;
     }
-    let [s0, s1, s2, s3] = window.s;
+    let [i01, i12, i23, i02, i13, i03] = [h01, h12, h23, h02, h13, h03].map(|v| 1.0 / v);
+    let [s0, s1, s2, s3] = window.s.map(|s| s.get(from..).unwrap_or_default());
+    let (d_new, d_old) = (
+        window.d_new.get(from..).unwrap_or_default(),
+        window.d_old.get(from..).unwrap_or_default(),
+    );
     let charge_scale = tol.reltol / h;
-    let mut worst = 0.0f64;
-    for k in from..s0.len() {
-        // Newton form of the cubic; its derivative at t[0].
-        let d01 = (s0[k] - s1[k]) / h01;
-        let d12 = (s1[k] - s2[k]) / h12;
-        let d23 = (s2[k] - s3[k]) / h23;
-        let d012 = (d01 - d12) / h02;
-        let d123 = (d12 - d23) / h13;
-        let d0123 = (d012 - d123) / h03;
-        let slope = d01 + d012 * h01 + d0123 * h01 * h02;
-        let (d_new, d_old) = (window.d_new[k], window.d_old[k]);
-        let allowed = state_tolerance(tol, charge_scale, s0[k], s1[k], d_new, d_old);
-        worst = worst.max((d_new - slope).abs() / allowed);
-    }
-    worst
+    let states = s0
+        .iter()
+        .zip(s1)
+        .zip(s2)
+        .zip(s3)
+        .zip(d_new.iter().zip(d_old));
+    wide::run(
+        #[inline(always)]
+        || {
+            let mut worst = 0.0f64;
+            for ((((&a, &b), &c), &d), (&dn, &dp)) in states {
+                // Newton form of the cubic; its derivative at t[0].
+                let d01 = (a - b) * i01;
+                let d12 = (b - c) * i12;
+                let d23 = (c - d) * i23;
+                let d012 = (d01 - d12) * i02;
+                let d123 = (d12 - d23) * i13;
+                let d0123 = (d012 - d123) * i03;
+                let slope = d01 + d012 * h01 + d0123 * h01 * h02;
+                let allowed = state_tolerance(tol, charge_scale, a, b, dn, dp);
+                let ratio = (dn - slope).abs() / allowed;
+                worst = if ratio > worst { ratio } else { worst };
+            }
+            worst
+        },
+    )
 }
 
 #[cfg(test)]

@@ -896,9 +896,9 @@ impl<'c> System<'c> {
         self.inductors.states(x, a0, h_l, s_l, d_l);
         let each = self.diodes.iter().zip(&junctions.vd).zip(h_j);
         for (((diode, &vd), &hist), (s, d)) in each.zip(s_j.iter_mut().zip(d_j)) {
-            let op = diode.junction.evaluate(vd, 0.0);
+            let (charge, capacitance) = diode.junction.charge(vd);
             let solved = x[diode.terminals.a] - x[diode.terminals.b];
-            *s = op.charge + op.capacitance * (solved - vd);
+            *s = charge + capacitance * (solved - vd);
             *d = a0 * *s + hist;
         }
     }

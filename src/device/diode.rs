@@ -361,6 +361,17 @@ impl DiodeJunction {
         }
     }
 
+    /// Charge and capacitance at `vd` alone (depletion plus diffusion `TT·id`), as
+    /// [`Self::evaluate`] gives them; a junction with neither CJO nor TT stores none, and
+    /// its current is not evaluated for it.
+    pub fn charge(&self, vd: f64) -> (f64, f64) {
+        if self.cjo == 0.0 && self.tt == 0.0 {
+            return (0.0, 0.0);
+        }
+        let op = self.evaluate(vd, 0.0);
+        (op.charge, op.capacitance)
+    }
+
     /// Junction current and its derivative, GMIN excluded.
     fn junction_current(&self, vd: f64) -> (f64, f64) {
         let is = self.saturation_current;
