@@ -390,39 +390,52 @@ fn sane_scale(x: &[f64], y: &[f64]) -> bool {
 
 /// Gaussian elimination with partial pivoting, in place: `b` becomes the solution of
 /// `a·x = b`, `a` being m×m column-major (m = `b.len()`). False when singular or not finite.
+///
+/// One division a column (the pivot's reciprocal, kept on the diagonal for the back
+/// substitution) rather than one an entry eliminated: the divisions, each waiting for the
+/// one before, were most of the junction-space iteration's own time.
 fn solve_dense_in_place(a: &mut [f64], b: &mut [f64]) -> bool {
     let m = b.len();
     let at = |row: usize, col: usize| col * m + row;
     for col in 0..m {
-        let pivot = (col..m)
-            .max_by(|&i, &j| a[at(i, col)].abs().total_cmp(&a[at(j, col)].abs()))
-            .unwrap_or(col);
+        // The largest entry in the column (a NaN is never larger: it fails below, as its
+        // row or the solution turns out not finite).
+        let (mut pivot, mut largest) = (col, a[at(col, col)].abs());
+        for row in col + 1..m {
+            let v = a[at(row, col)].abs();
+            if v > largest {
+                (pivot, largest) = (row, v);
+            }
+        }
         let p = a[at(pivot, col)];
         if p == 0.0 || !p.is_finite() {
             return false;
         }
         if pivot != col {
-            for k in 0..m {
+            // Columns before `col` are eliminated and no longer read.
+            for k in col..m {
                 a.swap(at(pivot, k), at(col, k));
             }
             b.swap(pivot, col);
         }
+        let reciprocal = 1.0 / p;
         for row in col + 1..m {
-            let factor = a[at(row, col)] / p;
+            let factor = a[at(row, col)] * reciprocal;
             if factor != 0.0 {
-                for k in col..m {
+                for k in col + 1..m {
                     a[at(row, k)] -= factor * a[at(col, k)];
                 }
                 b[row] -= factor * b[col];
             }
         }
+        a[at(col, col)] = reciprocal;
     }
     for col in (0..m).rev() {
         let mut v = b[col];
         for k in col + 1..m {
             v -= a[at(col, k)] * b[k];
         }
-        b[col] = v / a[at(col, col)];
+        b[col] = v * a[at(col, col)];
     }
     b.iter().all(|v| v.is_finite())
 }
@@ -439,5 +452,46 @@ mod tests {
         let (mut a2, mut b2) = (a, b);
         assert!(solve_dense_in_place(a2.as_mut_slice(), b2.as_mut_slice()));
         assert!((b2 - expect).norm() < 1e-12);
+    }
+
+    #[test]
+    fn dense_solver_matches_nalgebra_on_random_systems_that_need_pivoting() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for m in 1..=8 {
+            // A small diagonal, so that rows must be exchanged.
+            let a = DMatrix::from_fn(m, m, |i, j| if i == j { 1e-3 * next() } else { next() });
+            let b = DVector::from_fn(m, |_, _| next());
+            let expect = a.clone().lu().solve(&b).unwrap();
+            let (mut a2, mut b2) = (a, b);
+            assert!(solve_dense_in_place(a2.as_mut_slice(), b2.as_mut_slice()));
+            assert!(
+                (&b2 - &expect).norm() < 1e-9 * expect.norm().max(1.0),
+                "m = {m}"
+            );
+        }
+    }
+
+    #[test]
+    fn dense_solver_reports_singular_and_not_finite_systems() {
+        let singular = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 4.0]);
+        let mut b = DVector::from_row_slice(&[1.0, 1.0]);
+        assert!(!solve_dense_in_place(
+            singular.clone().as_mut_slice(),
+            b.as_mut_slice()
+        ));
+        for bad in [f64::NAN, f64::INFINITY] {
+            let mut a = DMatrix::from_row_slice(2, 2, &[1.0, bad, 0.5, 1.0]);
+            let mut b = DVector::from_row_slice(&[1.0, 1.0]);
+            assert!(
+                !solve_dense_in_place(a.as_mut_slice(), b.as_mut_slice()),
+                "{bad}"
+            );
+        }
     }
 }
