@@ -19,6 +19,9 @@ pub struct Args {
     pub deck: PathBuf,
     /// Output file: `.raw` (ngspice rawfile) or `.csv` [default: DECK's name with .raw, in
     /// the current directory]
+    ///
+    /// An existing file is replaced by a new one with the same permissions (a symlink is
+    /// written through, a file with other hard links truncated in place).
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// Write the rawfile as ASCII instead of binary
