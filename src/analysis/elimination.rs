@@ -14,7 +14,8 @@
 //! `hist` on its right-hand side, so the solve returns `hist` there, and
 //! `i = g·(v_a − v_b − hist)` is written after every solve — output vectors, the states, the
 //! junction-space Newton's influence columns (the restoration is linear) and the convergence
-//! test see the full MNA solution. The operating point (a0 = 0: the inductor a short) keeps
+//! test see the full MNA solution. (The junction-space Newton solves without it and writes
+//! the currents once, into its final solution: [`BranchElimination::restore_branches`].) The operating point (a0 = 0: the inductor a short) keeps
 //! the branch row.
 //!
 //! g is not affine in a0, so it is stamped when a step size's matrix is assembled (rare:
@@ -159,6 +160,25 @@ impl BranchElimination {
             rhs[j] = g * (rhs[a] - rhs[b] - rhs[j]);
         }
         Ok(())
+    }
+
+    /// The branch currents of a solution `x` whose coupled unknowns are solved (their
+    /// branch entries may hold anything): `i = g·(v_a − v_b − hist)`, `history[k]` being
+    /// inductor k's, as [`Self::solve`] restores them.
+    pub fn restore_branches(&self, history: &[f64], x: &mut [f64]) {
+        for ((&[j, a, b], &g), &h) in self.terminals.iter().zip(&self.g).zip(history) {
+            x[j as usize] = g * (x[a as usize] - x[b as usize] - h);
+        }
+    }
+
+    /// The first branch unknown (the branches are the system's last unknowns, ground's
+    /// sink aside); the system size when there is none.
+    pub fn first_branch(&self, size: usize) -> usize {
+        self.terminals
+            .iter()
+            .map(|&[j, _, _]| j as usize)
+            .min()
+            .unwrap_or(size)
     }
 
     pub fn lu(&mut self) -> &mut SparseLu {

@@ -13,7 +13,10 @@
 //!
 //! (dense, nalgebra), after which `x = y − Z·î` with î the junction currents linearised at the
 //! last load point — exactly the iterate full Newton would produce, at the cost of one sparse
-//! solve per time step instead of one factorisation per iteration. Limiting and the
+//! solve per time step instead of one factorisation per iteration. In a transient `y` and
+//! `x` are formed over the unknowns the linear part's solve produces only; the inductor
+//! branch currents and the series nodes are completed once, from `x`
+//! ([`System::complete_solution`]), not restored in `y` and carried through. Limiting and the
 //! convergence test are those of [`newton`](super::newton). When `A` alone is too
 //! ill-conditioned (a node held only by junctions and GMIN, visible as `|y| ≫ |x|`), or when
 //! the reconstructed `x` does not reproduce the solved junction voltages within the
@@ -197,7 +200,9 @@ impl ReducedNewton {
             .map_err(|_| ReducedFailure::Fallback)?;
         self.select_influence(sys, key, refactored)?;
         sys.linear_rhs(ctx, &state.history, &mut self.y);
-        sys.solve_factored(&mut self.y)
+        // The junctions' terminals are coupled unknowns: the branch currents and series
+        // nodes are completed once, on the final solution.
+        sys.solve_linear_part(&mut self.y)
             .map_err(|_| ReducedFailure::Fallback)?;
         for k in 0..self.m {
             let t = sys.junction_terminals(k);
@@ -286,15 +291,19 @@ impl ReducedNewton {
             self.corrected[k] =
                 self.current[k] + self.conductance[k] * (vd_final[k] - state.junctions.vd[k]);
         }
-        // x = y − Σₖ zₖ·îₖ, with wide vectors where the processor has them.
+        // x = y − Σₖ zₖ·îₖ over what the linear solve produced (wide vectors where the
+        // processor has them), then the branch currents and series nodes from it.
         let (z, y, corrected) = (&self.influence[self.active].z, &self.y, &self.corrected);
+        let solved = sys.solved_prefix();
+        wide::run(
+            #[inline(always)]
+            || subtract_columns(&mut state.x[..solved], &y[..solved], z, y.len(), corrected),
+        );
+        state.x[sys.size] = 0.0;
+        sys.complete_solution(&state.history, &mut state.x);
         let sane = wide::run(
             #[inline(always)]
-            || {
-                subtract_columns(&mut state.x, y, z, corrected);
-                state.x[sys.size] = 0.0;
-                sane_scale(&state.x, y)
-            },
+            || sane_scale(&state.x[..solved], &y[..solved]),
         );
         if !sane {
             return Err(ReducedFailure::Fallback);
@@ -313,16 +322,17 @@ impl ReducedNewton {
     }
 }
 
-/// `x = y − Σₖ zₖ·iₖ` over the columns `zₖ` of `z` (each `y.len()` long), four columns per
-/// pass (each entry still subtracts them in order k = 0, 1, …: the same rounding as one
-/// column per pass, less traffic on x); the first pass reads y (no copy of y into x first),
-/// the later ones x. Always inlined, so that it is compiled with its caller's wide vectors.
+/// `x = y − Σₖ zₖ·iₖ` over the first `y.len()` entries of the columns `zₖ` of `z` (column
+/// k starts at `k·stride`), four columns per pass (each entry still subtracts them in order
+/// k = 0, 1, …: the same rounding as one column per pass, less traffic on x); the first
+/// pass reads y (no copy of y into x first), the later ones x. Always inlined, so that it
+/// is compiled with its caller's wide vectors.
 #[inline(always)]
-fn subtract_columns(x: &mut [f64], y: &[f64], z: &[f64], i: &[f64]) {
+fn subtract_columns(x: &mut [f64], y: &[f64], z: &[f64], stride: usize, i: &[f64]) {
     let n = y.len();
     let m = i.len();
     let columns = |k: usize| {
-        let column = |c: usize| &z[(k + c) * n..(k + c + 1) * n];
+        let column = |c: usize| &z[(k + c) * stride..(k + c) * stride + n];
         column(0)
             .iter()
             .zip(column(1))
@@ -350,7 +360,7 @@ fn subtract_columns(x: &mut [f64], y: &[f64], z: &[f64], i: &[f64]) {
         k += 4;
     }
     for (k, &ik) in i.iter().enumerate().skip(k) {
-        for (x, z) in x.iter_mut().zip(&z[k * n..(k + 1) * n]) {
+        for (x, z) in x.iter_mut().zip(&z[k * stride..k * stride + n]) {
             *x -= z * ik;
         }
     }

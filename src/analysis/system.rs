@@ -21,7 +21,8 @@
 //!
 //! A node between one resistor and one inductor only is not solved for ([`series`]): the
 //! inductor's branch row stamps at the resistor's far terminal with `−R` on its diagonal,
-//! the node keeps a lone unit diagonal, and its voltage is restored after every solve.
+//! the node keeps a lone unit diagonal, and its voltage is restored after every solve (by
+//! the junction-space solve once, into its final solution).
 //!
 //! In a transient the inductor branch rows leave the coupled system too ([`elimination`]):
 //! each inductor stamps its companion conductance `1/(R + a0·L)` between its terminals, and
@@ -844,6 +845,36 @@ impl<'c> System<'c> {
         .map_err(|e| e.unknown)?;
         self.restore_series_nodes(rhs);
         Ok(())
+    }
+
+    /// Solve with the current factorisation, in place, leaving what the linear part's
+    /// solve does not produce to [`Self::complete_solution`]: in a transient, the inductor
+    /// branch currents (entries from [`Self::solved_prefix`] on) and the series nodes.
+    pub fn solve_linear_part(&mut self, rhs: &mut [f64]) -> Result<(), Option<usize>> {
+        match self.elimination.as_mut().filter(|_| self.eliminated_active) {
+            Some(e) => e.lu().solve(rhs),
+            None => self.lu.solve(rhs),
+        }
+        .map_err(|e| e.unknown)
+    }
+
+    /// Where [`Self::solve_linear_part`]'s solution ends: the eliminated inductor branches
+    /// follow (none outside a transient).
+    pub fn solved_prefix(&self) -> usize {
+        match self.elimination.as_ref().filter(|_| self.eliminated_active) {
+            Some(e) => e.first_branch(self.size),
+            None => self.size,
+        }
+    }
+
+    /// Complete a solution of [`Self::solve_linear_part`] (or a combination of such
+    /// solutions): the inductor branch currents from the node voltages and the inductors'
+    /// integration history, then the series nodes.
+    pub fn complete_solution(&self, history: &[f64], x: &mut [f64]) {
+        if let Some(e) = self.elimination.as_ref().filter(|_| self.eliminated_active) {
+            e.restore_branches(&history[self.capacitors.len()..], x);
+        }
+        self.restore_series_nodes(x);
     }
 
     /// The pattern and values of the matrix last factored (after a transient step's
