@@ -54,6 +54,8 @@ pub struct BranchElimination {
     /// The a0 the conductances were computed for (NaN: none yet).
     a0: f64,
     lu: SparseLu,
+    /// The lowest branch unknown (the pattern's size when there is none).
+    first_branch: usize,
     /// The unknowns the LU solves for (system numbering, ascending): all but the branches
     /// and the series nodes, whose unit diagonals stand alone.
     coupled: Vec<usize>,
@@ -86,7 +88,13 @@ impl BranchElimination {
         let coupled: Vec<usize> = (0..pattern.size()).filter(|&i| !alone[i]).collect();
         let (reduced, gather) = pattern.restricted(&coupled);
         let values = vec![0.0; reduced.values_len()];
+        let first_branch = specs
+            .iter()
+            .map(|s| s.branch)
+            .min()
+            .unwrap_or(pattern.size());
         Ok(BranchElimination {
+            first_branch,
             terminals: specs
                 .iter()
                 .map(|s| [s.branch, s.a, s.b].map(compact))
@@ -172,13 +180,9 @@ impl BranchElimination {
     }
 
     /// The first branch unknown (the branches are the system's last unknowns, ground's
-    /// sink aside); the system size when there is none.
-    pub fn first_branch(&self, size: usize) -> usize {
-        self.terminals
-            .iter()
-            .map(|&[j, _, _]| j as usize)
-            .min()
-            .unwrap_or(size)
+    /// sink aside).
+    pub fn first_branch(&self) -> usize {
+        self.first_branch
     }
 
     pub fn lu(&mut self) -> &mut SparseLu {

@@ -862,7 +862,7 @@ impl<'c> System<'c> {
     /// follow (none outside a transient).
     pub fn solved_prefix(&self) -> usize {
         match self.elimination.as_ref().filter(|_| self.eliminated_active) {
-            Some(e) => e.first_branch(self.size),
+            Some(e) => e.first_branch(),
             None => self.size,
         }
     }
