@@ -51,6 +51,7 @@ impl NewtonState {
                 vd: vec![0.0; nonlinear],
                 current: vec![0.0; nonlinear],
                 conductance: vec![0.0; nonlinear],
+                static_conductance: vec![0.0; nonlinear],
             },
             history: vec![0.0; sys.state_count()],
         }

@@ -219,10 +219,12 @@ impl ReducedNewton {
                 let (vd, was_limited) =
                     sys.limit_junction(k, candidate[k], state.junctions.vd[k], false);
                 limited |= was_limited && iteration > 0;
-                let (i, g) = sys.junction_current(k, vd, a0, &state.history);
+                let j = sys.junction_current(k, vd, a0, &state.history);
+                let (i, g) = (j.current, j.conductance);
                 state.junctions.vd[k] = vd;
                 state.junctions.current[k] = i;
                 state.junctions.conductance[k] = g;
+                state.junctions.static_conductance[k] = j.static_conductance;
                 self.current[k] = i;
                 self.conductance[k] = g;
             }

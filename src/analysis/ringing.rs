@@ -121,13 +121,19 @@ impl RingingGuard {
         }
     }
 
-    /// Records the candidate point's junction conductances (junction voltages `vd`), for
-    /// [`Self::rings`] and [`Self::accept`].
-    pub fn observe(&mut self, sys: &System, vd: &[f64]) {
+    /// Records the candidate point's static junction conductances (as the solve's last
+    /// load left them, [`JunctionState::static_conductance`](super::system::JunctionState)),
+    /// for [`Self::rings`] and [`Self::accept`].
+    pub fn observe(&mut self, static_conductance: &[f64]) {
         self.switched = false;
         self.fell = None;
-        for (k, (old, new)) in self.accepted.iter().zip(&mut self.candidate).enumerate() {
-            *new = conductance(sys, k, vd[k]);
+        let each = self
+            .accepted
+            .iter()
+            .zip(&mut self.candidate)
+            .zip(static_conductance);
+        for (k, ((old, new), &g)) in each.enumerate() {
+            *new = g;
             let ratio = *new / *old;
             if !(1.0 / SWITCH_RATIO..=SWITCH_RATIO).contains(&ratio) {
                 self.switched = true;
@@ -179,7 +185,7 @@ impl RingingGuard {
 
 /// Static (DC) conductance of junction `k` at `vd`.
 fn conductance(sys: &System, k: usize, vd: f64) -> f64 {
-    sys.junction_current(k, vd, 0.0, &[]).1
+    sys.junction_current(k, vd, 0.0, &[]).static_conductance
 }
 
 /// Largest ratio, over the states from index `from` on, of the new derivative's departure

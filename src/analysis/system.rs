@@ -101,6 +101,20 @@ pub struct JunctionState {
     /// or a large diffusion capacitance turns tiny voltage errors into large current errors.
     pub current: Vec<f64>,
     pub conductance: Vec<f64>,
+    /// The conductance at `vd` without the charge's companion (the DC one), which the
+    /// ringing guard compares from step to step.
+    pub static_conductance: Vec<f64>,
+}
+
+/// A junction's current and conductances at one voltage ([`System::junction_current`]).
+#[derive(Debug, Clone, Copy)]
+pub struct JunctionCurrent {
+    /// Current, including the charge's companion `a0·q + hist` in a transient.
+    pub current: f64,
+    /// Its derivative, including `a0·C`.
+    pub conductance: f64,
+    /// The derivative without the charge's companion.
+    pub static_conductance: f64,
 }
 
 /// Everything that parameterises one assembly.
@@ -628,8 +642,8 @@ impl<'c> System<'c> {
     }
 
     /// Junction `k` at voltage `vd`: current and conductance, including the charge's
-    /// companion `a0·q + hist` in a transient.
-    pub fn junction_current(&self, k: usize, vd: f64, a0: f64, history: &[f64]) -> (f64, f64) {
+    /// companion `a0·q + hist` in a transient, and the conductance without it.
+    pub fn junction_current(&self, k: usize, vd: f64, a0: f64, history: &[f64]) -> JunctionCurrent {
         match self.diodes.get(k) {
             Some(d) => {
                 let op = d.junction.evaluate(vd, self.circuit.options.gmin);
@@ -638,13 +652,21 @@ impl<'c> System<'c> {
                     i += a0 * op.charge + history[self.junction_state(k)];
                     g += a0 * op.capacitance;
                 }
-                (i, g)
+                JunctionCurrent {
+                    current: i,
+                    conductance: g,
+                    static_conductance: op.conductance,
+                }
             }
             None => {
                 let d = &self.ideal_diodes[k - self.diodes.len()];
                 let model = &self.circuit.sidiode_models[d.model].1;
                 let (i, g) = sidiode::evaluate(model, vd);
-                (i, g)
+                JunctionCurrent {
+                    current: i,
+                    conductance: g,
+                    static_conductance: g,
+                }
             }
         }
     }
@@ -740,10 +762,12 @@ impl<'c> System<'c> {
             let (vd, was_limited) =
                 self.limit_junction(k, raw, junctions.vd[k], ctx.init_junctions);
             limited |= was_limited;
-            let (i, g) = self.junction_current(k, vd, ctx.coefficients.a0, history);
+            let j = self.junction_current(k, vd, ctx.coefficients.a0, history);
+            let (i, g) = (j.current, j.conductance);
             junctions.vd[k] = vd;
             junctions.current[k] = i;
             junctions.conductance[k] = g;
+            junctions.static_conductance[k] = j.static_conductance;
             let slots = *self.junction_slots(k);
             stamp_conductance(&mut self.values, &slots, g);
             let ieq = i - g * vd;

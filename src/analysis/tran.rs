@@ -419,7 +419,7 @@ fn integrate(
             h = quantize(h_next, tmax).max(delmin);
             continue;
         }
-        ringing.observe(sys, &state.junctions.vd);
+        ringing.observe(&state.junctions.static_conductance);
         let mid_collapse = ringing
             .mid_collapse()
             .filter(|_| method == Method::Trapezoidal && order == 2)
