@@ -80,6 +80,13 @@ pub struct ReducedNewton {
     residual: DVector<f64>,
     current: Vec<f64>,
     conductance: Vec<f64>,
+    static_conductance: Vec<f64>,
+    /// The voltage `current`, `conductance` and `static_conductance` were evaluated at, per
+    /// junction (NaN: none yet). A static junction (see [`System::junction_is_static`])
+    /// asked again at the same voltage — every step's first iteration starts where the last
+    /// one's final load was — reuses them instead of evaluating its exponential again.
+    evaluated_at: Vec<f64>,
+    is_static: Vec<bool>,
     /// î: the junction currents linearised at the last load point, at the final voltages.
     corrected: Vec<f64>,
     candidate: Vec<f64>,
@@ -104,6 +111,9 @@ impl ReducedNewton {
             residual: DVector::zeros(m),
             current: vec![0.0; m],
             conductance: vec![0.0; m],
+            static_conductance: vec![0.0; m],
+            evaluated_at: vec![f64::NAN; m],
+            is_static: (0..m).map(|k| sys.junction_is_static(k)).collect(),
             corrected: vec![0.0; m],
             candidate: Vec::with_capacity(m),
         })
@@ -219,14 +229,18 @@ impl ReducedNewton {
                 let (vd, was_limited) =
                     sys.limit_junction(k, candidate[k], state.junctions.vd[k], false);
                 limited |= was_limited && iteration > 0;
-                let j = sys.junction_current(k, vd, a0, &state.history);
-                let (i, g) = (j.current, j.conductance);
+                let known = self.is_static[k] && vd.to_bits() == self.evaluated_at[k].to_bits();
+                if !known {
+                    let j = sys.junction_current(k, vd, a0, &state.history);
+                    self.current[k] = j.current;
+                    self.conductance[k] = j.conductance;
+                    self.static_conductance[k] = j.static_conductance;
+                    self.evaluated_at[k] = vd;
+                }
                 state.junctions.vd[k] = vd;
-                state.junctions.current[k] = i;
-                state.junctions.conductance[k] = g;
-                state.junctions.static_conductance[k] = j.static_conductance;
-                self.current[k] = i;
-                self.conductance[k] = g;
+                state.junctions.current[k] = self.current[k];
+                state.junctions.conductance[k] = self.conductance[k];
+                state.junctions.static_conductance[k] = self.static_conductance[k];
             }
             // F = vd + S·i − w ; J = I + S·diag(g), over the column-major storage as plain
             // slices (nalgebra's checked indexing through `self` reloaded every field on

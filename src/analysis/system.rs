@@ -641,6 +641,15 @@ impl<'c> System<'c> {
         (v, v != raw)
     }
 
+    /// Whether junction `k`'s current depends on its voltage alone (no charge, so neither
+    /// the step nor the history enters it): a Shockley diode without CJO and TT, or a
+    /// sidiode.
+    pub fn junction_is_static(&self, k: usize) -> bool {
+        self.diodes
+            .get(k)
+            .is_none_or(|d| !d.junction.stores_charge())
+    }
+
     /// Junction `k` at voltage `vd`: current and conductance, including the charge's
     /// companion `a0·q + hist` in a transient, and the conductance without it.
     pub fn junction_current(&self, k: usize, vd: f64, a0: f64, history: &[f64]) -> JunctionCurrent {
@@ -648,7 +657,9 @@ impl<'c> System<'c> {
             Some(d) => {
                 let op = d.junction.evaluate(vd, self.circuit.options.gmin);
                 let (mut i, mut g) = (op.current, op.conductance);
-                if a0 != 0.0 {
+                // Without charge the companion is zero (so is its history): a static
+                // junction's current depends on `vd` alone.
+                if a0 != 0.0 && d.junction.stores_charge() {
                     i += a0 * op.charge + history[self.junction_state(k)];
                     g += a0 * op.capacitance;
                 }

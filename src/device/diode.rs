@@ -361,11 +361,16 @@ impl DiodeJunction {
         }
     }
 
+    /// Whether the junction stores charge (CJO or TT given).
+    pub fn stores_charge(&self) -> bool {
+        self.cjo != 0.0 || self.tt != 0.0
+    }
+
     /// Charge and capacitance at `vd` alone (depletion plus diffusion `TT·id`), as
     /// [`Self::evaluate`] gives them; a junction with neither CJO nor TT stores none, and
     /// its current is not evaluated for it.
     pub fn charge(&self, vd: f64) -> (f64, f64) {
-        if self.cjo == 0.0 && self.tt == 0.0 {
+        if !self.stores_charge() {
             return (0.0, 0.0);
         }
         let op = self.evaluate(vd, 0.0);
