@@ -148,6 +148,23 @@ impl OutputSink for Tee<'_> {
         }
     }
 
+    fn push_with(
+        &mut self,
+        width: usize,
+        scratch: &mut Vec<f64>,
+        fill: &mut dyn FnMut(&mut [f64]),
+    ) -> std::io::Result<()> {
+        match &mut self.second {
+            None => self.first.push_with(width, scratch, fill),
+            Some(_) => {
+                scratch.clear();
+                scratch.resize(width, 0.0);
+                fill(scratch);
+                self.push(scratch)
+            }
+        }
+    }
+
     fn finish(&mut self) -> std::io::Result<()> {
         let a = self.first.finish();
         let b = match &mut self.second {

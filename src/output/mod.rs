@@ -56,6 +56,20 @@ pub trait OutputSink {
     fn begin(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> std::io::Result<()>;
     /// One point: `values[0]` is time, then one value per variable, in `begin`'s order.
     fn push(&mut self, values: &[f64]) -> std::io::Result<()>;
+    /// One point of `width` values that `fill` writes in place: a sink that keeps points in
+    /// a buffer of its own lets `fill` write straight into it (no copy); by default the
+    /// point is filled into `scratch` and pushed.
+    fn push_with(
+        &mut self,
+        width: usize,
+        scratch: &mut Vec<f64>,
+        fill: &mut dyn FnMut(&mut [f64]),
+    ) -> std::io::Result<()> {
+        scratch.clear();
+        scratch.resize(width, 0.0);
+        fill(scratch);
+        self.push(scratch)
+    }
     fn finish(&mut self) -> std::io::Result<()>;
 }
 
