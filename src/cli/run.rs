@@ -156,12 +156,7 @@ impl OutputSink for Tee<'_> {
     ) -> std::io::Result<()> {
         match &mut self.second {
             None => self.first.push_with(width, scratch, fill),
-            Some(_) => {
-                scratch.clear();
-                scratch.resize(width, 0.0);
-                fill(scratch);
-                self.push(scratch)
-            }
+            Some(_) => crate::output::fill_and_push(self, width, scratch, fill),
         }
     }
 

@@ -240,10 +240,7 @@ impl OutputSink for BackgroundSink {
         fill: &mut dyn FnMut(&mut [f64]),
     ) -> io::Result<()> {
         if width != self.width || width == 0 {
-            scratch.clear();
-            scratch.resize(width, 0.0);
-            fill(scratch);
-            return self.push(scratch);
+            return super::fill_and_push(self, width, scratch, fill);
         }
         if let Some(e) = self.failure.get() {
             return Err(e);

@@ -65,12 +65,23 @@ pub trait OutputSink {
         scratch: &mut Vec<f64>,
         fill: &mut dyn FnMut(&mut [f64]),
     ) -> std::io::Result<()> {
-        scratch.clear();
-        scratch.resize(width, 0.0);
-        fill(scratch);
-        self.push(scratch)
+        fill_and_push(self, width, scratch, fill)
     }
     fn finish(&mut self) -> std::io::Result<()>;
+}
+
+/// The plain [`OutputSink::push_with`]: `fill` writes the point into `scratch`, which is
+/// then pushed.
+pub fn fill_and_push<S: OutputSink + ?Sized>(
+    sink: &mut S,
+    width: usize,
+    scratch: &mut Vec<f64>,
+    fill: &mut dyn FnMut(&mut [f64]),
+) -> std::io::Result<()> {
+    scratch.clear();
+    scratch.resize(width, 0.0);
+    fill(scratch);
+    sink.push(scratch)
 }
 
 impl OutputSink for Waveforms {
