@@ -460,9 +460,8 @@ fn integrate(
         history.accept(&mut s_new, &mut d_new, t);
         last_accepted.save(&state);
         if t >= spec.tstart * (1.0 - 1e-12) {
-            let x = &state.x;
-            sink.push_with(row.len(), &mut row, &mut |out| plan.fill(t, x, out))
-                .map_err(|e| io_error(&e))?;
+            plan.fill(t, &state.x, &mut row);
+            sink.push(&row).map_err(|e| io_error(&e))?;
         }
         h_prev = h;
         if at_breakpoint {

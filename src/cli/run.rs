@@ -148,18 +148,6 @@ impl OutputSink for Tee<'_> {
         }
     }
 
-    fn push_with(
-        &mut self,
-        width: usize,
-        scratch: &mut Vec<f64>,
-        fill: &mut dyn FnMut(&mut [f64]),
-    ) -> std::io::Result<()> {
-        match &mut self.second {
-            None => self.first.push_with(width, scratch, fill),
-            Some(_) => crate::output::fill_and_push(self, width, scratch, fill),
-        }
-    }
-
     fn finish(&mut self) -> std::io::Result<()> {
         let a = self.first.finish();
         let b = match &mut self.second {

@@ -1,6 +1,5 @@
 //! An [`OutputSink`] that writes on a thread of its own: the simulation copies each point
-//! into a batch (or, through `push_with`, writes it there in the first place) and goes on
-//! with the next step, and the thread encodes the batches and
+//! into a batch and goes on with the next step, and the thread encodes the batches and
 //! makes the write calls. A batch is handed over when it holds [`BATCH_VALUES`] values or
 //! [`BATCH_INTERVAL`] has passed since the last one (a slow run still reaches the disk
 //! soon), so the thread is woken once per batch, not once per point (each wake-up is a
@@ -119,15 +118,6 @@ impl BackgroundSink {
         to_writer.send(message).map_err(|_| gone())
     }
 
-    /// A point was added to the batch: hand the batch over when it is full or the last
-    /// handover is [`BATCH_INTERVAL`] old.
-    fn appended(&mut self) -> io::Result<()> {
-        if self.batch.len() >= BATCH_VALUES || self.last_handover.elapsed() >= BATCH_INTERVAL {
-            self.hand_over()?;
-        }
-        Ok(())
-    }
-
     /// Hand the batch over (when it holds any point), taking a recycled buffer for the next.
     fn hand_over(&mut self) -> io::Result<()> {
         self.last_handover = Instant::now();
@@ -228,27 +218,10 @@ impl OutputSink for BackgroundSink {
             return self.send(Message::Points { width, values });
         }
         self.batch.extend_from_slice(values);
-        self.appended()
-    }
-
-    /// Fills the point straight into the batch (a point of another width goes alone, as
-    /// [`push`](Self::push) sends it).
-    fn push_with(
-        &mut self,
-        width: usize,
-        scratch: &mut Vec<f64>,
-        fill: &mut dyn FnMut(&mut [f64]),
-    ) -> io::Result<()> {
-        if width != self.width || width == 0 {
-            return super::fill_and_push(self, width, scratch, fill);
+        if self.batch.len() >= BATCH_VALUES || self.last_handover.elapsed() >= BATCH_INTERVAL {
+            self.hand_over()?;
         }
-        if let Some(e) = self.failure.get() {
-            return Err(e);
-        }
-        let start = self.batch.len();
-        self.batch.resize(start + width, 0.0);
-        fill(&mut self.batch[start..]);
-        self.appended()
+        Ok(())
     }
 
     fn finish(&mut self) -> io::Result<()> {
@@ -344,36 +317,6 @@ mod tests {
             assert_eq!(call, &format!("push {expect:?}"));
         }
         assert_eq!(calls[501], "finish");
-    }
-
-    #[test]
-    fn points_filled_in_place_arrive_as_pushed_ones() {
-        let (mut sink, log) = started(None);
-        let mut scratch = Vec::new();
-        for k in 0..3000 {
-            let point = [k as f64, (k as f64).cos()];
-            if k % 3 == 0 {
-                sink.push(&point).unwrap();
-            } else {
-                sink.push_with(2, &mut scratch, &mut |out| out.copy_from_slice(&point))
-                    .unwrap();
-            }
-        }
-        // A point of another width goes alone, as a pushed one would.
-        sink.push_with(3, &mut scratch, &mut |out| {
-            out.copy_from_slice(&[7.0, 8.0, 9.0])
-        })
-        .unwrap();
-        sink.finish().unwrap();
-        drop(sink);
-        let calls: Vec<String> = log.try_iter().collect();
-        assert_eq!(calls.len(), 3003);
-        for (k, call) in calls[1..3001].iter().enumerate() {
-            let expect = [k as f64, (k as f64).cos()];
-            assert_eq!(call, &format!("push {expect:?}"));
-        }
-        assert_eq!(calls[3001], "push [7.0, 8.0, 9.0]");
-        assert_eq!(calls[3002], "finish");
     }
 
     #[test]

@@ -56,32 +56,7 @@ pub trait OutputSink {
     fn begin(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> std::io::Result<()>;
     /// One point: `values[0]` is time, then one value per variable, in `begin`'s order.
     fn push(&mut self, values: &[f64]) -> std::io::Result<()>;
-    /// One point of `width` values that `fill` writes in place: a sink that keeps points in
-    /// a buffer of its own lets `fill` write straight into it (no copy); by default the
-    /// point is filled into `scratch` and pushed.
-    fn push_with(
-        &mut self,
-        width: usize,
-        scratch: &mut Vec<f64>,
-        fill: &mut dyn FnMut(&mut [f64]),
-    ) -> std::io::Result<()> {
-        fill_and_push(self, width, scratch, fill)
-    }
     fn finish(&mut self) -> std::io::Result<()>;
-}
-
-/// The plain [`OutputSink::push_with`]: `fill` writes the point into `scratch`, which is
-/// then pushed.
-pub fn fill_and_push<S: OutputSink + ?Sized>(
-    sink: &mut S,
-    width: usize,
-    scratch: &mut Vec<f64>,
-    fill: &mut dyn FnMut(&mut [f64]),
-) -> std::io::Result<()> {
-    scratch.clear();
-    scratch.resize(width, 0.0);
-    fill(scratch);
-    sink.push(scratch)
 }
 
 impl OutputSink for Waveforms {
