@@ -15,8 +15,8 @@
 //! `i = g·(v_a − v_b − hist)` is written after every solve — output vectors, the states, the
 //! junction-space Newton's influence columns (the restoration is linear) and the convergence
 //! test see the full MNA solution. (The junction-space Newton solves without it and writes
-//! the currents once, into its final solution: [`BranchElimination::restore_branches`].) The operating point (a0 = 0: the inductor a short) keeps
-//! the branch row.
+//! the currents once, into its final solution: [`BranchElimination::restore_branches`].)
+//! The operating point (a0 = 0: the inductor a short) keeps the branch row.
 //!
 //! g is not affine in a0, so it is stamped when a step size's matrix is assembled (rare:
 //! factorisations are cached per step size), over the constant + a0·reactive values. The

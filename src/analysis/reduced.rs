@@ -139,7 +139,8 @@ impl ReducedNewton {
             column[t.a] += 1.0;
             column[t.b] -= 1.0;
             column[sys.size] = 0.0;
-            sys.solve_factored(column)
+            // Only the entries the linear solve produces are read (`reconstruct`).
+            sys.solve_linear_part(column)
                 .map_err(|_| ReducedFailure::Fallback)?;
         }
         for j in 0..self.m {
@@ -482,13 +483,8 @@ mod tests {
 
     #[test]
     fn dense_solver_matches_nalgebra_on_random_systems_that_need_pivoting() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = crate::mna::tests::Rng(0x9e37_79b9_7f4a_7c15);
+        let mut next = || rng.next() - 0.5;
         for m in 1..=8 {
             // A small diagonal, so that rows must be exchanged.
             let a = DMatrix::from_fn(m, m, |i, j| if i == j { 1e-3 * next() } else { next() });

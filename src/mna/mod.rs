@@ -17,7 +17,7 @@ mod factors;
 mod lu;
 mod ordering;
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 pub use factors::PIVOT_TOLERANCE;
 pub use lu::{FactorKey, LuStats, Singular, SparseLu, CACHED_FACTORS, EXPLORE_AFTER_SOLVES};

@@ -133,11 +133,11 @@ fn singular_matrix_is_reported_not_panicked() {
     assert!(result.is_err());
 }
 
-/// xorshift64: reproducible values in [0, 1).
-struct Rng(u64);
+/// xorshift64: reproducible values in [0, 1) (also the other modules' tests' generator).
+pub(crate) struct Rng(pub(crate) u64);
 
 impl Rng {
-    fn next(&mut self) -> f64 {
+    pub(crate) fn next(&mut self) -> f64 {
         self.0 ^= self.0 << 13;
         self.0 ^= self.0 >> 7;
         self.0 ^= self.0 << 17;

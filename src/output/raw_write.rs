@@ -67,7 +67,8 @@ struct OpenPlot {
 }
 
 impl RawWriter {
-    /// Create (or replace, see [`super::replace`]) `path` now, so an unwritable destination fails before simulating.
+    /// Create (or replace, see [`super::replace`]) `path` now, so an unwritable destination
+    /// fails before simulating.
     pub fn create(path: &Path, format: RawFormat) -> Result<Self, Error> {
         let file =
             super::replace::create(path).map_err(|e| Error::io(path.display().to_string(), e))?;
