@@ -78,6 +78,9 @@ CASES = [
      "places breakpoints only at the raw PWL times (not shifted by td, not repeated), so it "
      "steps over the corners of later periods (0.45 V = 0.37 % error at the 120 V peaks)"),
     ("isource_pwl", "I-source PWL ramp/plateau/ramp into R || C.", None),
+    ("pwl_series_rl", "Floating PWL V-source feeding an R-L into a held node (the arterial "
+     "deck's wall motion in miniature): its corners are landed on without an integration "
+     "restart (src/analysis/breakpoints.rs).", None),
     ("isource_pwl_repeat", "I-source PWL with r= and td=.",
      "rejects r= and td= on current sources ('unknown parameter (r)')"),
     ("param_subckt_include", ".include, .param {} and '' expressions, nested subcircuits with "

@@ -14,6 +14,7 @@
 //! - [`output`]: which vectors are written;
 //! - [`wide`]: AVX2 copies of the per-state passes, chosen at run time.
 
+pub mod breakpoints;
 pub mod elimination;
 pub mod integrate;
 pub mod newton;

@@ -29,6 +29,7 @@
 //! - Step sizes come from the ladder TMAX/2ᵏ (see [`quantize`]), so factorisations recur.
 //! - Every accepted point from TSTART on is streamed to the sink.
 
+use super::breakpoints::Breakpoints;
 use super::integrate::{self, Coefficients, StateWindow, TruncationTolerances};
 use super::newton::{self, NewtonFailure, NewtonState};
 use super::op::operating_point;
@@ -39,7 +40,6 @@ use super::system::{LoadContext, System};
 use super::wide;
 use super::TranStats;
 use crate::circuit::{Circuit, Method};
-use crate::device::source::Waveform;
 use crate::error::SimError;
 use crate::output::OutputSink;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -138,37 +138,6 @@ fn sim_error(
     }
 }
 
-/// Tracks the next breakpoint over all sources and TSTOP.
-struct Breakpoints<'c> {
-    circuit: &'c Circuit,
-    tstop: f64,
-    min_gap: f64,
-}
-
-impl Breakpoints<'_> {
-    /// First breakpoint more than `min_gap` after `t` (TSTOP at the latest).
-    fn next_after(&self, t: f64) -> f64 {
-        let mut next = self.tstop;
-        let waveforms = self
-            .circuit
-            .vsources
-            .iter()
-            .chain(&self.circuit.isources)
-            .filter_map(|s| s.waveform.as_ref());
-        // Corners closer than `min_gap` are merged into the step (one query per source, however
-        // dense its corners are relative to TMAX). A source repeating faster than `min_gap`
-        // would still force a landing every `min_gap`, forever: it is sampled instead
-        // (elaboration warns about it).
-        let resolvable = |w: &&Waveform| w.repeats_faster_than(self.min_gap).is_none();
-        for w in waveforms.filter(resolvable) {
-            if let Some(bp) = w.next_breakpoint(t + self.min_gap) {
-                next = next.min(bp);
-            }
-        }
-        next
-    }
-}
-
 /// Run the transient analysis (see the module docs).
 pub fn run(
     circuit: &Circuit,
@@ -232,11 +201,7 @@ fn integrate(
     let tstop = spec.tstop;
     let tmax = spec.max_step();
     let delmin = 1e-11 * tmax;
-    let breakpoints = Breakpoints {
-        circuit,
-        tstop,
-        min_gap: spec.breakpoint_resolution(),
-    };
+    let breakpoints = Breakpoints::new(circuit, tstop, tmax, spec.breakpoint_resolution());
     // As ngspice: XSPICE devices (the ideal diode) run with TRTOL reduced to 1.
     let trtol = if circuit.ideal_diodes.is_empty() {
         options.trtol
@@ -303,7 +268,7 @@ fn integrate(
     let mut next_bp = breakpoints.next_after(t);
     // t = 0 counts as a breakpoint: the first step is a tenth of the usual start.
     let first = (tstop / 100.0).min(spec.tstep) / 10.0;
-    let mut h = quantize(0.1 * first.min(next_bp), tmax);
+    let mut h = quantize(0.1 * first.min(next_bp.time), tmax);
     let mut h_prev = h;
     let mut order = 1;
     let mut last_culprit: Option<String> = None;
@@ -318,8 +283,8 @@ fn integrate(
         h = h.min(tmax);
         let h_free = h;
         let mut at_breakpoint = false;
-        if t + h >= next_bp - delmin {
-            h = landing_step(next_bp - t, tmax);
+        if t + h >= next_bp.time - delmin {
+            h = landing_step(next_bp.time - t, tmax);
             at_breakpoint = true;
         }
         if t + h <= t {
@@ -455,7 +420,7 @@ fn integrate(
         ringing.accept();
         restart = rang;
         // Accept.
-        t = if at_breakpoint { next_bp } else { t + h };
+        t = if at_breakpoint { next_bp.time } else { t + h };
         stats.accepted_steps += 1;
         history.accept(&mut s_new, &mut d_new, t);
         last_accepted.save(&state);
@@ -464,10 +429,13 @@ fn integrate(
             sink.push(&row).map_err(|e| io_error(&e))?;
         }
         h_prev = h;
+        let restarts = at_breakpoint && next_bp.restarts;
         if at_breakpoint {
             next_bp = breakpoints.next_after(t);
+        }
+        if restarts {
             order = 1;
-            left_span_cap = 0.1 * h_free.min(next_bp - t);
+            left_span_cap = 0.1 * h_free.min(next_bp.time - t);
             h = quantize(h_next.min(left_span_cap), tmax);
         } else {
             left_span_cap = f64::INFINITY;

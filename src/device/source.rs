@@ -213,6 +213,16 @@ impl Waveform {
         self.value(0.0)
     }
 
+    /// Whether the value is continuous in time — corners, but no steps —, which lets a
+    /// corner pass without an integration restart (see [`crate::analysis::breakpoints`]).
+    pub fn is_continuous(&self) -> bool {
+        match self {
+            Waveform::Dc(_) | Waveform::Sin(_) => true,
+            Waveform::Pulse(p) => p.is_continuous(),
+            Waveform::Pwl(p) => p.is_continuous(),
+        }
+    }
+
     /// The period of a waveform that repeats without end faster than `resolution` (the
     /// breakpoint resolution): its corners cannot be stepped on, only sampled.
     pub fn repeats_faster_than(&self, resolution: f64) -> Option<f64> {
@@ -308,6 +318,14 @@ impl Pulse {
         }
     }
 
+    /// No ideal edge, and every pulse over before the next begins (else the period's start
+    /// cuts it off).
+    fn is_continuous(&self) -> bool {
+        let edges_ramp = self.rise > 0.0 && self.fall > 0.0;
+        let fits = !self.period.is_finite() || self.rise + self.width + self.fall <= self.period;
+        self.v1 == self.v2 || (edges_ramp && fits)
+    }
+
     /// Corner offsets within one period, ascending, the period's end excluded.
     fn corner_offsets(&self) -> [f64; 4] {
         let rise_end = self.rise;
@@ -370,6 +388,21 @@ impl Pwl {
         let from = self.repeat_from?;
         let (start, end) = (self.times.get(from)?, self.times.last()?);
         Some((from, end - start))
+    }
+
+    /// No vertical step (equal times, different values), and a repeated section that ends
+    /// on the value it starts from.
+    fn is_continuous(&self) -> bool {
+        let points = self.times.iter().zip(&self.values);
+        let no_step = points
+            .clone()
+            .zip(points.skip(1))
+            .all(|((t0, v0), (t1, v1))| t0 != t1 || v0 == v1);
+        let wraps = match (self.repeat_from, self.values.last()) {
+            (Some(from), Some(last)) => self.values.get(from) == Some(last),
+            _ => true,
+        };
+        no_step && wraps
     }
 
     fn value(&self, t: f64, hint: &mut usize) -> f64 {
@@ -480,5 +513,53 @@ mod tests {
         }
         // At the vertical step's time the value is the earlier one.
         assert_eq!(pwl.value(0.15), 3.0);
+    }
+
+    /// Largest change of the value across any breakpoint up to `until` (±1e-9 s about it).
+    fn largest_jump(w: &Waveform, until: f64) -> f64 {
+        let mut jump: f64 = 0.0;
+        let mut t = -1.0;
+        while let Some(corner) = w.next_breakpoint(t).filter(|&c| c <= until) {
+            jump = jump.max((w.value(corner + 1e-9) - w.value(corner - 1e-9)).abs());
+            t = corner;
+        }
+        jump
+    }
+
+    #[test]
+    fn continuity_is_what_the_values_at_the_corners_show() {
+        let pwl = |points: &[(f64, f64)], r| Waveform::pwl(points, r, None).unwrap();
+        let pulse = |args: &[f64]| Waveform::pulse(args, 1e-3, 10.0).unwrap();
+        let cases = [
+            (pwl(&[(0.0, 0.0), (1.0, 2.0), (2.0, 0.0)], None), true),
+            (
+                pwl(&[(0.0, 0.0), (1.0, 2.0), (1.0, 3.0), (2.0, 0.0)], None),
+                false,
+            ),
+            // An equal time with an equal value is no step.
+            (
+                pwl(&[(0.0, 0.0), (1.0, 2.0), (1.0, 2.0), (2.0, 0.0)], None),
+                true,
+            ),
+            (pwl(&[(0.0, 1.0), (0.5, 3.0), (1.0, 1.0)], Some(0.0)), true),
+            // Repeating from 0.5 (value 3) after ending on 1: a step at every period's end.
+            (pwl(&[(0.0, 1.0), (0.5, 3.0), (1.0, 1.0)], Some(0.5)), false),
+            (pulse(&[0.0, 1.0, 0.1, 0.01, 0.02, 0.3, 1.0]), true),
+            // A pulse longer than its period is cut off when the next one starts.
+            (pulse(&[0.0, 1.0, 0.1, 0.01, 0.02, 0.3, 0.25]), false),
+            (pulse(&[2.0, 2.0, 0.1, 0.01, 0.02, 0.3, 0.25]), true),
+            (
+                Waveform::sin(&[1.0, 2.0, 5.0, 0.3, 0.5, 40.0], 1e-3, 10.0).unwrap(),
+                true,
+            ),
+        ];
+        for (k, (w, continuous)) in cases.iter().enumerate() {
+            assert_eq!(w.is_continuous(), *continuous, "case {k}");
+            assert_eq!(largest_jump(w, 5.0) < 1e-6, *continuous, "case {k}");
+        }
+        // Without a .tran to take TR from, a missing rise is an ideal edge.
+        let ideal = Waveform::pulse(&[0.0, 1.0, 0.1], 0.0, 0.0).unwrap();
+        assert!(!ideal.is_continuous());
+        assert!(largest_jump(&ideal, 5.0) > 0.5);
     }
 }
