@@ -11,12 +11,14 @@
 //!   exceed TMAX.
 //! - Breakpoints (every source corner, repeated PWL periods included, and TSTOP) are hit
 //!   exactly (the step landing there rounded to a grid of TMAX·2⁻³⁰, so that the landings
-//!   of a periodic source recur, see [`landing_step`]); after one the order drops to 1 and
-//!   the next step is at most a tenth of the smaller of the previous step and the gap to the
-//!   following breakpoint. That step's
+//!   of a periodic source recur, see [`landing_step`]); after one that restarts the
+//!   integration (all but the corners of voltage sources feeding resolved inductors, see
+//!   [`super::breakpoints`]) the order drops to 1 and the next step is at most a tenth of
+//!   the smaller of the previous step and the gap to the following breakpoint. That step's
 //!   truncation estimate counts the interval before the breakpoint as at most that long
 //!   (`StateWindow::left_span_cap`): the curvature starting at a corner is not diluted by a
-//!   long landing step over the flat stretch before it.
+//!   long landing step over the flat stretch before it. After any other breakpoint the
+//!   steps go on as after any accepted step.
 //! - Trapezoidal ringing: an accepted trapezoidal step whose derivatives depart from the
 //!   slope of the states' cubic (a junction switched inside it, see [`super::ringing`])
 //!   makes the next step a gear-2 step of half the planned length, which restarts the
