@@ -31,6 +31,26 @@
 use crate::circuit::{Circuit, Node};
 use crate::device::source::Waveform;
 
+/// The element values the classification reads, by index into the circuit's lists: the
+/// circuit's own, or a system's, which a sweep changes in place.
+pub trait ElementValues {
+    fn resistance(&self, k: usize) -> f64;
+    fn capacitance(&self, k: usize) -> f64;
+    fn inductance(&self, k: usize) -> f64;
+}
+
+impl ElementValues for Circuit {
+    fn resistance(&self, k: usize) -> f64 {
+        self.resistors[k].resistance
+    }
+    fn capacitance(&self, k: usize) -> f64 {
+        self.capacitors[k].capacitance
+    }
+    fn inductance(&self, k: usize) -> f64 {
+        self.inductors[k].inductance
+    }
+}
+
 /// The next breakpoint, and whether the integration restarts there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Breakpoint {
@@ -47,10 +67,16 @@ pub struct Breakpoints<'c> {
 }
 
 impl<'c> Breakpoints<'c> {
-    /// The breakpoints of `circuit`'s sources up to `tstop` for steps up to `tmax`; corners
-    /// closer than `min_gap` are merged into one landing.
-    pub fn new(circuit: &'c Circuit, tstop: f64, tmax: f64, min_gap: f64) -> Self {
-        let inductor_fed = inductor_fed_sources(circuit, tmax);
+    /// The breakpoints of `circuit`'s sources up to `tstop` for steps up to `tmax`, its
+    /// elements having `values`; corners closer than `min_gap` are merged into one landing.
+    pub fn new(
+        circuit: &'c Circuit,
+        values: &dyn ElementValues,
+        tstop: f64,
+        tmax: f64,
+        min_gap: f64,
+    ) -> Self {
+        let inductor_fed = inductor_fed_sources(circuit, values, tmax);
         let vsources = circuit.vsources.iter().zip(inductor_fed.iter().copied());
         let isources = circuit.isources.iter().map(|s| (s, false));
         // A source repeating faster than `min_gap` would force a landing every `min_gap`, for
@@ -96,7 +122,7 @@ const ISLAND_LIMIT: usize = 16;
 
 /// Per voltage source: whether it feeds the circuit only through resolved inductors (see
 /// the module docs).
-fn inductor_fed_sources(circuit: &Circuit, tmax: f64) -> Vec<bool> {
+fn inductor_fed_sources(circuit: &Circuit, values: &dyn ElementValues, tmax: f64) -> Vec<bool> {
     if circuit.vsources.iter().all(|s| s.waveform.is_none()) {
         return vec![false; circuit.vsources.len()];
     }
@@ -105,7 +131,7 @@ fn inductor_fed_sources(circuit: &Circuit, tmax: f64) -> Vec<bool> {
         .map(|k| {
             let [a, b] = circuit.vsources[k].nodes;
             [a, b].into_iter().flatten().any(|terminal| {
-                incidence.feeds_through_resolved_inductors(circuit, k, terminal, tmax)
+                incidence.feeds_through_resolved_inductors(values, k, terminal, tmax)
             })
         })
         .collect()
@@ -186,7 +212,7 @@ impl Incidence {
     /// over two steps).
     fn feeds_through_resolved_inductors(
         &self,
-        circuit: &Circuit,
+        values: &dyn ElementValues,
         source: usize,
         terminal: usize,
         tmax: f64,
@@ -208,7 +234,7 @@ impl Incidence {
                             }
                             island.push(w);
                             // Each resistor is met from both ends: count it once.
-                            resistance += circuit.resistors[k].resistance;
+                            resistance += values.resistance(k);
                         }
                     }
                     Element::Inductor(k) => exits.push((k, there)),
@@ -222,14 +248,14 @@ impl Incidence {
                 .at(w)
                 .iter()
                 .filter_map(|&(e, _)| match e {
-                    Element::Capacitor(k) => Some(circuit.capacitors[k].capacitance),
+                    Element::Capacitor(k) => Some(values.capacitance(k)),
                     _ => None,
                 })
                 .sum(),
         };
         let resolved = |&(k, far): &(usize, Node)| {
             let inside = far.is_some_and(|w| island.contains(&w));
-            let l = circuit.inductors[k].inductance;
+            let l = values.inductance(k);
             !inside
                 && l * capacitance_at(far) >= 4.0 * tmax * tmax
                 && resistance <= l / (2.0 * tmax)
@@ -292,13 +318,13 @@ mod tests {
     }
 
     fn first_breakpoint(c: &Circuit, tmax: f64) -> Breakpoint {
-        Breakpoints::new(c, 1.0, tmax, 1e-9).next_after(0.0)
+        Breakpoints::new(c, c, 1.0, tmax, 1e-9).next_after(0.0)
     }
 
     #[test]
     fn a_source_feeding_a_resolved_inductor_does_not_restart() {
         let fed = series_circuit(true, 1.0);
-        assert_eq!(inductor_fed_sources(&fed, TMAX), vec![true]);
+        assert_eq!(inductor_fed_sources(&fed, &fed, TMAX), vec![true]);
         let first = first_breakpoint(&fed, TMAX);
         assert_eq!((first.time, first.restarts), (1e-3, false));
     }
@@ -330,6 +356,29 @@ mod tests {
         assert!(first_breakpoint(&unheld, TMAX).restarts);
     }
 
+    /// The circuit's values but for one resistance, as a sweep changes a system's.
+    struct Swept<'a>(&'a Circuit, f64);
+
+    impl ElementValues for Swept<'_> {
+        fn resistance(&self, _: usize) -> f64 {
+            self.1
+        }
+        fn capacitance(&self, k: usize) -> f64 {
+            self.0.capacitance(k)
+        }
+        fn inductance(&self, k: usize) -> f64 {
+            self.0.inductance(k)
+        }
+    }
+
+    #[test]
+    fn the_values_given_decide_not_the_circuits() {
+        let fed = series_circuit(true, 1.0);
+        let at = |r| Breakpoints::new(&fed, &Swept(&fed, r), 1.0, TMAX, 1e-9).next_after(0.0);
+        assert!(!at(1.0).restarts);
+        assert!(at(1e3).restarts);
+    }
+
     #[test]
     fn an_inductor_to_ground_is_held_by_ground() {
         let mut to_ground = series_circuit(true, 1.0);
@@ -358,7 +407,7 @@ mod tests {
         assert_eq!((next.time, next.restarts), (1e-3, true));
         // Further away it is a breakpoint of its own.
         c.isources[0].waveform = Some(pwl(&[(0.0, 0.0), (1.5e-3, 1e-6)]));
-        let breakpoints = Breakpoints::new(&c, 1.0, TMAX, 1e-9);
+        let breakpoints = Breakpoints::new(&c, &c, 1.0, TMAX, 1e-9);
         let first = breakpoints.next_after(0.0);
         assert_eq!((first.time, first.restarts), (1e-3, false));
         let second = breakpoints.next_after(first.time);
@@ -368,7 +417,7 @@ mod tests {
     #[test]
     fn tstop_is_the_last_breakpoint() {
         let c = series_circuit(true, 1.0);
-        let next = Breakpoints::new(&c, 1.5e-3, TMAX, 1e-9).next_after(1e-3);
+        let next = Breakpoints::new(&c, &c, 1.5e-3, TMAX, 1e-9).next_after(1e-3);
         assert_eq!((next.time, next.restarts), (1.5e-3, false));
     }
 }

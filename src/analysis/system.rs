@@ -229,6 +229,20 @@ fn unknown(node: Node, size: usize) -> usize {
     node.unwrap_or(size)
 }
 
+/// The values as they stand now (a sweep changes them in place), for the breakpoints'
+/// restart classification.
+impl super::breakpoints::ElementValues for System<'_> {
+    fn resistance(&self, k: usize) -> f64 {
+        self.resistors[k].resistance
+    }
+    fn capacitance(&self, k: usize) -> f64 {
+        self.capacitors.capacitance(k)
+    }
+    fn inductance(&self, k: usize) -> f64 {
+        self.inductors.inductance(k)
+    }
+}
+
 impl<'c> System<'c> {
     /// Number the unknowns, reserve every stamp position, fix the pattern, factor it
     /// symbolically and fill the constant and a0-proportional value arrays.

@@ -203,7 +203,7 @@ fn integrate(
     let tstop = spec.tstop;
     let tmax = spec.max_step();
     let delmin = 1e-11 * tmax;
-    let breakpoints = Breakpoints::new(circuit, tstop, tmax, spec.breakpoint_resolution());
+    let breakpoints = Breakpoints::new(circuit, &*sys, tstop, tmax, spec.breakpoint_resolution());
     // As ngspice: XSPICE devices (the ideal diode) run with TRTOL reduced to 1.
     let trtol = if circuit.ideal_diodes.is_empty() {
         options.trtol
