@@ -4,7 +4,8 @@
 //! it): the first
 //! factorisation (COLAMD ordering + partial pivoting), and, with the LU as a long run
 //! leaves it (the other ordering tried after `EXPLORE_AFTER_SOLVES` solves), a
-//! refactorisation of a matrix with the same pattern and one solve.
+//! refactorisation of a matrix with the same pattern and one solve (as any caller makes it,
+//! and as a time step makes it: `solve_dense`).
 //!
 //! Run with `cargo bench --bench lu_kernels`. Also prints the matrix's size and the
 //! factors' fill.
@@ -104,5 +105,22 @@ fn solve(bencher: divan::Bencher) {
     bencher.bench_local(|| {
         rhs.copy_from_slice(&b);
         lu.solve(&mut rhs)
+    });
+}
+
+/// The same substitution as a time step makes it: known dense, no entry count and no
+/// finiteness check (`SparseLu::solve_dense`).
+#[divan::bench(sample_count = 500)]
+fn solve_dense(bencher: divan::Bencher) {
+    let (pattern, values) = arterial_matrix();
+    let n = pattern.size();
+    let mut lu = explored(pattern, &values);
+    let b: Vec<f64> = (0..=n)
+        .map(|i| if i < n { (i % 7) as f64 - 3.0 } else { 0.0 })
+        .collect();
+    let mut rhs = b.clone();
+    bencher.bench_local(|| {
+        rhs.copy_from_slice(&b);
+        lu.solve_dense(&mut rhs)
     });
 }

@@ -212,8 +212,9 @@ impl ReducedNewton {
         self.select_influence(sys, key, refactored)?;
         sys.linear_rhs(ctx, &state.history, &mut self.y);
         // The junctions' terminals are coupled unknowns: the branch currents and series
-        // nodes are completed once, on the final solution.
-        sys.solve_linear_part(&mut self.y)
+        // nodes are completed once, on the final solution. The reconstruction checks that
+        // the solution is finite (`sane_scale`).
+        sys.solve_linear_part_dense(&mut self.y)
             .map_err(|_| ReducedFailure::Fallback)?;
         for k in 0..self.m {
             let t = sys.junction_terminals(k);

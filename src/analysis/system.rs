@@ -907,6 +907,17 @@ impl<'c> System<'c> {
         .map_err(|e| e.unknown)
     }
 
+    /// [`Self::solve_linear_part`] of a time step's right-hand side (mostly non-zero),
+    /// without the entry count and the finiteness check ([`SparseLu::solve_dense`]): the
+    /// caller checks the solution.
+    pub fn solve_linear_part_dense(&mut self, rhs: &mut [f64]) -> Result<(), Option<usize>> {
+        match self.elimination.as_mut().filter(|_| self.eliminated_active) {
+            Some(e) => e.lu().solve_dense(rhs),
+            None => self.lu.solve_dense(rhs),
+        }
+        .map_err(|e| e.unknown)
+    }
+
     /// Where [`Self::solve_linear_part`]'s solution ends: the eliminated inductor branches
     /// follow (none outside a transient).
     pub fn solved_prefix(&self) -> usize {

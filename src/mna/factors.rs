@@ -386,50 +386,90 @@ impl Factors {
     ///   column, so that bookkeeping cost as much as the arithmetic);
     /// - mostly zero (a wave that has not yet travelled far down a long line): by columns,
     ///   skipping those whose solution entry is zero.
+    ///
+    /// Either way gives the same result, bit for bit (a skipped update would subtract an
+    /// exact zero); only the speed differs.
     pub fn solve(&self, s: &Structure, rhs: &mut [f64], y: &mut [f64]) {
-        for (yi, &row) in y.iter_mut().zip(&s.rhs_row) {
-            *yi = rhs[row as usize];
-        }
+        gather(s, rhs, y);
         let dense = mostly_nonzero(y);
         if dense {
-            for (&[i, j], &v) in s.l_level.iter().zip(&self.l_val) {
-                y[i as usize] -= v * y[j as usize];
-            }
+            self.forward_levels(s, y);
         } else {
-            let columns = s.l_ptr.windows(2).enumerate();
-            for (j, w) in columns {
-                let (xj, entries) = (y[j], w[0] as usize..w[1] as usize);
-                if xj != 0.0 {
-                    for (&i, &p) in s.l_row[entries.clone()].iter().zip(&s.l_pos[entries]) {
-                        y[i as usize] -= self.l_val[p as usize] * xj;
-                    }
+            self.forward_columns(s, y);
+        }
+        self.scale(y);
+        // Forward substitution fills y in (an exact cancellation to zero aside), so a vector
+        // that was mostly non-zero still is and is not counted again.
+        if dense || mostly_nonzero(y) {
+            self.back_levels(s, y);
+        } else {
+            self.back_columns(s, y);
+        }
+        scatter(s, y, rhs);
+    }
+
+    /// [`Self::solve`] for a right-hand side the caller knows to be mostly non-zero (a time
+    /// step's): the level loops without counting the entries first, the same result.
+    pub fn solve_dense(&self, s: &Structure, rhs: &mut [f64], y: &mut [f64]) {
+        gather(s, rhs, y);
+        self.forward_levels(s, y);
+        self.scale(y);
+        self.back_levels(s, y);
+        scatter(s, y, rhs);
+    }
+
+    fn forward_levels(&self, s: &Structure, y: &mut [f64]) {
+        for (&[i, j], &v) in s.l_level.iter().zip(&self.l_val) {
+            y[i as usize] -= v * y[j as usize];
+        }
+    }
+
+    fn forward_columns(&self, s: &Structure, y: &mut [f64]) {
+        for (j, w) in s.l_ptr.windows(2).enumerate() {
+            let (xj, entries) = (y[j], w[0] as usize..w[1] as usize);
+            if xj != 0.0 {
+                for (&i, &p) in s.l_row[entries.clone()].iter().zip(&s.l_pos[entries]) {
+                    y[i as usize] -= self.l_val[p as usize] * xj;
                 }
             }
         }
+    }
+
+    fn scale(&self, y: &mut [f64]) {
         for (yi, &d) in y.iter_mut().zip(&self.u_diagonal_recip) {
             *yi *= d;
         }
-        // Forward substitution fills y in (an exact cancellation to zero aside), so a vector
-        // that was mostly non-zero still is and is not counted again; either path gives the
-        // same result, only its speed differs.
-        if dense || mostly_nonzero(y) {
-            for (&[i, j], &v) in s.u_level.iter().zip(&self.u_val) {
-                y[i as usize] -= v * y[j as usize];
-            }
-        } else {
-            let columns = s.u_ptr.windows(2).enumerate().rev();
-            for (j, w) in columns {
-                let (xj, entries) = (y[j], w[0] as usize..w[1] as usize);
-                if xj != 0.0 {
-                    for (&i, &p) in s.u_row[entries.clone()].iter().zip(&s.u_pos[entries]) {
-                        y[i as usize] -= self.u_val[p as usize] * xj;
-                    }
+    }
+
+    fn back_levels(&self, s: &Structure, y: &mut [f64]) {
+        for (&[i, j], &v) in s.u_level.iter().zip(&self.u_val) {
+            y[i as usize] -= v * y[j as usize];
+        }
+    }
+
+    fn back_columns(&self, s: &Structure, y: &mut [f64]) {
+        for (j, w) in s.u_ptr.windows(2).enumerate().rev() {
+            let (xj, entries) = (y[j], w[0] as usize..w[1] as usize);
+            if xj != 0.0 {
+                for (&i, &p) in s.u_row[entries.clone()].iter().zip(&s.u_pos[entries]) {
+                    y[i as usize] -= self.u_val[p as usize] * xj;
                 }
             }
         }
-        for (&col, &yj) in s.rhs_col.iter().zip(y.iter()) {
-            rhs[col as usize] = yj;
-        }
+    }
+}
+
+/// The permuted right-hand side into the workspace.
+fn gather(s: &Structure, rhs: &[f64], y: &mut [f64]) {
+    for (yi, &row) in y.iter_mut().zip(&s.rhs_row) {
+        *yi = rhs[row as usize];
+    }
+}
+
+/// The permuted solution back into the caller's vector.
+fn scatter(s: &Structure, y: &[f64], rhs: &mut [f64]) {
+    for (&col, &yj) in s.rhs_col.iter().zip(y) {
+        rhs[col as usize] = yj;
     }
 }
 

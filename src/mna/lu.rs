@@ -389,24 +389,49 @@ impl SparseLu {
         Ok(structure)
     }
 
-    /// Solve A·x = rhs in place using the active factorisation. `rhs` has the pattern's size
-    /// plus the ground sink at the end (left zero); embedded, the size of the vectors solved.
-    pub fn solve(&mut self, rhs: &mut [f64]) -> Result<(), Singular> {
-        let Some((structure, factors)) = self.active.and_then(|a| self.slots[a].lu.as_ref()) else {
+    /// [`Self::solve`] of a right-hand side the caller knows to be mostly non-zero (a time
+    /// step's), without counting its entries first ([`Factors::solve_dense`]) and without
+    /// checking that the solution is finite: the caller checks it (the junction-space
+    /// Newton's reconstruction does, over every entry this solve writes).
+    pub fn solve_dense(&mut self, rhs: &mut [f64]) -> Result<(), Singular> {
+        self.solve_with(rhs, Factors::solve_dense).map(|_| ())
+    }
+
+    /// Solve with the active factorisation by `solve` (into the workspace and `rhs`), the
+    /// ground sink left zero; the active slot.
+    fn solve_with(
+        &mut self,
+        rhs: &mut [f64],
+        solve: fn(&Factors, &Structure, &mut [f64], &mut [f64]),
+    ) -> Result<usize, Singular> {
+        let Some(active) = self.active else {
+            return Err(Singular { unknown: None });
+        };
+        let Some((structure, factors)) = self.slots[active].lu.as_ref() else {
             return Err(Singular { unknown: None });
         };
         let n = match self.embedding {
             Some(_) => rhs.len().saturating_sub(1),
             None => self.pattern.size,
         };
-        factors.solve(structure, rhs, &mut self.solve_work);
+        solve(factors, structure, rhs, &mut self.solve_work);
         self.stats.solves += 1;
         if let Some(sink) = rhs.get_mut(n) {
             *sink = 0.0;
         }
+        Ok(active)
+    }
+
+    /// Solve A·x = rhs in place using the active factorisation. `rhs` has the pattern's size
+    /// plus the ground sink at the end (left zero); embedded, the size of the vectors solved.
+    pub fn solve(&mut self, rhs: &mut [f64]) -> Result<(), Singular> {
+        let active = self.solve_with(rhs, Factors::solve)?;
         // Over the solved entries (the permuted solution left in the workspace; embedded, the
         // caller's other entries are its own): one pass without early exit (vectorised), the
         // position only when something failed.
+        let Some((structure, _)) = self.slots[active].lu.as_ref() else {
+            return Err(Singular { unknown: None });
+        };
         let solved = &self.solve_work;
         if solved.iter().fold(false, |bad, v| bad | !v.is_finite()) {
             let unknown = solved

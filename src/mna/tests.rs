@@ -382,3 +382,34 @@ fn other_ordering_is_tried_after_enough_solves() {
     lu.factor(&values).unwrap();
     assert_eq!(lu.stats().pivoting, 2, "{:?}", lu.stats());
 }
+
+/// The dense solve gives the counted solve's result bit for bit, on dense right-hand sides
+/// and on one-hot ones (where the counted solve takes its by-column path).
+#[test]
+fn dense_solve_is_the_counted_solve_bit_for_bit() {
+    let mut values = Rng(0x05ee_d0fd_e45e);
+    for trial in 0..30u64 {
+        let (n, stamps) = mna_network(
+            trial,
+            &mut values,
+            4 + trial as usize % 40,
+            1 + trial as usize % 3,
+            6.0,
+        );
+        let (pattern, ids) = pattern_of(n, &stamps);
+        let matrix = values_of(&pattern, &ids, &stamps);
+        let mut lu = SparseLu::new(pattern).unwrap();
+        lu.factor(&matrix).unwrap();
+        let dense: Vec<f64> = (0..n).map(|_| values.next() * 2.0 - 1.0).collect();
+        let one_hot: Vec<f64> = (0..n).map(|i| if i == n / 2 { 1.0 } else { 0.0 }).collect();
+        for rhs_in in [dense, one_hot] {
+            let mut counted = rhs_in.clone();
+            counted.push(0.0);
+            let mut known_dense = counted.clone();
+            lu.solve(&mut counted).unwrap();
+            lu.solve_dense(&mut known_dense).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&counted), bits(&known_dense), "trial {trial}");
+        }
+    }
+}
