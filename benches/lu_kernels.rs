@@ -95,23 +95,21 @@ fn next_factorisation(bencher: divan::Bencher) {
 /// One forward and back substitution.
 #[divan::bench(sample_count = 500)]
 fn solve(bencher: divan::Bencher) {
-    let (pattern, values) = arterial_matrix();
-    let n = pattern.size();
-    let mut lu = explored(pattern, &values);
-    let b: Vec<f64> = (0..=n)
-        .map(|i| if i < n { (i % 7) as f64 - 3.0 } else { 0.0 })
-        .collect();
-    let mut rhs = b.clone();
-    bencher.bench_local(|| {
-        rhs.copy_from_slice(&b);
-        lu.solve(&mut rhs)
-    });
+    bench_solve(bencher, SparseLu::solve);
 }
 
 /// The same substitution as a time step makes it: known dense, no entry count and no
 /// finiteness check (`SparseLu::solve_dense`).
 #[divan::bench(sample_count = 500)]
 fn solve_dense(bencher: divan::Bencher) {
+    bench_solve(bencher, SparseLu::solve_dense);
+}
+
+/// Time `solve` on the LU as a long run leaves it, with a fixed dense right-hand side.
+fn bench_solve(
+    bencher: divan::Bencher,
+    solve: fn(&mut SparseLu, &mut [f64]) -> Result<(), hemospice::mna::Singular>,
+) {
     let (pattern, values) = arterial_matrix();
     let n = pattern.size();
     let mut lu = explored(pattern, &values);
@@ -121,6 +119,6 @@ fn solve_dense(bencher: divan::Bencher) {
     let mut rhs = b.clone();
     bencher.bench_local(|| {
         rhs.copy_from_slice(&b);
-        lu.solve_dense(&mut rhs)
+        solve(&mut lu, &mut rhs)
     });
 }
