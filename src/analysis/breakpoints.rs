@@ -120,19 +120,23 @@ impl<'c> Breakpoints<'c> {
 /// The largest resistor island searched (nodes) before the source counts as restarting.
 const ISLAND_LIMIT: usize = 16;
 
-/// Per voltage source: whether it feeds the circuit only through resolved inductors (see
-/// the module docs).
+/// Per voltage source with a waveform: whether it feeds the circuit only through resolved
+/// inductors (see the module docs); false for the others (no corners to classify).
 fn inductor_fed_sources(circuit: &Circuit, values: &dyn ElementValues, tmax: f64) -> Vec<bool> {
     if circuit.vsources.iter().all(|s| s.waveform.is_none()) {
         return vec![false; circuit.vsources.len()];
     }
     let incidence = Incidence::new(circuit);
-    (0..circuit.vsources.len())
-        .map(|k| {
-            let [a, b] = circuit.vsources[k].nodes;
-            [a, b].into_iter().flatten().any(|terminal| {
-                incidence.feeds_through_resolved_inductors(values, k, terminal, tmax)
-            })
+    let fed = |k: usize, terminal: usize| {
+        incidence.feeds_through_resolved_inductors(values, k, terminal, tmax)
+    };
+    (circuit.vsources.iter().enumerate())
+        .map(|(k, s)| {
+            s.waveform.is_some()
+                && s.nodes
+                    .into_iter()
+                    .flatten()
+                    .any(|terminal| fed(k, terminal))
         })
         .collect()
 }

@@ -886,7 +886,7 @@ impl<'c> System<'c> {
 
     /// Solve with the current factorisation, in place.
     pub fn solve_factored(&mut self, rhs: &mut [f64]) -> Result<(), Option<usize>> {
-        match self.elimination.as_mut().filter(|_| self.eliminated_active) {
+        match self.active_elimination_mut() {
             // The branch currents are restored there, before the series nodes need them.
             Some(e) => e.solve(rhs),
             None => self.lu.solve(rhs),
@@ -900,28 +900,40 @@ impl<'c> System<'c> {
     /// solve does not produce to [`Self::complete_solution`]: in a transient, the inductor
     /// branch currents (entries from [`Self::solved_prefix`] on) and the series nodes.
     pub fn solve_linear_part(&mut self, rhs: &mut [f64]) -> Result<(), Option<usize>> {
-        match self.elimination.as_mut().filter(|_| self.eliminated_active) {
-            Some(e) => e.lu().solve(rhs),
-            None => self.lu.solve(rhs),
-        }
-        .map_err(|e| e.unknown)
+        self.linear_part_lu().solve(rhs).map_err(|e| e.unknown)
     }
 
     /// [`Self::solve_linear_part`] of a time step's right-hand side (mostly non-zero),
     /// without the entry count and the finiteness check ([`SparseLu::solve_dense`]): the
     /// caller checks the solution.
     pub fn solve_linear_part_dense(&mut self, rhs: &mut [f64]) -> Result<(), Option<usize>> {
+        self.linear_part_lu()
+            .solve_dense(rhs)
+            .map_err(|e| e.unknown)
+    }
+
+    /// The LU of the linear part: the transient one over the coupled unknowns while the
+    /// inductor branches are eliminated, else the system's.
+    fn linear_part_lu(&mut self) -> &mut SparseLu {
         match self.elimination.as_mut().filter(|_| self.eliminated_active) {
-            Some(e) => e.lu().solve_dense(rhs),
-            None => self.lu.solve_dense(rhs),
+            Some(e) => e.lu(),
+            None => &mut self.lu,
         }
-        .map_err(|e| e.unknown)
+    }
+
+    /// The inductor branch elimination, while a transient step has it in force.
+    fn active_elimination(&self) -> Option<&BranchElimination> {
+        self.elimination.as_ref().filter(|_| self.eliminated_active)
+    }
+
+    fn active_elimination_mut(&mut self) -> Option<&mut BranchElimination> {
+        self.elimination.as_mut().filter(|_| self.eliminated_active)
     }
 
     /// Where [`Self::solve_linear_part`]'s solution ends: the eliminated inductor branches
     /// follow (none outside a transient).
     pub fn solved_prefix(&self) -> usize {
-        match self.elimination.as_ref().filter(|_| self.eliminated_active) {
+        match self.active_elimination() {
             Some(e) => e.first_branch(),
             None => self.size,
         }
@@ -931,7 +943,7 @@ impl<'c> System<'c> {
     /// solutions): the inductor branch currents from the node voltages and the inductors'
     /// integration history, then the series nodes.
     pub fn complete_solution(&self, history: &[f64], x: &mut [f64]) {
-        if let Some(e) = self.elimination.as_ref().filter(|_| self.eliminated_active) {
+        if let Some(e) = self.active_elimination() {
             e.restore_branches(&history[self.capacitors.len()..], x);
         }
         self.restore_series_nodes(x);
@@ -940,7 +952,7 @@ impl<'c> System<'c> {
     /// The pattern and values of the matrix last factored (after a transient step's
     /// factorisation, the transient one over the coupled unknowns only).
     pub fn factored_matrix(&self) -> (&crate::mna::Pattern, &[f64]) {
-        match self.elimination.as_ref().filter(|_| self.eliminated_active) {
+        match self.active_elimination() {
             Some(e) => e.matrix(),
             None => (self.lu.pattern(), &self.values),
         }

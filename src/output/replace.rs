@@ -98,13 +98,22 @@ mod tests {
         );
     }
 
+    /// A scratch directory with an old file `out.raw` and a second name `other.raw` for it,
+    /// made by `link(original, new_name)`.
+    fn old_file_with_second_name(
+        link: fn(&Path, &Path) -> io::Result<()>,
+    ) -> (tempfile::TempDir, std::path::PathBuf, std::path::PathBuf) {
+        let dir = scratch();
+        let (path, other) = (dir.path().join("out.raw"), dir.path().join("other.raw"));
+        std::fs::write(&path, "old contents").unwrap();
+        link(&path, &other).unwrap();
+        (dir, path, other)
+    }
+
     #[test]
     fn a_symlink_is_written_through_and_stays_a_link() {
-        let dir = scratch();
-        let target = dir.path().join("target.raw");
-        let link = dir.path().join("link.raw");
-        std::fs::write(&target, "old contents").unwrap();
-        std::os::unix::fs::symlink(&target, &link).unwrap();
+        let (_dir, target, link) =
+            old_file_with_second_name(|a, b| std::os::unix::fs::symlink(a, b));
         write_new(&link, "new");
         assert!(std::fs::symlink_metadata(&link)
             .unwrap()
@@ -115,11 +124,7 @@ mod tests {
 
     #[test]
     fn a_file_with_another_hard_link_is_truncated_in_place() {
-        let dir = scratch();
-        let path = dir.path().join("out.raw");
-        let other = dir.path().join("other.raw");
-        std::fs::write(&path, "old contents").unwrap();
-        std::fs::hard_link(&path, &other).unwrap();
+        let (_dir, path, other) = old_file_with_second_name(|a, b| std::fs::hard_link(a, b));
         write_new(&path, "new");
         assert_eq!(std::fs::read_to_string(&other).unwrap(), "new");
         assert_eq!(std::fs::metadata(&path).unwrap().nlink(), 2);
