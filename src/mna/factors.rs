@@ -41,6 +41,13 @@ pub struct Structure {
     /// vector: `row_perm`/`col_perm`, or their images under an embedding ([`Self::embed`]).
     rhs_row: Vec<u32>,
     rhs_col: Vec<u32>,
+    /// The dense solve in the caller's vector: `l_level`/`u_level` with both indices mapped
+    /// through `rhs_row` (where step k's entry lives while it is being solved for), and the
+    /// steps whose solved entry then moves (`rhs_row[k] ≠ rhs_col[k]`: an off-diagonal
+    /// pivot) as (k, from, to).
+    l_level_in_place: Vec<[u32; 2]>,
+    u_level_in_place: Vec<[u32; 2]>,
+    moves: Vec<[u32; 3]>,
     /// Permuted column j of A: entries `a_ptr[j]..a_ptr[j + 1]` of (value slot, permuted row).
     a_ptr: Vec<u32>,
     a_slot: Vec<u32>,
@@ -122,9 +129,12 @@ impl Structure {
             .iter()
             .map(|&c| index(c))
             .collect::<Result<_, _>>()?;
-        let structure = Structure {
+        let mut structure = Structure {
             rhs_row: row_perm.clone(),
             rhs_col: col_perm.clone(),
+            l_level_in_place: Vec::new(),
+            u_level_in_place: Vec::new(),
+            moves: Vec::new(),
             row_perm,
             col_perm,
             a_ptr,
@@ -142,6 +152,7 @@ impl Structure {
         if !structure.is_closed() {
             return Err(StructureError::NotClosed);
         }
+        structure.place_in_place();
         let factors = Factors {
             l_val: in_level_order(&l_val, &structure.l_pos),
             u_val: in_level_order(&u_val, &structure.u_pos),
@@ -166,6 +177,30 @@ impl Structure {
             .iter()
             .map(|&c| embedding[c as usize])
             .collect();
+        self.place_in_place();
+    }
+
+    /// The in-place solve's index arrays for the current `rhs_row`/`rhs_col`.
+    fn place_in_place(&mut self) {
+        let at = |pairs: &[[u32; 2]]| -> Vec<[u32; 2]> {
+            pairs
+                .iter()
+                .map(|&[i, j]| [self.rhs_row[i as usize], self.rhs_row[j as usize]])
+                .collect()
+        };
+        self.l_level_in_place = at(&self.l_level);
+        self.u_level_in_place = at(&self.u_level);
+        self.moves = (0u32..)
+            .zip(self.rhs_row.iter().zip(&self.rhs_col))
+            .filter(|(_, (from, to))| from != to)
+            .map(|(k, (&from, &to))| [k, from, to])
+            .collect();
+    }
+
+    /// Steps whose solved entry an off-diagonal pivot moves.
+    #[cfg(test)]
+    pub fn moved_entries(&self) -> usize {
+        self.moves.len()
     }
 
     /// Where the solve writes permuted column `p` in the caller's vector.
@@ -409,13 +444,28 @@ impl Factors {
     }
 
     /// [`Self::solve`] for a right-hand side the caller knows to be mostly non-zero (a time
-    /// step's): the level loops without counting the entries first, the same result.
+    /// step's): the level loops without counting the entries first, and in the caller's
+    /// vector itself, with no gather into the permuted order and no scatter back. Step k's
+    /// entry lives at `rhs_row[k]` throughout; where an off-diagonal pivot makes the solved
+    /// entry's home `rhs_col[k]` another one (26 of the arterial deck's 219), it moves
+    /// there at the end, through `y`. The same operations in the same order as
+    /// [`Self::solve`]: the same result, bit for bit.
     pub fn solve_dense(&self, s: &Structure, rhs: &mut [f64], y: &mut [f64]) {
-        gather(s, rhs, y);
-        self.forward_levels(s, y);
-        self.scale(y);
-        self.back_levels(s, y);
-        scatter(s, y, rhs);
+        for (&[i, j], &v) in s.l_level_in_place.iter().zip(&self.l_val) {
+            rhs[i as usize] -= v * rhs[j as usize];
+        }
+        for (&i, &d) in s.rhs_row.iter().zip(&self.u_diagonal_recip) {
+            rhs[i as usize] *= d;
+        }
+        for (&[i, j], &v) in s.u_level_in_place.iter().zip(&self.u_val) {
+            rhs[i as usize] -= v * rhs[j as usize];
+        }
+        for &[k, from, _] in &s.moves {
+            y[k as usize] = rhs[from as usize];
+        }
+        for &[k, _, to] in &s.moves {
+            rhs[to as usize] = y[k as usize];
+        }
     }
 
     fn forward_levels(&self, s: &Structure, y: &mut [f64]) {

@@ -181,6 +181,14 @@ impl SparseLu {
         Some(structure.factor_nonzeros())
     }
 
+    /// Solved entries of the active factorisation that an off-diagonal pivot moves.
+    #[cfg(test)]
+    pub fn moved_entries(&self) -> usize {
+        self.active
+            .and_then(|a| self.slots[a].lu.as_ref())
+            .map_or(0, |(structure, _)| structure.moved_entries())
+    }
+
     /// Drop every cached factorisation (the matrix values changed under the same keys).
     pub fn forget_factorisations(&mut self) {
         self.slots.iter_mut().for_each(|s| s.key = None);

@@ -388,6 +388,7 @@ fn other_ordering_is_tried_after_enough_solves() {
 #[test]
 fn dense_solve_is_the_counted_solve_bit_for_bit() {
     let mut values = Rng(0x05ee_d0fd_e45e);
+    let mut moved = 0;
     for trial in 0..30u64 {
         let (n, stamps) = mna_network(
             trial,
@@ -398,18 +399,43 @@ fn dense_solve_is_the_counted_solve_bit_for_bit() {
         );
         let (pattern, ids) = pattern_of(n, &stamps);
         let matrix = values_of(&pattern, &ids, &stamps);
-        let mut lu = SparseLu::new(pattern).unwrap();
+        let mut lu = SparseLu::new(pattern.clone()).unwrap();
         lu.factor(&matrix).unwrap();
+        // The same matrix solving in a vector of twice the size: unknown i at entry
+        // 2·(n − 1 − i) + 1, the even entries the caller's own.
+        let embedding: Vec<usize> = (0..n).map(|i| 2 * (n - 1 - i) + 1).collect();
+        let mut embedded = SparseLu::new_embedded(pattern, &embedding).unwrap();
+        embedded.factor(&matrix).unwrap();
+        moved += lu.moved_entries();
         let dense: Vec<f64> = (0..n).map(|_| values.next() * 2.0 - 1.0).collect();
         let one_hot: Vec<f64> = (0..n).map(|i| if i == n / 2 { 1.0 } else { 0.0 }).collect();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         for rhs_in in [dense, one_hot] {
             let mut counted = rhs_in.clone();
             counted.push(0.0);
             let mut known_dense = counted.clone();
             lu.solve(&mut counted).unwrap();
             lu.solve_dense(&mut known_dense).unwrap();
-            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&counted), bits(&known_dense), "trial {trial}");
+
+            let mut wide = vec![f64::NAN; 2 * n + 1];
+            for (i, &e) in embedding.iter().enumerate() {
+                wide[e] = rhs_in[i];
+            }
+            wide[2 * n] = 0.0;
+            let mut wide_counted = wide.clone();
+            embedded.solve(&mut wide_counted).unwrap();
+            embedded.solve_dense(&mut wide).unwrap();
+            assert_eq!(bits(&wide_counted), bits(&wide), "trial {trial}, embedded");
+            let solved: Vec<f64> = embedding.iter().map(|&e| wide[e]).collect();
+            assert_eq!(
+                bits(&solved),
+                bits(&counted[..n]),
+                "trial {trial}, embedded"
+            );
+            let mut own = wide[..2 * n].iter().step_by(2);
+            assert!(own.all(|v| v.is_nan()), "trial {trial}: own entries kept");
         }
     }
+    assert!(moved > 0, "no trial pivoted off the diagonal");
 }
