@@ -63,8 +63,7 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         .clone()
         .unwrap_or_else(|| default_output(&args.deck));
     // Written on a thread of its own, beside the simulation.
-    let mut file = BackgroundSink::new(open_sink(&output, args.ascii)?)
-        .map_err(|e| Error::io(output.display().to_string(), e))?;
+    let mut file = BackgroundSink::new(open_sink(&output, args.ascii)?);
     let mut recorder = args
         .plot
         .as_ref()

@@ -6,8 +6,11 @@
 //! system call on both sides).
 //!
 //! The wrapped sink sees exactly the calls it would see directly, in the same order, so the
-//! file is the same. `begin` and `finish` wait for the thread (a header error is reported at
-//! once; `finish` returns only when the file is complete). A write error during the run is
+//! file is the same. The first `begin` (the header) runs on the caller's thread, which then
+//! starts the writing thread: a header error is reported at once, and the simulation does
+//! not sleep waiting for a thread that was just started (on a busy machine, being woken
+//! again took milliseconds). A later `begin` and `finish` wait for the thread (`finish`
+//! returns only when the file is complete). A write error during the run is
 //! reported by the first `push` after it, as a direct sink would report it from its own
 //! push a few points earlier; every later point is dropped and `finish` returns the error.
 //! At most [`QUEUE_BATCHES`] batches wait, so memory stays bounded when the disk is slower
@@ -74,8 +77,18 @@ impl Failure {
     }
 }
 
+/// The writing thread's ends of the channels, and the sink, until the thread starts.
+struct Unstarted {
+    inner: Box<dyn OutputSink + Send>,
+    inbox: Receiver<Message>,
+    reply: Sender<io::Result<()>>,
+    recycle: Sender<Vec<f64>>,
+}
+
 /// Writes through another sink on its own thread (see the module docs).
 pub struct BackgroundSink {
+    /// Until the writing thread starts (at the first call).
+    unstarted: Option<Unstarted>,
     to_writer: Option<SyncSender<Message>>,
     /// Outcome of each `begin` and `finish`, in order.
     replies: Receiver<io::Result<()>>,
@@ -90,26 +103,47 @@ pub struct BackgroundSink {
 }
 
 impl BackgroundSink {
-    /// Start the writing thread for `inner`.
-    pub fn new(inner: Box<dyn OutputSink + Send>) -> io::Result<Self> {
+    /// Write through `inner`; the thread starts at the first call.
+    pub fn new(inner: Box<dyn OutputSink + Send>) -> Self {
         let (to_writer, inbox) = mpsc::sync_channel(QUEUE_BATCHES);
         let (reply, replies) = mpsc::channel();
         let (recycle, recycled) = mpsc::channel();
-        let failure = Arc::new(Failure::default());
-        let shared = failure.clone();
-        let writer = std::thread::Builder::new()
-            .name("output".into())
-            .spawn(move || serve(inner, &inbox, &reply, &recycle, &shared))?;
-        Ok(BackgroundSink {
+        BackgroundSink {
+            unstarted: Some(Unstarted {
+                inner,
+                inbox,
+                reply,
+                recycle,
+            }),
             to_writer: Some(to_writer),
             replies,
             recycled,
             batch: Vec::new(),
             width: 0,
             last_handover: Instant::now(),
-            failure,
-            writer: Some(writer),
-        })
+            failure: Arc::new(Failure::default()),
+            writer: None,
+        }
+    }
+
+    /// Start the writing thread (once), after `first` has run on the wrapped sink here.
+    fn start(
+        &mut self,
+        first: impl FnOnce(&mut dyn OutputSink) -> io::Result<()>,
+    ) -> io::Result<()> {
+        let Some(mut unstarted) = self.unstarted.take() else {
+            return Ok(());
+        };
+        first(unstarted.inner.as_mut())?;
+        let shared = self.failure.clone();
+        let writer = std::thread::Builder::new()
+            .name("output".into())
+            .spawn(move || {
+                let u = unstarted;
+                serve(u.inner, &u.inbox, &u.reply, &u.recycle, &shared)
+            })?;
+        self.writer = Some(writer);
+        Ok(())
     }
 
     fn send(&self, message: Message) -> io::Result<()> {
@@ -195,6 +229,10 @@ fn serve(
 
 impl OutputSink for BackgroundSink {
     fn begin(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> io::Result<()> {
+        if self.unstarted.is_some() {
+            self.width = vars.len();
+            return self.start(|inner| inner.begin(title, plotname, vars));
+        }
         self.hand_over()?;
         self.width = vars.len();
         self.call(Message::Begin {
@@ -205,6 +243,7 @@ impl OutputSink for BackgroundSink {
     }
 
     fn push(&mut self, values: &[f64]) -> io::Result<()> {
+        self.start(|_| Ok(()))?;
         if let Some(e) = self.failure.get() {
             return Err(e);
         }
@@ -225,6 +264,7 @@ impl OutputSink for BackgroundSink {
     }
 
     fn finish(&mut self) -> io::Result<()> {
+        self.start(|_| Ok(()))?;
         self.call(Message::Finish)
     }
 }
@@ -248,7 +288,8 @@ mod tests {
     use std::sync::mpsc::Sender as Tx;
 
     /// Records what it receives into a channel (so the test can read it after the thread
-    /// took the sink), failing the push of point `fail_at` when given.
+    /// took the sink), with the thread it ran on, failing the push of point `fail_at` when
+    /// given (push 0: the header).
     struct Probe {
         seen: Tx<String>,
         pushes: usize,
@@ -257,7 +298,14 @@ mod tests {
 
     impl OutputSink for Probe {
         fn begin(&mut self, title: &str, _: &str, vars: &[Variable]) -> io::Result<()> {
-            let _ = self.seen.send(format!("begin {title} {}", vars.len()));
+            if self.fail_at == Some(0) {
+                return Err(io::Error::other("no space for the header"));
+            }
+            let thread = std::thread::current();
+            let on = thread.name().unwrap_or("?");
+            let _ = self
+                .seen
+                .send(format!("begin {title} {} on {on}", vars.len()));
             Ok(())
         }
         fn push(&mut self, values: &[f64]) -> io::Result<()> {
@@ -292,9 +340,53 @@ mod tests {
             pushes: 0,
             fail_at,
         };
-        let mut sink = BackgroundSink::new(Box::new(probe)).unwrap();
+        let mut sink = BackgroundSink::new(Box::new(probe));
         sink.begin("t", "Transient Analysis", &vars()).unwrap();
         (sink, log)
+    }
+
+    #[test]
+    fn the_header_is_written_by_the_caller_and_its_error_reported_at_once() {
+        let (seen, log) = mpsc::channel();
+        let failing = Probe {
+            seen,
+            pushes: 0,
+            fail_at: Some(0),
+        };
+        let mut sink = BackgroundSink::new(Box::new(failing));
+        let begun = sink.begin("t", "Transient Analysis", &vars());
+        assert_eq!(
+            begun.map_err(|e| e.to_string()),
+            Err("no space for the header".into())
+        );
+        assert!(
+            sink.writer.is_none(),
+            "no thread for a sink that failed its header"
+        );
+        drop(sink);
+        assert_eq!(log.try_iter().count(), 0);
+
+        let (sink, log) = started(None);
+        let caller = std::thread::current().name().unwrap_or("?").to_string();
+        assert_eq!(log.try_recv().unwrap(), format!("begin t 2 on {caller}"));
+        assert!(
+            sink.writer.is_some(),
+            "the thread runs once the header is written"
+        );
+    }
+
+    #[test]
+    fn a_second_plot_goes_through_the_thread() {
+        let (mut sink, log) = started(None);
+        sink.push(&[0.0, 1.0]).unwrap();
+        sink.begin("u", "Transient Analysis", &vars()).unwrap();
+        sink.finish().unwrap();
+        drop(sink);
+        let calls: Vec<String> = log.try_iter().collect();
+        assert_eq!(
+            calls[1..],
+            ["push [0.0, 1.0]", "begin u 2 on output", "finish"]
+        );
     }
 
     #[test]
@@ -311,7 +403,7 @@ mod tests {
         drop(sink);
         let calls: Vec<String> = log.try_iter().collect();
         assert_eq!(calls.len(), 502);
-        assert_eq!(calls[0], "begin t 2");
+        assert!(calls[0].starts_with("begin t 2 on "));
         for (k, call) in calls[1..501].iter().enumerate() {
             let expect = [direct.data[0][k], direct.data[1][k]];
             assert_eq!(call, &format!("push {expect:?}"));
