@@ -8,9 +8,10 @@ use super::models::{ModelEnv, ModelUse, Models};
 use super::params::Scopes;
 use super::sources;
 use super::subckt::Leaf;
-use super::{Capacitor, Circuit, Diode, IdealDiode, Inductor, Node, Resistor, Source, TranSpec};
+use super::{Capacitor, Circuit, Diode, IdealDiode, Inductor, Resistor, Source, TranSpec};
 use crate::error::{ElabError, Warning};
 use crate::parse::ast::{ElementKind, Value};
+use std::fmt::Display;
 
 /// Everything building a device needs besides the leaf.
 pub(crate) struct Builder<'a, 'd> {
@@ -20,15 +21,20 @@ pub(crate) struct Builder<'a, 'd> {
     pub warnings: Vec<Warning>,
 }
 
-fn two(leaf: &Leaf) -> [Node; 2] {
-    [
-        leaf.nodes.first().copied().flatten(),
-        leaf.nodes.get(1).copied().flatten(),
-    ]
+/// An element for messages ("resistor r1"), formatted only when a message is made.
+struct Named<'n> {
+    noun: &'static str,
+    name: &'n str,
+}
+
+impl Display for Named<'_> {
+    fn fmt(&self, out: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(out, "{} {}", self.noun, self.name)
+    }
 }
 
 /// R, L, C value check: `what` like "resistor r1", `quantity` like "resistance".
-fn positive(what: &str, quantity: &str, v: f64, zero_hint: &str) -> Result<f64, String> {
+fn positive(what: &Named, quantity: &str, v: f64, zero_hint: &str) -> Result<f64, String> {
     if v > 0.0 {
         Ok(v)
     } else if v == 0.0 {
@@ -41,18 +47,21 @@ fn positive(what: &str, quantity: &str, v: f64, zero_hint: &str) -> Result<f64, 
 }
 
 impl Builder<'_, '_> {
-    fn eval(&self, leaf: &Leaf, value: &Value, what: &str) -> Result<f64, ElabError> {
-        self.env
-            .scopes
-            .eval(leaf.scope, value)
-            .map_err(|e| error_at(self.env.deck, leaf.element.span, e.describe(what)))
+    fn eval(&self, leaf: &Leaf, value: &Value, what: impl Display) -> Result<f64, ElabError> {
+        self.env.scopes.eval(leaf.scope, value).map_err(|e| {
+            error_at(
+                self.env.deck,
+                leaf.element.span,
+                e.describe(&what.to_string()),
+            )
+        })
     }
 
     fn eval_opt(
         &self,
         leaf: &Leaf,
         value: &Option<Value>,
-        what: &str,
+        what: impl Display,
     ) -> Result<Option<f64>, ElabError> {
         value.as_ref().map(|v| self.eval(leaf, v, what)).transpose()
     }
@@ -62,10 +71,13 @@ impl Builder<'_, '_> {
         let deck = self.env.deck;
         let span = leaf.element.span;
         let fail = |m: String| error_at(deck, span, m);
-        let nodes = two(&leaf);
+        let nodes = leaf.nodes;
         match &leaf.element.kind {
             ElementKind::Resistor { value, .. } => {
-                let what = format!("resistor {}", leaf.name);
+                let what = Named {
+                    noun: "resistor",
+                    name: &leaf.name,
+                };
                 let r = self.eval(&leaf, value, &what)?;
                 let resistance = positive(&what, "resistance", r, "use a small value or a wire")
                     .map_err(fail)?;
@@ -76,7 +88,10 @@ impl Builder<'_, '_> {
                 });
             }
             ElementKind::Capacitor { value, ic, .. } => {
-                let what = format!("capacitor {}", leaf.name);
+                let what = Named {
+                    noun: "capacitor",
+                    name: &leaf.name,
+                };
                 let c = self.eval(&leaf, value, &what)?;
                 let capacitance = positive(
                     &what,
@@ -85,7 +100,7 @@ impl Builder<'_, '_> {
                     "remove it or give it a positive value",
                 )
                 .map_err(fail)?;
-                let ic = self.eval_opt(&leaf, ic, &format!("ic= of {what}"))?;
+                let ic = self.eval_opt(&leaf, ic, format_args!("ic= of {what}"))?;
                 circuit.capacitors.push(Capacitor {
                     name: leaf.name,
                     nodes,
@@ -94,7 +109,10 @@ impl Builder<'_, '_> {
                 });
             }
             ElementKind::Inductor { value, ic, .. } => {
-                let what = format!("inductor {}", leaf.name);
+                let what = Named {
+                    noun: "inductor",
+                    name: &leaf.name,
+                };
                 let l = self.eval(&leaf, value, &what)?;
                 let inductance = positive(
                     &what,
@@ -103,7 +121,7 @@ impl Builder<'_, '_> {
                     "use a wire or a small positive value",
                 )
                 .map_err(fail)?;
-                let ic = self.eval_opt(&leaf, ic, &format!("ic= of {what}"))?;
+                let ic = self.eval_opt(&leaf, ic, format_args!("ic= of {what}"))?;
                 circuit.inductors.push(Inductor {
                     name: leaf.name,
                     nodes,
@@ -118,19 +136,22 @@ impl Builder<'_, '_> {
                 ic,
                 ..
             } => {
-                let what = format!("diode {}", leaf.name);
-                let area = match self.eval_opt(&leaf, area, &format!("area of {what}"))? {
+                let what = Named {
+                    noun: "diode",
+                    name: &leaf.name,
+                };
+                let area = match self.eval_opt(&leaf, area, format_args!("area of {what}"))? {
                     None => 1.0,
                     Some(a) if a > 0.0 => a,
                     Some(a) => {
                         return Err(fail(format!("{what} has area {a}; it must be positive")))
                     }
                 };
-                let ic = self.eval_opt(&leaf, ic, &format!("ic= of {what}"))?;
+                let ic = self.eval_opt(&leaf, ic, format_args!("ic= of {what}"))?;
                 let model = self.models.resolve(
                     &self.env,
                     leaf.defs,
-                    &what,
+                    &what.to_string(),
                     model,
                     ModelUse::Diode,
                     span,

@@ -3,10 +3,10 @@
 //! unknown options are warnings, bad values errors) and output vector names for
 //! `.save`/`.print` (`v(node)`, `i(vsource)`, `i(inductor)`, lowercase).
 
+use super::names::NameSet;
 use super::params::{Scopes, GLOBAL};
 use super::{Method, SimOptions, TranSpec};
 use crate::parse::ast::{OptionEntry, OptionValue, TranCard, Value};
-use std::collections::HashSet;
 
 fn eval_global(scopes: &Scopes, v: &Value, what: &str) -> Result<f64, String> {
     scopes.eval(GLOBAL, v).map_err(|e| e.describe(what))
@@ -130,7 +130,7 @@ pub(crate) fn apply_option(
 pub(crate) struct VectorNames<'a> {
     pub node_exists: &'a dyn Fn(&str) -> bool,
     /// Flat names of voltage sources and inductors (the elements with a branch current).
-    pub branches: &'a HashSet<String>,
+    pub branches: &'a NameSet<&'a str>,
 }
 
 /// A checked output request.
@@ -200,7 +200,7 @@ mod tests {
     use super::*;
 
     fn known<'a>(
-        branches: &'a HashSet<String>,
+        branches: &'a NameSet<&'a str>,
         nodes: &'a dyn Fn(&str) -> bool,
     ) -> VectorNames<'a> {
         VectorNames {
@@ -211,7 +211,7 @@ mod tests {
 
     #[test]
     fn vector_forms_are_canonicalised() {
-        let branches = HashSet::from(["v1".to_string(), "l.x1.l1".to_string()]);
+        let branches = NameSet::from_iter(["v1", "l.x1.l1"]);
         let nodes = |n: &str| n == "out" || n == "x1.n1";
         let k = known(&branches, &nodes);
         let named = |s: &str| Ok(Vector::Named(s.to_string()));
@@ -226,7 +226,7 @@ mod tests {
 
     #[test]
     fn bad_vectors_name_the_problem() {
-        let branches = HashSet::from(["v1".to_string()]);
+        let branches = NameSet::from_iter(["v1"]);
         let nodes = |n: &str| n == "a" || n == "b";
         let k = known(&branches, &nodes);
         let err = |s: &str| vector(s, &k).unwrap_err();

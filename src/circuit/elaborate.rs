@@ -13,6 +13,7 @@ use super::devices::Builder;
 use super::diag::{error_at, warning_at};
 use super::directives::{self, OptionOutcome, Vector, VectorNames};
 use super::models::{ModelEnv, Models};
+use super::names::NameSet;
 use super::params::{ParamDef, Scopes};
 use super::{checks, subckt, Circuit, SimOptions, TranSpec};
 use crate::error::{ElabError, Warning};
@@ -60,11 +61,11 @@ pub fn elaborate(deck: &Deck) -> Result<(Circuit, Vec<Warning>), ElabError> {
     circuit.options = options(deck, &scopes, &mut warnings)?;
     circuit.op = deck.items.iter().any(|i| matches!(i, Item::Op(_)));
     circuit.initial_conditions = initial_conditions(deck, &scopes, &|n| nodes.get(n))?;
-    let branches: HashSet<String> = circuit
+    let branches: NameSet<&str> = circuit
         .vsources
         .iter()
-        .map(|v| v.name.clone())
-        .chain(circuit.inductors.iter().map(|l| l.name.clone()))
+        .map(|v| v.name.as_str())
+        .chain(circuit.inductors.iter().map(|l| l.name.as_str()))
         .collect();
     let known = VectorNames {
         node_exists: &|n| nodes.get(n).is_some(),

@@ -12,6 +12,7 @@ mod diag;
 mod directives;
 pub mod elaborate;
 mod models;
+mod names;
 mod nodes;
 mod params;
 mod sources;

@@ -15,11 +15,13 @@
 //! looked up from the innermost instance outwards, as ngspice does.
 
 use super::diag::error_at;
+use super::names::{lowercase, NameMap};
 use super::nodes::{is_ground, NodeTable};
 use super::params::{ParamDef, ScopeId, Scopes, GLOBAL};
 use super::Node;
 use crate::error::{ElabError, Warning};
 use crate::parse::ast::{Deck, Element, ElementKind, Item, ModelDef, ParamAssign, Span, SubcktDef};
+use std::borrow::Cow;
 use std::collections::HashMap;
 
 /// Deepest allowed subcircuit nesting.
@@ -35,7 +37,9 @@ pub(crate) struct Leaf<'d> {
     /// Flat lowercase name (`r1`, `r.x1.r1`).
     pub name: String,
     pub element: &'d Element,
-    pub nodes: Vec<Node>,
+    /// Its first two nodes (`None` past the last one): every element has two, and a code
+    /// model written with another count is refused when it is built.
+    pub nodes: [Node; 2],
     /// Parameter scope its values are evaluated in.
     pub scope: ScopeId,
     /// Definition scope its model names are looked up in.
@@ -44,8 +48,8 @@ pub(crate) struct Leaf<'d> {
 
 /// `.subckt` and `.model` definitions visible at one level.
 struct DefScope<'d> {
-    subckts: HashMap<String, &'d SubcktDef>,
-    models: HashMap<String, &'d ModelDef>,
+    subckts: NameMap<String, &'d SubcktDef>,
+    models: NameMap<String, &'d ModelDef>,
     parent: Option<usize>,
     /// Parameter scope of the instance that owns these definitions (GLOBAL at top level).
     params: ScopeId,
@@ -109,8 +113,8 @@ impl<'d> Definitions<'d> {
         always: bool,
     ) -> Result<Option<usize>, ElabError> {
         let mut scope = DefScope {
-            subckts: HashMap::new(),
-            models: HashMap::new(),
+            subckts: NameMap::default(),
+            models: NameMap::default(),
             parent,
             params,
             path: path.to_string(),
@@ -160,7 +164,7 @@ pub(crate) struct Flat<'d> {
     pub defs: Definitions<'d>,
     pub nodes: NodeTable,
     /// Every flat element and instance name, with the card that defined it.
-    pub names: HashMap<String, Span>,
+    pub names: NameMap<String, Span>,
 }
 
 struct Frame<'d> {
@@ -169,7 +173,7 @@ struct Frame<'d> {
     /// Instance path, empty at top level.
     path: String,
     /// Port name (lowercase) → the caller's flat node name.
-    ports: HashMap<String, String>,
+    ports: NameMap<String, String>,
     scope: ScopeId,
     defs: usize,
     subckt: Option<&'d SubcktDef>,
@@ -177,26 +181,26 @@ struct Frame<'d> {
 
 impl Frame<'_> {
     /// Flat name of a node as written in this frame ("0" for ground).
-    fn node_name(&self, written: &str) -> String {
-        let lower = written.to_lowercase();
+    fn node_name<'a>(&'a self, written: &'a str) -> Cow<'a, str> {
+        let lower = lowercase(written);
         if is_ground(&lower) {
-            return "0".to_string();
+            return Cow::Borrowed("0");
         }
         if self.path.is_empty() {
             return lower;
         }
-        match self.ports.get(&lower) {
-            Some(actual) => actual.clone(),
-            None => format!("{}.{lower}", self.path),
+        match self.ports.get(lower.as_ref()) {
+            Some(actual) => Cow::Borrowed(actual),
+            None => Cow::Owned(format!("{}.{lower}", self.path)),
         }
     }
 
     /// Flat element name: `r1` at top level, `r.x1.r1` inside `x1` (ngspice's scheme).
     fn element_name(&self, written: &str) -> String {
-        let lower = written.to_lowercase();
+        let lower = lowercase(written);
         match lower.chars().next() {
             Some(first) if !self.path.is_empty() => format!("{first}.{}.{lower}", self.path),
-            _ => lower,
+            _ => lower.into_owned(),
         }
     }
 
@@ -250,13 +254,13 @@ pub(crate) fn flatten<'d>(
         leaves: Vec::new(),
         defs: Definitions::default(),
         nodes: NodeTable::default(),
-        names: HashMap::new(),
+        names: NameMap::default(),
     };
     let mut stack = vec![Frame {
         items: &deck.items,
         next: 0,
         path: String::new(),
-        ports: HashMap::new(),
+        ports: NameMap::default(),
         scope: GLOBAL,
         defs: top_defs,
         subckt: None,
@@ -304,10 +308,13 @@ pub(crate) fn flatten<'d>(
         if name.is_empty() {
             return Err(error_at(deck, element.span, "element with an empty name"));
         }
-        let nodes = element_nodes(&element.kind)
-            .iter()
-            .map(|n| flat.nodes.intern(&frame.node_name(n)))
-            .collect();
+        let mut nodes = [None; 2];
+        for (i, written) in element_nodes(&element.kind).iter().enumerate() {
+            let node = flat.nodes.intern(&frame.node_name(written));
+            if let Some(slot) = nodes.get_mut(i) {
+                *slot = node;
+            }
+        }
         register(deck, &mut flat.names, &name, element.span, "element")?;
         flat.leaves.push(Leaf {
             name,
@@ -323,7 +330,7 @@ pub(crate) fn flatten<'d>(
 
 fn register(
     deck: &Deck,
-    names: &mut HashMap<String, Span>,
+    names: &mut NameMap<String, Span>,
     name: &str,
     span: Span,
     what: &str,
@@ -365,7 +372,7 @@ fn instantiate<'d>(
     call: &Call<'d>,
     scopes: &mut Scopes,
     defs: &mut Definitions<'d>,
-    names: &mut HashMap<String, Span>,
+    names: &mut NameMap<String, Span>,
 ) -> Result<Frame<'d>, ElabError> {
     let span = call.element.span;
     let Some(caller) = stack.last() else {
@@ -473,11 +480,11 @@ fn instantiate<'d>(
             error_at(deck, at, format!("{} (in instance {path})", e.message))
         })?;
 
-    let mut ports = HashMap::new();
+    let mut ports = NameMap::default();
     for (formal, actual) in def.ports.iter().zip(call.nodes) {
         let formal = formal.to_lowercase();
         if ports
-            .insert(formal.clone(), caller.node_name(actual))
+            .insert(formal.clone(), caller.node_name(actual).into_owned())
             .is_some()
         {
             return Err(error_at(
