@@ -185,9 +185,9 @@ fn floating_nodes(circuit: &Circuit) -> Option<Warning> {
         .chain(circuit.vsources.iter().map(|e| e.nodes))
         .chain(circuit.diodes.iter().map(|e| e.nodes))
         .chain(circuit.ideal_diodes.iter().map(|e| e.nodes));
-    for [a, b] in dc_paths {
+    dc_paths.for_each(|[a, b]| {
         uf.union(vertex(a, ground), vertex(b, ground));
-    }
+    });
     let root = uf.find(ground);
     let floating: Vec<&str> = (0..ground)
         .filter(|&i| uf.find(i) != root)
@@ -213,18 +213,21 @@ fn dangling_nodes(circuit: &Circuit) -> Option<Warning> {
     let terminals = circuit
         .resistors
         .iter()
-        .flat_map(|e| e.nodes)
-        .chain(circuit.capacitors.iter().flat_map(|e| e.nodes))
-        .chain(circuit.inductors.iter().flat_map(|e| e.nodes))
-        .chain(circuit.vsources.iter().flat_map(|e| e.nodes))
-        .chain(circuit.isources.iter().flat_map(|e| e.nodes))
-        .chain(circuit.diodes.iter().flat_map(|e| e.nodes))
-        .chain(circuit.ideal_diodes.iter().flat_map(|e| e.nodes));
-    for i in terminals.flatten() {
-        if let Some(d) = degree.get_mut(i) {
-            *d += 1;
+        .map(|e| e.nodes)
+        .chain(circuit.capacitors.iter().map(|e| e.nodes))
+        .chain(circuit.inductors.iter().map(|e| e.nodes))
+        .chain(circuit.vsources.iter().map(|e| e.nodes))
+        .chain(circuit.isources.iter().map(|e| e.nodes))
+        .chain(circuit.diodes.iter().map(|e| e.nodes))
+        .chain(circuit.ideal_diodes.iter().map(|e| e.nodes));
+    // `for_each` walks each list in turn (a `for` loop would re-test the chain per element).
+    terminals.for_each(|pair| {
+        for i in pair.into_iter().flatten() {
+            if let Some(d) = degree.get_mut(i) {
+                *d += 1;
+            }
         }
-    }
+    });
     let dangling: Vec<&str> = degree
         .iter()
         .zip(&circuit.nodes)

@@ -250,11 +250,17 @@ pub(crate) fn flatten<'d>(
     let top_defs = defs
         .collect(deck, &deck.items, None, GLOBAL, "", true)?
         .unwrap_or(0);
+    // Room for the top level's elements (the usual bulk of a deck) from the start.
+    let top_elements = deck
+        .items
+        .iter()
+        .filter(|i| matches!(i, Item::Element(_)))
+        .count();
     let mut flat = Flat {
-        leaves: Vec::new(),
+        leaves: Vec::with_capacity(top_elements),
         defs: Definitions::default(),
         nodes: NodeTable::default(),
-        names: NameMap::default(),
+        names: NameMap::with_capacity_and_hasher(top_elements, Default::default()),
     };
     let mut stack = vec![Frame {
         items: &deck.items,

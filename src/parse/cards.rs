@@ -156,6 +156,8 @@ impl Reader {
         sink: &mut dyn CardSink,
     ) -> Result<Flow, Diag> {
         let mut pending: Option<Card> = None;
+        // The token buffer of the last card handed on, reused for the next line.
+        let mut spare: Vec<Token> = Vec::new();
         let mut held_comments: Vec<(&str, Span)> = Vec::new();
         let mut control: Option<Span> = None;
         for (index, raw) in text.split('\n').enumerate() {
@@ -205,12 +207,15 @@ impl Reader {
                 }
                 continue;
             }
-            let mut tokens = Vec::new();
+            let mut tokens = std::mem::take(&mut spare);
             tokenize(line, indent, line_no, file, &mut tokens)?;
             let Some(first) = tokens.first().copied() else {
+                spare = tokens;
                 continue; // blank, or only an inline comment
             };
-            self.flush(pending.take(), &mut held_comments, sink)?;
+            if let Some(emptied) = self.flush(pending.take(), &mut held_comments, sink)? {
+                spare = emptied;
+            }
             if first.is_keyword(".end") {
                 return Ok(Flow::End);
             }
@@ -247,15 +252,15 @@ impl Reader {
     }
 
     /// Hand a finished card to the sink (or splice its include), then the comments that sat
-    /// between its continuation lines.
-    fn flush(
+    /// between its continuation lines; gives back the card's token buffer, emptied.
+    fn flush<'a>(
         &mut self,
-        card: Option<Card<'_>>,
+        card: Option<Card<'a>>,
         held_comments: &mut Vec<(&str, Span)>,
         sink: &mut dyn CardSink,
-    ) -> Result<(), Diag> {
+    ) -> Result<Option<Vec<Token<'a>>>, Diag> {
         let Some(card) = card else {
-            return Ok(());
+            return Ok(None);
         };
         let head = card.tokens.first();
         if head.is_some_and(|t| t.is_keyword(".include") || t.is_keyword(".inc")) {
@@ -266,7 +271,9 @@ impl Reader {
         for (text, span) in held_comments.drain(..) {
             sink.comment(text, span);
         }
-        Ok(())
+        let mut tokens = card.tokens;
+        tokens.clear();
+        Ok(Some(tokens))
     }
 
     fn include(&mut self, card: &Card<'_>, sink: &mut dyn CardSink) -> Result<(), Diag> {
@@ -376,10 +383,20 @@ pub(crate) fn decode(bytes: &[u8]) -> Result<&str, NotText> {
         )
     })?;
     let is_stray_control = |c: char| c.is_control() && !matches!(c, '\t' | '\n' | '\r' | '\x0c');
-    match text.char_indices().find(|&(_, c)| is_stray_control(c)) {
+    // Skip whole 64-byte blocks of plain ASCII (a branch-free test the compiler vectorises),
+    // then check by chars from the first block with a control or a non-ASCII byte: all bytes
+    // before it are ASCII, so it starts on a character boundary.
+    let suspect = |b: u8| b >= 0x7f || (b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r' | b'\x0c'));
+    let ascii = text
+        .as_bytes()
+        .chunks(64)
+        .position(|block| block.iter().fold(false, |any, &b| any | suspect(b)))
+        .map_or(text.len(), |block| block * 64);
+    let rest = text.get(ascii..).unwrap_or_default();
+    match rest.char_indices().find(|&(_, c)| is_stray_control(c)) {
         None => Ok(text),
         Some((i, c)) => Err(at(
-            &text[..i],
+            &text[..ascii + i],
             format!(
                 "control character U+{:04X} in the text (binary data or a corrupted file): \
                  netlists must be plain text",
@@ -443,22 +460,56 @@ pub(crate) fn tokenize<'a>(
             line: line_no,
             col,
         });
-        col = col.saturating_add(to_u32(rest[..len].chars().count()));
+        col = col.saturating_add(to_u32(char_count(&rest[..len])));
         rest = &rest[len..];
     }
     Ok(())
 }
 
+/// The ASCII bytes that can end a word, all below 64: the blanks of `char::is_whitespace`
+/// (space, `\t` `\n` `\x0b` `\x0c` `\r`), `(` `)` `,` `=` `;`, and `/` when a second one follows.
+const WORD_ENDS: u64 = 1 << b' '
+    | 1 << b'\t'
+    | 1 << b'\n'
+    | 1 << 0x0b
+    | 1 << 0x0c
+    | 1 << b'\r'
+    | 1 << b'('
+    | 1 << b')'
+    | 1 << b','
+    | 1 << b'='
+    | 1 << b';'
+    | 1 << b'/';
+
 /// Byte length of the word at the start of `s` (up to a blank, a separator or a comment).
+/// Works on bytes: only a character's first byte can end a word, and only ASCII ones (or a
+/// Unicode blank) do.
 fn word_len(s: &str) -> usize {
-    let mut chars = s.char_indices().peekable();
-    while let Some((i, c)) = chars.next() {
-        let comment = c == '/' && chars.peek().is_some_and(|&(_, n)| n == '/');
-        if c.is_whitespace() || matches!(c, '(' | ')' | ',' | '=' | ';') || comment {
+    let bytes = s.as_bytes();
+    for (i, &b) in bytes.iter().enumerate() {
+        let ends = if b < 64 {
+            (WORD_ENDS >> b) & 1 == 1 && (b != b'/' || bytes.get(i + 1) == Some(&b'/'))
+        } else {
+            // `get` is `None` inside a character.
+            !b.is_ascii()
+                && s.get(i..)
+                    .and_then(|c| c.chars().next())
+                    .is_some_and(char::is_whitespace)
+        };
+        if ends {
             return i;
         }
     }
     s.len()
+}
+
+/// `s.chars().count()`, without decoding ASCII text.
+fn char_count(s: &str) -> usize {
+    if s.is_ascii() {
+        s.len()
+    } else {
+        s.chars().count()
+    }
 }
 
 #[cfg(test)]
@@ -529,11 +580,84 @@ mod tests {
     }
 
     #[test]
+    fn words_end_where_chars_say() {
+        let by_chars = |s: &str| {
+            let mut chars = s.char_indices().peekable();
+            while let Some((i, c)) = chars.next() {
+                let comment = c == '/' && chars.peek().is_some_and(|&(_, n)| n == '/');
+                if c.is_whitespace() || matches!(c, '(' | ')' | ',' | '=' | ';') || comment {
+                    return i;
+                }
+            }
+            s.len()
+        };
+        for s in [
+            "",
+            "r1",
+            "r1 a",
+            "a\tb",
+            "a\x0bb",
+            "a\x0cb",
+            "1k;x",
+            "1k//x",
+            "a/b",
+            "a/",
+            "v(a)",
+            "x=1",
+            "µ1 é",
+            "é\u{a0}b",
+            "a\u{2003}b",
+            "a\u{85}b",
+            "ü/",
+            "名前(",
+            "a\u{3000}",
+        ] {
+            assert_eq!(word_len(s), by_chars(s), "{s:?}");
+            assert_eq!(char_count(s), s.chars().count(), "{s:?}");
+        }
+        for c in (0..0x3000).filter_map(char::from_u32) {
+            for s in [format!("a{c}b"), format!("{c}/"), format!("é{c}/")] {
+                assert_eq!(word_len(&s), by_chars(&s), "{s:?}");
+            }
+        }
+    }
+
+    #[test]
     fn unclosed_delimiters() {
         let mut out = Vec::new();
         let e = tokenize("R1 a b {x*2", 0, 3, 0, &mut out).unwrap_err();
         assert_eq!((e.line, e.col), (3, 8));
         assert!(e.message.contains("unclosed '{'"));
+    }
+
+    #[test]
+    fn block_scan_finds_what_a_char_scan_finds() {
+        let by_chars = |text: &str| {
+            let stray = |c: char| c.is_control() && !matches!(c, '\t' | '\n' | '\r' | '\x0c');
+            text.char_indices().find(|&(_, c)| stray(c)).map(|(i, _)| i)
+        };
+        let found = |text: &str| match decode(text.as_bytes()) {
+            Ok(_) => None,
+            Err(e) => Some((e.line, e.col)),
+        };
+        let long = "R1 a b 1k\n".repeat(20);
+        for c in (0..=0x7f).chain(0x80..0xa1).filter_map(char::from_u32) {
+            for text in [
+                format!("t\nab{c}c"),
+                format!("{long}é{c}"),
+                format!("{long}x{c}"),
+            ] {
+                let expected = by_chars(&text).map(|i| {
+                    let line_start = text[..i].rfind('\n').map_or(0, |n| n + 1);
+                    let line = text[..i].matches('\n').count() + 1;
+                    (
+                        to_u32(line),
+                        to_u32(text[line_start..i].chars().count() + 1),
+                    )
+                });
+                assert_eq!(found(&text), expected, "{text:?}");
+            }
+        }
     }
 
     #[test]
@@ -544,5 +668,9 @@ mod tests {
         assert_eq!(at(b"title\nR1 a \xff b"), Err((2, 6)));
         assert_eq!(at(b"title\nR1 a\0\0 b 1k"), Err((2, 5)));
         assert_eq!(at(b"t\r\n\tR1 a b 1k\x0c\n"), Ok("t\r\n\tR1 a b 1k\x0c\n"));
+        assert_eq!(at("t\nµ1 é\x7f".as_bytes()), Err((2, 5)));
+        assert_eq!(at("t\nµ1 é\u{85}".as_bytes()), Err((2, 5)));
+        assert_eq!(at("t\nµ1\x01 é".as_bytes()), Err((2, 3)));
+        assert_eq!(at("t\nµ1 é ü".as_bytes()), Ok("t\nµ1 é ü"));
     }
 }

@@ -100,10 +100,9 @@ enum Scale {
 /// folded into the decimal exponent, so `10u` is exactly the f64 nearest 1e-5 (as `1e-5` is);
 /// overflow gives infinity.
 fn apply_scale(digits: &str, scale: Scale) -> f64 {
-    let parse = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
     match scale {
-        Scale::Pow10(0) => parse(digits),
-        Scale::Mil => parse(digits) * 25.4e-6,
+        Scale::Pow10(0) => parse_f64(digits),
+        Scale::Mil => parse_f64(digits) * 25.4e-6,
         Scale::Pow10(shift) => {
             let (mantissa, exponent) = match digits.find(['e', 'E']) {
                 Some(i) => (&digits[..i], &digits[i + 1..]),
@@ -117,8 +116,41 @@ fn apply_scale(digits: &str, scale: Scale) -> f64 {
                 } else {
                     100_000
                 });
-            parse(&format!("{mantissa}e{}", exponent.saturating_add(shift)))
+            parse_scientific(mantissa, exponent.saturating_add(shift))
         }
+    }
+}
+
+/// Rust's float parse, which reads everything [`mantissa_exponent`] matches.
+fn parse_f64(text: &str) -> f64 {
+    text.parse::<f64>().unwrap_or(f64::NAN)
+}
+
+/// `format!("{mantissa}e{exponent}").parse()`, the text assembled on the stack when it is
+/// short (as it always is in practice: this runs for every suffixed number of the deck).
+fn parse_scientific(mantissa: &str, exponent: i64) -> f64 {
+    // The exponent's decimal digits, right-aligned.
+    let mut digits = [0u8; 20];
+    let mut start = digits.len();
+    let mut rest = exponent.unsigned_abs();
+    while start == digits.len() || rest > 0 {
+        start -= 1;
+        digits[start] = b'0' + (rest % 10) as u8;
+        rest /= 10;
+    }
+    let sign: &[u8] = if exponent < 0 { b"-" } else { b"" };
+    let mut buffer = [0u8; 64];
+    let mut len = 0;
+    for part in [mantissa.as_bytes(), b"e", sign, &digits[start..]] {
+        let Some(slot) = buffer.get_mut(len..len + part.len()) else {
+            return parse_f64(&format!("{mantissa}e{exponent}"));
+        };
+        slot.copy_from_slice(part);
+        len += part.len();
+    }
+    match std::str::from_utf8(&buffer[..len]) {
+        Ok(text) => parse_f64(text),
+        Err(_) => parse_f64(&format!("{mantissa}e{exponent}")),
     }
 }
 
@@ -128,9 +160,8 @@ pub(crate) fn parse_word(word: &str) -> Result<Scanned<'_>, NumberError> {
     if !value.is_finite() {
         return Err(NumberError::NotFinite);
     }
-    let lower = letters.to_ascii_lowercase();
     let scale_len = split_scale(letters).1;
-    let ignored = if is_unit(&lower) || is_unit(lower.get(scale_len..).unwrap_or_default()) {
+    let ignored = if is_unit(letters) || is_unit(letters.get(scale_len..).unwrap_or_default()) {
         rest
     } else {
         // Not a unit: everything after the scale factor is ignored (`letters` and `rest` end
@@ -148,41 +179,46 @@ pub(crate) fn parse_word(word: &str) -> Result<Scanned<'_>, NumberError> {
 /// The factor a suffix starts with and the length of its letters (`(Pow10(0), 0)` when the
 /// letters are not a scale factor).
 fn split_scale(letters: &str) -> (Scale, usize) {
-    let lower = letters.to_ascii_lowercase();
-    if lower.starts_with("meg") {
+    if starts_with_ignoring_case(letters, "meg") {
         return (Scale::Pow10(6), 3);
     }
-    if lower.starts_with("mil") {
+    if starts_with_ignoring_case(letters, "mil") {
         return (Scale::Mil, 3);
     }
-    let power = match lower.chars().next() {
-        Some('t') => 12,
-        Some('g') => 9,
-        Some('k') => 3,
-        Some('m') => -3,
-        Some('u') => -6,
-        Some('n') => -9,
-        Some('p') => -12,
-        Some('f') => -15,
+    let power = match letters.bytes().next().map(|b| b.to_ascii_lowercase()) {
+        Some(b't') => 12,
+        Some(b'g') => 9,
+        Some(b'k') => 3,
+        Some(b'm') => -3,
+        Some(b'u') => -6,
+        Some(b'n') => -9,
+        Some(b'p') => -12,
+        Some(b'f') => -15,
         _ => return (Scale::Pow10(0), 0),
     };
     (Scale::Pow10(power), 1)
 }
 
 fn trap(letters: &str) -> Option<Trap> {
-    let lower = letters.to_ascii_lowercase();
-    if lower == "f" {
+    if letters.eq_ignore_ascii_case("f") {
         Some(Trap::Femto)
-    } else if lower.starts_with("mohm") {
+    } else if starts_with_ignoring_case(letters, "mohm") {
         Some(Trap::MilliOhm)
     } else {
         None
     }
 }
 
-/// Whether lowercase `letters` are empty or a unit word.
+/// Whether `letters` are empty or a unit word, ignoring ASCII case.
 fn is_unit(letters: &str) -> bool {
-    letters.is_empty() || UNIT_WORDS.contains(&letters)
+    letters.is_empty() || UNIT_WORDS.iter().any(|w| w.eq_ignore_ascii_case(letters))
+}
+
+/// `text.to_ascii_lowercase().starts_with(lower_prefix)`, without allocating.
+fn starts_with_ignoring_case(text: &str, lower_prefix: &str) -> bool {
+    text.as_bytes()
+        .get(..lower_prefix.len())
+        .is_some_and(|head| head.eq_ignore_ascii_case(lower_prefix.as_bytes()))
 }
 
 #[cfg(test)]
@@ -286,6 +322,26 @@ mod tests {
         assert_eq!(parse_word("abc"), Err(NumberError::Malformed));
         assert_eq!(parse_word("1e999"), Err(NumberError::NotFinite));
         assert_eq!(parse_word("1e308T"), Err(NumberError::NotFinite));
+    }
+
+    #[test]
+    fn long_mantissas_with_a_suffix() {
+        // Past the stack buffer of `apply_scale`: the same value as the unsuffixed form.
+        let digits = "1234567890".repeat(10);
+        assert_eq!(
+            value(&format!("{digits}.5k")),
+            format!("{digits}.5e3").parse::<f64>().unwrap()
+        );
+        assert_eq!(
+            value(&format!("0.{digits}u")),
+            format!("0.{digits}e-6").parse::<f64>().unwrap()
+        );
+        assert_eq!(value("1.25e-3Meg"), 1250.0);
+        for (mantissa, exponent) in [("1", 0), ("2.5", -12), ("-7", 308), ("0.5", i64::MIN)] {
+            let expected = format!("{mantissa}e{exponent}").parse::<f64>().unwrap();
+            assert_eq!(parse_scientific(mantissa, exponent), expected);
+        }
+        assert_eq!(parse_scientific("1", i64::MAX), f64::INFINITY);
     }
 
     #[test]
