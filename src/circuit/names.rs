@@ -16,14 +16,17 @@ use std::hash::{BuildHasherDefault, Hasher};
 
 /// `name.to_lowercase()`, borrowed when that would not change it.
 pub(crate) fn lowercase(name: &str) -> Cow<'_, str> {
-    if !name.is_ascii() {
-        // Full Unicode case folding (`İ`, final sigma, …): only `to_lowercase` gets it right.
-        return Cow::Owned(name.to_lowercase());
-    }
-    if name.bytes().any(|b| b.is_ascii_uppercase()) {
+    // One pass for the common case: ASCII without an uppercase letter.
+    if name
+        .bytes()
+        .all(|b| b.is_ascii() && !b.is_ascii_uppercase())
+    {
+        Cow::Borrowed(name)
+    } else if name.is_ascii() {
         Cow::Owned(name.to_ascii_lowercase())
     } else {
-        Cow::Borrowed(name)
+        // Full Unicode case mapping (`İ`, final sigma, …): only `to_lowercase` gets it right.
+        Cow::Owned(name.to_lowercase())
     }
 }
 
