@@ -201,9 +201,9 @@ fn atom(input: &str, depth: usize) -> PResult<'_, Sub> {
 
 fn literal(input: &str) -> PResult<'_, Sub> {
     match number::scan_prefix(input) {
-        Some((rest, (value, _))) if value.is_finite() => Ok((rest, (Expr::Number(value), 1))),
-        Some(_) => fail(input, "number out of range (overflows f64)".into()),
-        None => fail(input, "malformed number in expression".into()),
+        Ok((rest, (value, _))) if value.is_finite() => Ok((rest, (Expr::Number(value), 1))),
+        Ok(_) => fail(input, "number out of range (overflows f64)".into()),
+        Err(_) => fail(input, "malformed number in expression".into()),
     }
 }
 

@@ -10,9 +10,8 @@
 //! (suffix traps, skipped cards) are [`Warning`]s. The whole parse is a single linear pass;
 //! no recursion depth depends on the input except expression nesting, which is bounded.
 //!
-//! The leaves are a nom parser (expressions) and a hand-written scanner (numbers, the most
-//! frequent leaf); the card level is a small cursor over tokens ([`fields`]), since SPICE
-//! cards are flat sequences of fields with a few keywords.
+//! The leaves (numbers, expressions) are nom parsers; the card level is a small cursor over
+//! tokens ([`fields`]), since SPICE cards are flat sequences of fields with a few keywords.
 
 pub mod ast;
 mod cards;

@@ -8,6 +8,11 @@
 //! reported ([`Scanned::ignored`]) so the caller can warn. Results that are not finite
 //! (`1e999`, `1e308T`) are errors.
 
+use nom::branch::alt;
+use nom::character::complete::{alpha0, char, digit0, digit1, one_of};
+use nom::combinator::opt;
+use nom::{IResult, Parser};
+
 /// A suffix that probably does not mean what the writer thought.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Trap {
@@ -56,36 +61,19 @@ pub(crate) fn looks_numeric(word: &str) -> bool {
     }
 }
 
-/// Byte length of the mantissa and exponent at the start of `input`, as written: `-1.5e3`,
-/// `.5`, `2.` (`[+-]` then `digits[.[digits]]` or `.digits`, then `e[+-]digits` if complete);
-/// `None` when no digit starts it. Scanned by hand, not with nom: it runs for every number.
-fn mantissa_exponent(input: &str) -> Option<usize> {
-    let bytes = input.as_bytes();
-    let digits_at = |from: usize| {
-        bytes
-            .get(from..)
-            .map_or(0, |b| b.iter().take_while(|c| c.is_ascii_digit()).count())
-    };
-    let mut end = usize::from(matches!(bytes.first(), Some(b'+' | b'-')));
-    let integer = digits_at(end);
-    end += integer;
-    if bytes.get(end) == Some(&b'.') {
-        let fraction = digits_at(end + 1);
-        if integer == 0 && fraction == 0 {
-            return None;
-        }
-        end += 1 + fraction;
-    } else if integer == 0 {
-        return None;
-    }
-    if matches!(bytes.get(end), Some(b'e' | b'E')) {
-        let sign = usize::from(matches!(bytes.get(end + 1), Some(b'+' | b'-')));
-        let exponent = digits_at(end + 1 + sign);
-        if exponent > 0 {
-            end += 1 + sign + exponent;
-        }
-    }
-    Some(end)
+/// The mantissa and exponent, as written: `-1.5e3`, `.5`, `2.`.
+fn mantissa_exponent(input: &str) -> IResult<&str, &str> {
+    let (rest, _) = (
+        opt(one_of("+-")),
+        alt((
+            (digit1, opt((char('.'), digit0))).map(|_| ()),
+            (char('.'), digit1).map(|_| ()),
+        )),
+        opt((one_of("eE"), opt(one_of("+-")), digit1)),
+    )
+        .parse(input)?;
+    // Slice by hand: nom 8.0.0's `recognize` over this tuple returned a short slice.
+    Ok((rest, consumed(input, rest)))
 }
 
 /// The part of `input` a parser consumed, given what it left.
@@ -93,13 +81,12 @@ pub(crate) fn consumed<'a>(input: &'a str, rest: &str) -> &'a str {
     input.get(..input.len() - rest.len()).unwrap_or_default()
 }
 
-/// Scan a number and its (ASCII) letters from the start of `input` (used inside expressions
-/// too): the rest of the input, the value and the letters; `None` if it is not a number.
-pub(crate) fn scan_prefix(input: &str) -> Option<(&str, (f64, &str))> {
-    let (digits, after) = input.split_at(mantissa_exponent(input)?);
-    let letters_len = after.bytes().take_while(u8::is_ascii_alphabetic).count();
-    let (letters, rest) = after.split_at(letters_len);
-    Some((rest, (apply_scale(digits, split_scale(letters).0), letters)))
+/// Scan a number and its letters from the start of `input` (used inside expressions too);
+/// returns the rest of the input.
+pub(crate) fn scan_prefix(input: &str) -> IResult<&str, (f64, &str)> {
+    let (rest, digits) = mantissa_exponent(input)?;
+    let (rest, letters) = alpha0(rest)?;
+    Ok((rest, (apply_scale(digits, split_scale(letters).0), letters)))
 }
 
 /// A suffix's factor: a power of ten, or the odd one out (mil = 25.4e-6).
@@ -169,7 +156,7 @@ fn parse_scientific(mantissa: &str, exponent: i64) -> f64 {
 
 /// Parse a whole word as a number (`10uF`, `1e-3`, `2.5MEG`).
 pub(crate) fn parse_word(word: &str) -> Result<Scanned<'_>, NumberError> {
-    let (rest, (value, letters)) = scan_prefix(word).ok_or(NumberError::Malformed)?;
+    let (rest, (value, letters)) = scan_prefix(word).map_err(|_| NumberError::Malformed)?;
     if !value.is_finite() {
         return Err(NumberError::NotFinite);
     }
@@ -239,47 +226,6 @@ fn starts_with_ignoring_case(text: &str, lower_prefix: &str) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nom::branch::alt;
-    use nom::character::complete::{alpha0, char, digit0, digit1, one_of};
-    use nom::combinator::opt;
-    use nom::{IResult, Parser};
-
-    /// The nom grammar `mantissa_exponent` and `scan_prefix` replaced: (rest, digits, letters).
-    fn by_nom(input: &str) -> IResult<&str, (&str, &str)> {
-        let (rest, _) = (
-            opt(one_of("+-")),
-            alt((
-                (digit1, opt((char('.'), digit0))).map(|_| ()),
-                (char('.'), digit1).map(|_| ()),
-            )),
-            opt((one_of("eE"), opt(one_of("+-")), digit1)),
-        )
-            .parse(input)?;
-        let digits = consumed(input, rest);
-        let (rest, letters) = alpha0(rest)?;
-        Ok((rest, (digits, letters)))
-    }
-
-    #[test]
-    fn hand_scan_equals_the_nom_grammar() {
-        let alphabet = ["0", "7", ".", "e", "E", "+", "-", "k", "x", "µ", " "];
-        let mut words = vec![String::new()];
-        let mut all = Vec::new();
-        for _ in 0..5 {
-            words = words
-                .iter()
-                .flat_map(|w| alphabet.iter().map(move |a| format!("{w}{a}")))
-                .collect();
-            all.extend(words.iter().cloned());
-        }
-        for word in &all {
-            let nom = by_nom(word).ok();
-            let digits = mantissa_exponent(word).map(|n| word.split_at(n).0);
-            assert_eq!(digits, nom.map(|(_, (d, _))| d), "{word:?}");
-            let scanned = scan_prefix(word).map(|(rest, (_, letters))| (rest, letters));
-            assert_eq!(scanned, nom.map(|(rest, (_, l))| (rest, l)), "{word:?}");
-        }
-    }
 
     fn value(word: &str) -> f64 {
         match parse_word(word) {
