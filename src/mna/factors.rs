@@ -428,7 +428,7 @@ impl Factors {
         gather(s, rhs, y);
         let dense = mostly_nonzero(y);
         if dense {
-            self.forward_levels(s, y);
+            subtract_levels(&s.l_level, &self.l_val, y);
         } else {
             self.forward_columns(s, y);
         }
@@ -436,7 +436,7 @@ impl Factors {
         // Forward substitution fills y in (an exact cancellation to zero aside), so a vector
         // that was mostly non-zero still is and is not counted again.
         if dense || mostly_nonzero(y) {
-            self.back_levels(s, y);
+            subtract_levels(&s.u_level, &self.u_val, y);
         } else {
             self.back_columns(s, y);
         }
@@ -451,26 +451,16 @@ impl Factors {
     /// there at the end, through `y`. The same operations in the same order as
     /// [`Self::solve`]: the same result, bit for bit.
     pub fn solve_dense(&self, s: &Structure, rhs: &mut [f64], y: &mut [f64]) {
-        for (&[i, j], &v) in s.l_level_in_place.iter().zip(&self.l_val) {
-            rhs[i as usize] -= v * rhs[j as usize];
-        }
+        subtract_levels(&s.l_level_in_place, &self.l_val, rhs);
         for (&i, &d) in s.rhs_row.iter().zip(&self.u_diagonal_recip) {
             rhs[i as usize] *= d;
         }
-        for (&[i, j], &v) in s.u_level_in_place.iter().zip(&self.u_val) {
-            rhs[i as usize] -= v * rhs[j as usize];
-        }
+        subtract_levels(&s.u_level_in_place, &self.u_val, rhs);
         for &[k, from, _] in &s.moves {
             y[k as usize] = rhs[from as usize];
         }
         for &[k, _, to] in &s.moves {
             rhs[to as usize] = y[k as usize];
-        }
-    }
-
-    fn forward_levels(&self, s: &Structure, y: &mut [f64]) {
-        for (&[i, j], &v) in s.l_level.iter().zip(&self.l_val) {
-            y[i as usize] -= v * y[j as usize];
         }
     }
 
@@ -491,12 +481,6 @@ impl Factors {
         }
     }
 
-    fn back_levels(&self, s: &Structure, y: &mut [f64]) {
-        for (&[i, j], &v) in s.u_level.iter().zip(&self.u_val) {
-            y[i as usize] -= v * y[j as usize];
-        }
-    }
-
     fn back_columns(&self, s: &Structure, y: &mut [f64]) {
         for (j, w) in s.u_ptr.windows(2).enumerate().rev() {
             let (xj, entries) = (y[j], w[0] as usize..w[1] as usize);
@@ -506,6 +490,14 @@ impl Factors {
                 }
             }
         }
+    }
+}
+
+/// One triangle in level order: `y[i] −= v·y[j]` for each entry (i, j) of `pairs` and its
+/// value `v` (see the module docs).
+fn subtract_levels(pairs: &[[u32; 2]], values: &[f64], y: &mut [f64]) {
+    for (&[i, j], &v) in pairs.iter().zip(values) {
+        y[i as usize] -= v * y[j as usize];
     }
 }
 
