@@ -28,6 +28,7 @@
 //! there (or within the merging gap after it): a current source, any other voltage source,
 //! or a waveform whose value jumps anywhere ([`Waveform::is_continuous`]).
 
+use crate::circuit::topology::{Entry, Kind, Topology};
 use crate::circuit::{Circuit, Node};
 use crate::device::source::Waveform;
 
@@ -76,14 +77,13 @@ impl<'c> Breakpoints<'c> {
         tmax: f64,
         min_gap: f64,
     ) -> Self {
-        let inductor_fed = inductor_fed_sources(circuit, values, tmax);
-        let vsources = circuit.vsources.iter().zip(inductor_fed.iter().copied());
-        let isources = circuit.isources.iter().map(|s| (s, false));
+        let topology = circuit.topology();
+        let inductor_fed = inductor_fed_sources(circuit, &topology, values, tmax);
+        let smooth = |e: &Entry| e.kind() == Kind::VoltageSource && inductor_fed[e.element.index];
         // A source repeating faster than `min_gap` would force a landing every `min_gap`, for
         // ever: it is sampled instead (elaboration warns about it).
-        let waveforms = vsources
-            .chain(isources)
-            .filter_map(|(s, smooth)| s.waveform.as_ref().map(|w| (w, smooth)))
+        let waveforms = (topology.entries.iter())
+            .filter_map(|e| e.waveform.map(|w| (w, smooth(e))))
             .filter(|(w, _)| w.repeats_faster_than(min_gap).is_none())
             .map(|(w, smooth)| (w, !(smooth && w.is_continuous())))
             .collect();
@@ -122,11 +122,16 @@ const ISLAND_LIMIT: usize = 16;
 
 /// Per voltage source with a waveform: whether it feeds the circuit only through resolved
 /// inductors (see the module docs); false for the others (no corners to classify).
-fn inductor_fed_sources(circuit: &Circuit, values: &dyn ElementValues, tmax: f64) -> Vec<bool> {
+fn inductor_fed_sources(
+    circuit: &Circuit,
+    topology: &Topology,
+    values: &dyn ElementValues,
+    tmax: f64,
+) -> Vec<bool> {
     if circuit.vsources.iter().all(|s| s.waveform.is_none()) {
         return vec![false; circuit.vsources.len()];
     }
-    let incidence = Incidence::new(circuit);
+    let incidence = Incidence::new(topology);
     let fed = |k: usize, terminal: usize| {
         incidence.feeds_through_resolved_inductors(values, k, terminal, tmax)
     };
@@ -159,42 +164,40 @@ struct Incidence {
 }
 
 impl Incidence {
-    fn new(circuit: &Circuit) -> Self {
-        let elements: Vec<(Element, [Node; 2])> = (circuit.resistors.iter().enumerate())
-            .map(|(k, e)| (Element::Resistor(k), e.nodes))
-            .chain(
-                (circuit.capacitors.iter().enumerate())
-                    .map(|(k, e)| (Element::Capacitor(k), e.nodes)),
-            )
-            .chain(
-                (circuit.inductors.iter().enumerate())
-                    .map(|(k, e)| (Element::Inductor(k), e.nodes)),
-            )
-            .chain(
-                (circuit.vsources.iter().enumerate())
-                    .map(|(k, e)| (Element::VoltageSource(k), e.nodes)),
-            )
-            .chain(circuit.isources.iter().map(|e| (Element::Other, e.nodes)))
-            .chain(circuit.diodes.iter().map(|e| (Element::Other, e.nodes)))
-            .chain(
-                circuit
-                    .ideal_diodes
-                    .iter()
-                    .map(|e| (Element::Other, e.nodes)),
-            )
-            .collect();
-        let n = circuit.nodes.len();
+    fn new(topology: &Topology) -> Self {
+        let element = |e: &Entry| {
+            let k = e.element.index;
+            match e.kind() {
+                Kind::Resistor => Element::Resistor(k),
+                Kind::Capacitor => Element::Capacitor(k),
+                Kind::Inductor => Element::Inductor(k),
+                Kind::VoltageSource => Element::VoltageSource(k),
+                _ => Element::Other,
+            }
+        };
+        // Each terminal meets the element with the node at its other end; a controlling
+        // read meets an `Other`, which no resistor island may touch.
+        let n = topology.nodes;
         let mut start = vec![0usize; n + 1];
-        for (_, nodes) in &elements {
-            nodes.iter().flatten().for_each(|&v| start[v + 1] += 1);
+        for e in &topology.entries {
+            let uses = e.terminals.iter().flatten().chain(&e.control_nodes);
+            uses.for_each(|&v| start[v + 1] += 1);
         }
         for v in 0..n {
             start[v + 1] += start[v];
         }
         let mut fill = start.clone();
         let mut entries = vec![(Element::Other, None); start[n]];
-        for &(element, [a, b]) in &elements {
-            for (here, there) in [(a, b), (b, a)] {
+        for e in &topology.entries {
+            let [a, b] = e.terminals;
+            let meets = [(a, b), (b, a)]
+                .into_iter()
+                .map(|(here, there)| (here, element(e), there));
+            let reads = e
+                .control_nodes
+                .iter()
+                .map(|&v| (Some(v), Element::Other, None));
+            for (here, element, there) in meets.chain(reads) {
                 if let Some(v) = here {
                     entries[fill[v]] = (element, there);
                     fill[v] += 1;
@@ -328,7 +331,10 @@ mod tests {
     #[test]
     fn a_source_feeding_a_resolved_inductor_does_not_restart() {
         let fed = series_circuit(true, 1.0);
-        assert_eq!(inductor_fed_sources(&fed, &fed, TMAX), vec![true]);
+        assert_eq!(
+            inductor_fed_sources(&fed, &fed.topology(), &fed, TMAX),
+            vec![true]
+        );
         let first = first_breakpoint(&fed, TMAX);
         assert_eq!((first.time, first.restarts), (1e-3, false));
     }

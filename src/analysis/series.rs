@@ -19,6 +19,7 @@
 //! flows from `m` into the resistor the other way: `v_m = v_a + R·i`, and the branch row
 //! is the same with `a` in `m`'s place.
 
+use crate::circuit::topology::{Kind, Topology};
 use crate::circuit::{Circuit, Node};
 
 /// One eliminated node.
@@ -40,36 +41,28 @@ pub struct SeriesNode {
 /// not in `keep` (nodes with `.ic`, or without a DC path, which get GMIN), the resistor's
 /// and the inductor's other terminals distinct, each resistor and inductor used once.
 /// `ground` is the unknown index of ground (the system size).
-pub fn find(circuit: &Circuit, keep: &[usize], ground: usize) -> Vec<SeriesNode> {
+pub fn find(
+    circuit: &Circuit,
+    topology: &Topology,
+    keep: &[usize],
+    ground: usize,
+) -> Vec<SeriesNode> {
     let n = circuit.nodes.len();
-    let mut touches = vec![0u32; n];
-    let mut count = |nodes: &[Node; 2]| {
-        for node in nodes.iter().flatten() {
-            touches[*node] += 1;
+    // Every use of a node counts, controlling reads included: a node whose voltage some
+    // stamp reads must stay an unknown.
+    let touches = topology.node_uses();
+    let at = |kind: Kind| {
+        let mut found = vec![None; n];
+        for e in topology.of_kind(kind) {
+            e.terminals
+                .iter()
+                .flatten()
+                .for_each(|&m| found[m] = Some(e.element.index));
         }
+        found
     };
+    let (resistor_at, inductor_at) = (at(Kind::Resistor), at(Kind::Inductor));
     let c = circuit;
-    c.resistors.iter().for_each(|e| count(&e.nodes));
-    c.capacitors.iter().for_each(|e| count(&e.nodes));
-    c.inductors.iter().for_each(|e| count(&e.nodes));
-    c.vsources.iter().for_each(|e| count(&e.nodes));
-    c.isources.iter().for_each(|e| count(&e.nodes));
-    c.diodes.iter().for_each(|e| count(&e.nodes));
-    c.ideal_diodes.iter().for_each(|e| count(&e.nodes));
-    let mut resistor_at = vec![None; n];
-    for (k, r) in c.resistors.iter().enumerate() {
-        r.nodes
-            .iter()
-            .flatten()
-            .for_each(|&m| resistor_at[m] = Some(k));
-    }
-    let mut inductor_at = vec![None; n];
-    for (k, l) in c.inductors.iter().enumerate() {
-        l.nodes
-            .iter()
-            .flatten()
-            .for_each(|&m| inductor_at[m] = Some(k));
-    }
     let mut kept = vec![false; n];
     keep.iter()
         .filter(|&&m| m < n)
@@ -158,7 +151,7 @@ mod tests {
         let ground = 7;
         // Node 1: R0 and L0 only. Node 2: L0 and R1, but L0 is taken. Node 3 has the
         // capacitor. Node 4: L1 and R2 (L1 written 3 → 4, so 4 is its second terminal).
-        let found = find(&c, &[], ground);
+        let found = find(&c, &c.topology(), &[], ground);
         let expect = vec![
             SeriesNode {
                 node: 1,
@@ -182,12 +175,12 @@ mod tests {
     fn kept_and_ic_nodes_stay() {
         let mut c = chain();
         assert_eq!(
-            find(&c, &[1], 7).len(),
+            find(&c, &c.topology(), &[1], 7).len(),
             2,
             "node 2 takes over L0 when 1 is kept"
         );
-        assert_eq!(find(&c, &[1], 7)[0].node, 2);
+        assert_eq!(find(&c, &c.topology(), &[1], 7)[0].node, 2);
         c.initial_conditions = vec![(1, 0.5), (2, 0.5), (4, 0.0)];
-        assert!(find(&c, &[], 7).is_empty());
+        assert!(find(&c, &c.topology(), &[], 7).is_empty());
     }
 }

@@ -195,35 +195,6 @@ struct SeriesResistor {
 /// Conductance (S) that holds an `.ic` node at its value during the operating point.
 const IC_HOLD_CONDUCTANCE: f64 = 1e10;
 
-/// Nodes (unknowns below `voltage_unknowns`; diode-internal nodes always have a path through
-/// their diode) with no DC path to ground through resistors, inductors, voltage sources or
-/// junctions.
-fn floating_nodes(circuit: &Circuit, voltage_unknowns: usize) -> Vec<usize> {
-    let ground = circuit.nodes.len();
-    let mut parent: Vec<usize> = (0..=ground).collect();
-    fn root(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
-    }
-    let mut join = |nodes: &[Node; 2]| {
-        let a = root(&mut parent, nodes[0].unwrap_or(ground));
-        let b = root(&mut parent, nodes[1].unwrap_or(ground));
-        parent[a] = b;
-    };
-    circuit.resistors.iter().for_each(|e| join(&e.nodes));
-    circuit.inductors.iter().for_each(|e| join(&e.nodes));
-    circuit.vsources.iter().for_each(|e| join(&e.nodes));
-    circuit.diodes.iter().for_each(|e| join(&e.nodes));
-    circuit.ideal_diodes.iter().for_each(|e| join(&e.nodes));
-    let ground_root = root(&mut parent, ground);
-    (0..ground.min(voltage_unknowns))
-        .filter(|&i| root(&mut parent, i) != ground_root)
-        .collect()
-}
-
 /// A node's unknown index (ground → `size`).
 fn unknown(node: Node, size: usize) -> usize {
     node.unwrap_or(size)
@@ -273,8 +244,11 @@ impl<'c> System<'c> {
             a: unknown(nodes[0], size),
             b: unknown(nodes[1], size),
         };
-        let floating = floating_nodes(circuit, branch_base);
-        let series = series::find(circuit, &floating, size);
+        let topology = circuit.topology();
+        // GMIN to ground keeps nodes without a DC path (reached only through capacitors or
+        // current sources) defined at DC.
+        let floating = topology.nodes_without_dc_path();
+        let series = series::find(circuit, &topology, &floating, size);
         let mut in_series = vec![None; circuit.resistors.len()];
         let mut inductor_node = vec![None; circuit.inductors.len()];
         for s in &series {

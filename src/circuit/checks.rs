@@ -1,20 +1,23 @@
-//! Topology checks on the flat circuit, all near-linear (union-find with path halving and
-//! union by size; ground is one extra vertex):
+//! Topology checks on the flat circuit, read off its topology view
+//! ([`super::topology`]), all near-linear (union-find; ground is one extra vertex):
 //!
-//! - **Loops of voltage sources and inductors** (error): at DC an inductor is a 0 V source,
-//!   so any cycle made only of V and L branches fixes a loop voltage twice and makes the MNA
-//!   matrix singular. Found as the first V/L edge that joins two already-connected nodes; the
-//!   loop is then read off the V/L forest (one breadth-first search).
-//! - **Nodes without a DC path to ground** (warning): connectivity over R, L, V, D and
-//!   sidiode branches (capacitors and current sources carry no DC path). The engine's GMIN
-//!   to ground keeps such nodes defined; nothing is added here.
-//! - **Dangling nodes** (warning): a node with only one element terminal on it.
+//! - **Loops of voltage-defining elements** (error): voltage sources, controlled voltage
+//!   sources and inductors (at DC a 0 V source) each fix the voltage between their
+//!   terminals, so any cycle made only of them fixes a loop voltage twice and makes the MNA
+//!   matrix singular. Found as the first such edge that joins two already-connected nodes;
+//!   the loop is then read off the forest of the others (one breadth-first search).
+//! - **Nodes without a DC path to ground** (warning): connectivity over the elements that
+//!   conduct or fix a voltage at DC (capacitors, current sources and controls carry no DC
+//!   path). The engine's GMIN to ground keeps such nodes defined; nothing is added here.
+//! - **Dangling nodes** (warning): a node with only one use (an element terminal, or a
+//!   controlled element reading its voltage).
 //! - **Runs of more than [`STEP_COUNT_WARNING`] steps** at the largest step (warning): usually
 //!   a scale-factor slip in `.tran` (`1t` is 1e12 s), and the run can be stopped with Ctrl-C.
 //! - **Sources repeating faster than the breakpoint resolution** (warning, one per source):
 //!   the engine cannot step on corners closer than `TranSpec::breakpoint_resolution`, so it
 //!   samples such a waveform at its own steps instead.
 
+use super::topology::{Dc, DisjointSets, Topology};
 use super::{Circuit, Node};
 use crate::error::{ElabError, Warning};
 use std::collections::VecDeque;
@@ -24,42 +27,6 @@ const STEP_COUNT_WARNING: f64 = 1e8;
 
 /// How many node names a warning lists before "and N more".
 const LIST_LIMIT: usize = 10;
-
-struct UnionFind {
-    parent: Vec<usize>,
-    size: Vec<usize>,
-}
-
-impl UnionFind {
-    fn new(n: usize) -> Self {
-        UnionFind {
-            parent: (0..n).collect(),
-            size: vec![1; n],
-        }
-    }
-
-    fn find(&mut self, mut x: usize) -> usize {
-        while self.parent[x] != x {
-            self.parent[x] = self.parent[self.parent[x]];
-            x = self.parent[x];
-        }
-        x
-    }
-
-    /// Join the sets of `a` and `b`; false when they were already one set.
-    fn union(&mut self, a: usize, b: usize) -> bool {
-        let (mut ra, mut rb) = (self.find(a), self.find(b));
-        if ra == rb {
-            return false;
-        }
-        if self.size[ra] < self.size[rb] {
-            std::mem::swap(&mut ra, &mut rb);
-        }
-        self.parent[rb] = ra;
-        self.size[ra] += self.size[rb];
-        true
-    }
-}
 
 /// Vertex of a node: its index, ground = `ground`.
 fn vertex(node: Node, ground: usize) -> usize {
@@ -71,26 +38,25 @@ pub(crate) fn check(
     circuit: &Circuit,
     locate: &dyn Fn(&str) -> Option<String>,
 ) -> Result<Vec<Warning>, ElabError> {
-    check_source_loops(circuit, locate)?;
+    let topology = circuit.topology();
+    check_source_loops(&topology, locate)?;
     let mut warnings = Vec::new();
-    warnings.extend(floating_nodes(circuit));
-    warnings.extend(dangling_nodes(circuit));
-    warnings.extend(unresolvable_sources(circuit, locate));
+    warnings.extend(floating_nodes(circuit, &topology));
+    warnings.extend(dangling_nodes(circuit, &topology));
+    warnings.extend(unresolvable_sources(circuit, &topology, locate));
     warnings.extend(huge_step_count(circuit));
     Ok(warnings)
 }
 
 fn check_source_loops(
-    circuit: &Circuit,
+    topology: &Topology,
     locate: &dyn Fn(&str) -> Option<String>,
 ) -> Result<(), ElabError> {
-    let ground = circuit.nodes.len();
-    let edges = circuit
-        .vsources
-        .iter()
-        .map(|v| (v.name.as_str(), v.nodes))
-        .chain(circuit.inductors.iter().map(|l| (l.name.as_str(), l.nodes)));
-    let mut uf = UnionFind::new(ground + 1);
+    let ground = topology.nodes;
+    let edges = (topology.entries.iter())
+        .filter(|e| e.kind().dc() == Dc::FixesVoltage)
+        .map(|e| (e.name, e.terminals));
+    let mut uf = DisjointSets::new(ground + 1);
     let mut forest: Vec<(usize, usize, &str)> = Vec::new();
     for (name, [a, b]) in edges {
         let (a, b) = (vertex(a, ground), vertex(b, ground));
@@ -174,23 +140,8 @@ fn listed(names: &[&str]) -> String {
     }
 }
 
-fn floating_nodes(circuit: &Circuit) -> Option<Warning> {
-    let ground = circuit.nodes.len();
-    let mut uf = UnionFind::new(ground + 1);
-    let dc_paths = circuit
-        .resistors
-        .iter()
-        .map(|e| e.nodes)
-        .chain(circuit.inductors.iter().map(|e| e.nodes))
-        .chain(circuit.vsources.iter().map(|e| e.nodes))
-        .chain(circuit.diodes.iter().map(|e| e.nodes))
-        .chain(circuit.ideal_diodes.iter().map(|e| e.nodes));
-    dc_paths.for_each(|[a, b]| {
-        uf.union(vertex(a, ground), vertex(b, ground));
-    });
-    let root = uf.find(ground);
-    let floating: Vec<&str> = (0..ground)
-        .filter(|&i| uf.find(i) != root)
+fn floating_nodes(circuit: &Circuit, topology: &Topology) -> Option<Warning> {
+    let floating: Vec<&str> = (topology.nodes_without_dc_path().into_iter())
         .filter_map(|i| circuit.nodes.get(i).map(String::as_str))
         .collect();
     if floating.is_empty() {
@@ -208,27 +159,8 @@ fn floating_nodes(circuit: &Circuit) -> Option<Warning> {
     })
 }
 
-fn dangling_nodes(circuit: &Circuit) -> Option<Warning> {
-    let mut degree = vec![0usize; circuit.nodes.len()];
-    let terminals = circuit
-        .resistors
-        .iter()
-        .map(|e| e.nodes)
-        .chain(circuit.capacitors.iter().map(|e| e.nodes))
-        .chain(circuit.inductors.iter().map(|e| e.nodes))
-        .chain(circuit.vsources.iter().map(|e| e.nodes))
-        .chain(circuit.isources.iter().map(|e| e.nodes))
-        .chain(circuit.diodes.iter().map(|e| e.nodes))
-        .chain(circuit.ideal_diodes.iter().map(|e| e.nodes));
-    // `for_each` walks each list in turn (a `for` loop would re-test the chain per element).
-    terminals.for_each(|pair| {
-        for i in pair.into_iter().flatten() {
-            if let Some(d) = degree.get_mut(i) {
-                *d += 1;
-            }
-        }
-    });
-    let dangling: Vec<&str> = degree
+fn dangling_nodes(circuit: &Circuit, topology: &Topology) -> Option<Warning> {
+    let dangling: Vec<&str> = (topology.node_uses())
         .iter()
         .zip(&circuit.nodes)
         .filter(|(&d, _)| d == 1)
@@ -249,17 +181,15 @@ fn dangling_nodes(circuit: &Circuit) -> Option<Warning> {
 
 fn unresolvable_sources(
     circuit: &Circuit,
+    topology: &Topology,
     locate: &dyn Fn(&str) -> Option<String>,
 ) -> Vec<Warning> {
     let Some(resolution) = circuit.tran.as_ref().map(|t| t.breakpoint_resolution()) else {
         return Vec::new();
     };
-    circuit
-        .vsources
-        .iter()
-        .chain(&circuit.isources)
+    (topology.entries.iter())
         .filter_map(|s| {
-            let period = s.waveform.as_ref()?.repeats_faster_than(resolution)?;
+            let period = s.waveform?.repeats_faster_than(resolution)?;
             Some(Warning {
                 message: format!(
                     "{} repeats every {period:e} s, faster than the breakpoint resolution \
@@ -268,7 +198,7 @@ fn unresolvable_sources(
                      TMAX in .tran, or check the period's scale factor",
                     s.name
                 ),
-                location: locate(&s.name),
+                location: locate(s.name),
             })
         })
         .collect()

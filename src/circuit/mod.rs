@@ -17,10 +17,12 @@ mod nodes;
 mod params;
 mod sources;
 mod subckt;
+pub mod topology;
 
 use crate::device::diode::DiodeModel;
 use crate::device::sidiode::SidiodeModel;
 use crate::device::source::Waveform;
+use topology::{Device, ElementRef, Kind};
 
 /// A circuit node: `None` is ground, `Some(i)` indexes [`Circuit::nodes`].
 pub type Node = Option<usize>;
@@ -183,4 +185,68 @@ pub struct Circuit {
     /// Vectors requested by `.print tran`, same form as `saves` (they do not limit what is
     /// saved, as in ngspice).
     pub prints: Vec<String>,
+}
+
+/// A family whose elements keep their name in `name` and their terminals in `nodes`.
+macro_rules! two_terminal {
+    ($($family:ty),*) => {$(
+        impl Device for $family {
+            fn name(&self) -> &str {
+                &self.name
+            }
+            fn terminals(&self) -> [Node; 2] {
+                self.nodes
+            }
+        }
+    )*};
+}
+
+two_terminal!(Resistor, Capacitor, Inductor, Diode, IdealDiode);
+
+impl Device for Source {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn terminals(&self) -> [Node; 2] {
+        self.nodes
+    }
+    fn waveform(&self) -> Option<&Waveform> {
+        self.waveform.as_ref()
+    }
+}
+
+impl Circuit {
+    /// Every element, family by family (sources before inductors: a loop of voltage-defining
+    /// elements is reported at the inductor that closes it), each family in deck order, with
+    /// its kind and index in the family. The one list of the element families that the topology view
+    /// ([`topology::Topology`]) and everything reading it rely on.
+    pub fn for_each_device<'c>(&'c self, visit: &mut dyn FnMut(ElementRef, &'c dyn Device)) {
+        fn each<'c, D: Device>(
+            family: &'c [D],
+            kind: impl Fn(&D) -> Kind,
+            visit: &mut dyn FnMut(ElementRef, &'c dyn Device),
+        ) {
+            for (index, d) in family.iter().enumerate() {
+                visit(
+                    ElementRef {
+                        kind: kind(d),
+                        index,
+                    },
+                    d,
+                );
+            }
+        }
+        each(&self.resistors, |_| Kind::Resistor, visit);
+        each(&self.capacitors, |_| Kind::Capacitor, visit);
+        each(&self.vsources, |_| Kind::VoltageSource, visit);
+        each(&self.isources, |_| Kind::CurrentSource, visit);
+        each(&self.inductors, |_| Kind::Inductor, visit);
+        each(&self.diodes, |_| Kind::Diode, visit);
+        each(&self.ideal_diodes, |_| Kind::IdealDiode, visit);
+    }
+
+    /// The topology view of the circuit.
+    pub fn topology(&self) -> topology::Topology<'_> {
+        topology::Topology::new(self)
+    }
 }
