@@ -70,15 +70,20 @@ pub struct Breakpoints<'c> {
 impl<'c> Breakpoints<'c> {
     /// The breakpoints of `circuit`'s sources up to `tstop` for steps up to `tmax`, its
     /// elements having `values`; corners closer than `min_gap` are merged into one landing.
+    /// Without `classify`, every breakpoint restarts the integration.
     pub fn new(
         circuit: &'c Circuit,
         values: &dyn ElementValues,
         tstop: f64,
         tmax: f64,
         min_gap: f64,
+        classify: bool,
     ) -> Self {
         let topology = circuit.topology();
-        let inductor_fed = inductor_fed_sources(circuit, &topology, values, tmax);
+        let inductor_fed = match classify {
+            true => inductor_fed_sources(circuit, &topology, values, tmax),
+            false => vec![false; circuit.vsources.len()],
+        };
         let smooth = |e: &Entry| e.kind() == Kind::VoltageSource && inductor_fed[e.element.index];
         // A source repeating faster than `min_gap` would force a landing every `min_gap`, for
         // ever: it is sampled instead (elaboration warns about it).
@@ -325,7 +330,7 @@ mod tests {
     }
 
     fn first_breakpoint(c: &Circuit, tmax: f64) -> Breakpoint {
-        Breakpoints::new(c, c, 1.0, tmax, 1e-9).next_after(0.0)
+        Breakpoints::new(c, c, 1.0, tmax, 1e-9, true).next_after(0.0)
     }
 
     #[test]
@@ -384,7 +389,7 @@ mod tests {
     #[test]
     fn the_values_given_decide_not_the_circuits() {
         let fed = series_circuit(true, 1.0);
-        let at = |r| Breakpoints::new(&fed, &Swept(&fed, r), 1.0, TMAX, 1e-9).next_after(0.0);
+        let at = |r| Breakpoints::new(&fed, &Swept(&fed, r), 1.0, TMAX, 1e-9, true).next_after(0.0);
         assert!(!at(1.0).restarts);
         assert!(at(1e3).restarts);
     }
@@ -417,7 +422,7 @@ mod tests {
         assert_eq!((next.time, next.restarts), (1e-3, true));
         // Further away it is a breakpoint of its own.
         c.isources[0].waveform = Some(pwl(&[(0.0, 0.0), (1.5e-3, 1e-6)]));
-        let breakpoints = Breakpoints::new(&c, &c, 1.0, TMAX, 1e-9);
+        let breakpoints = Breakpoints::new(&c, &c, 1.0, TMAX, 1e-9, true);
         let first = breakpoints.next_after(0.0);
         assert_eq!((first.time, first.restarts), (1e-3, false));
         let second = breakpoints.next_after(first.time);
@@ -427,7 +432,7 @@ mod tests {
     #[test]
     fn tstop_is_the_last_breakpoint() {
         let c = series_circuit(true, 1.0);
-        let next = Breakpoints::new(&c, &c, 1.5e-3, TMAX, 1e-9).next_after(1e-3);
+        let next = Breakpoints::new(&c, &c, 1.5e-3, TMAX, 1e-9, true).next_after(1e-3);
         assert_eq!((next.time, next.restarts), (1.5e-3, false));
     }
 }

@@ -1,5 +1,6 @@
 //! Analyses over an elaborated [`Circuit`]: the DC operating point and the transient.
 //!
+//! - [`engine`]: the engine's fast paths, each of which can be switched off;
 //! - [`system`]: MNA unknowns, stamp slots and assembly;
 //! - [`newton`]: Newton–Raphson with SPICE's convergence test and junction limiting;
 //! - [`reduced`]: the same Newton on the junction voltages only, for nearly linear circuits;
@@ -16,6 +17,7 @@
 
 pub mod breakpoints;
 pub mod elimination;
+pub mod engine;
 pub mod integrate;
 pub mod newton;
 pub mod op;
@@ -27,6 +29,8 @@ pub mod storage;
 pub mod system;
 pub mod tran;
 pub mod wide;
+
+pub use engine::EngineOptions;
 
 use crate::circuit::Circuit;
 use crate::error::SimError;
@@ -46,7 +50,7 @@ pub struct TranStats {
 /// Run the circuit's `.tran`, streaming every accepted point (from TSTART on) into `sink`.
 /// On failure the points computed so far have been pushed and `sink.finish()` called.
 pub fn transient(circuit: &Circuit, sink: &mut dyn OutputSink) -> Result<TranStats, SimError> {
-    tran::run(circuit, sink, &AtomicBool::new(false))
+    tran::run(circuit, &EngineOptions::ALL, sink, &AtomicBool::new(false))
 }
 
 /// As [`transient`], stopping cleanly (error "interrupted", output finished) at the next
@@ -56,7 +60,17 @@ pub fn transient_until(
     sink: &mut dyn OutputSink,
     stop: &AtomicBool,
 ) -> Result<TranStats, SimError> {
-    tran::run(circuit, sink, stop)
+    tran::run(circuit, &EngineOptions::ALL, sink, stop)
+}
+
+/// As [`transient_until`], with the engine's fast paths chosen by `engine`.
+pub fn transient_with(
+    circuit: &Circuit,
+    engine: &EngineOptions,
+    sink: &mut dyn OutputSink,
+    stop: &AtomicBool,
+) -> Result<TranStats, SimError> {
+    tran::run(circuit, engine, sink, stop)
 }
 
 /// A circuit assembled once (numbering, sparsity pattern, symbolic factorisation) and run
@@ -69,7 +83,12 @@ pub struct Prepared<'c> {
 
 impl<'c> Prepared<'c> {
     pub fn new(circuit: &'c Circuit) -> Result<Self, SimError> {
-        let system = system::System::new(circuit).map_err(|message| SimError {
+        Self::with_engine(circuit, &EngineOptions::ALL)
+    }
+
+    /// As [`Prepared::new`], with the engine's fast paths chosen by `engine`.
+    pub fn with_engine(circuit: &'c Circuit, engine: &EngineOptions) -> Result<Self, SimError> {
+        let system = system::System::with_engine(circuit, engine).map_err(|message| SimError {
             message,
             time: None,
             step: None,

@@ -140,6 +140,14 @@ impl Inductors {
         }
     }
 
+    /// The companion's history on each branch row, `v_a − v_b − a0·L·i = hist` (`history`
+    /// one entry per inductor), when the branch rows stay in the matrix.
+    pub fn history_rhs(&self, history: &[f64], rhs: &mut [f64]) {
+        for (&j, &hist) in self.branch.iter().zip(history) {
+            rhs[j as usize] = hist;
+        }
+    }
+
     /// Fluxes at solution `x` into `s`, derivatives `a0·φ + hist` into `d` (`history` one
     /// entry per inductor).
     pub fn states(&self, x: &[f64], a0: f64, history: &[f64], s: &mut [f64], d: &mut [f64]) {

@@ -30,6 +30,7 @@
 //! unit diagonals then stand alone, left out as well).
 
 use super::elimination::{BranchElimination, BranchSpec};
+use super::engine::EngineOptions;
 use super::integrate::Coefficients;
 use super::series;
 use super::storage::{compact, Capacitors, Inductors};
@@ -134,6 +135,8 @@ pub struct LoadContext {
 #[derive(Debug)]
 pub struct System<'c> {
     pub circuit: &'c Circuit,
+    /// The fast paths taken.
+    pub engine: EngineOptions,
     /// Number of unknowns; also the index of ground.
     pub size: usize,
     pub node_count: usize,
@@ -215,9 +218,15 @@ impl super::breakpoints::ElementValues for System<'_> {
 }
 
 impl<'c> System<'c> {
-    /// Number the unknowns, reserve every stamp position, fix the pattern, factor it
-    /// symbolically and fill the constant and a0-proportional value arrays.
+    /// A system with every fast path on (see [`Self::with_engine`]).
     pub fn new(circuit: &'c Circuit) -> Result<Self, String> {
+        Self::with_engine(circuit, &EngineOptions::ALL)
+    }
+
+    /// Number the unknowns, reserve every stamp position, fix the pattern, factor it
+    /// symbolically and fill the constant and a0-proportional value arrays; `engine` says
+    /// which fast paths the system and the analyses over it take.
+    pub fn with_engine(circuit: &'c Circuit, engine: &EngineOptions) -> Result<Self, String> {
         let node_count = circuit.nodes.len();
         let gmin = circuit.options.gmin;
         let internal: Vec<Option<usize>> = {
@@ -248,7 +257,10 @@ impl<'c> System<'c> {
         // GMIN to ground keeps nodes without a DC path (reached only through capacitors or
         // current sources) defined at DC.
         let floating = topology.nodes_without_dc_path();
-        let series = series::find(circuit, &topology, &floating, size);
+        let series = match engine.series_nodes {
+            true => series::find(circuit, &topology, &floating, size),
+            false => Vec::new(),
+        };
         let mut in_series = vec![None; circuit.resistors.len()];
         let mut inductor_node = vec![None; circuit.inductors.len()];
         for s in &series {
@@ -412,7 +424,7 @@ impl<'c> System<'c> {
                 slots: slots4(ids),
             })
             .collect();
-        let elimination = match circuit.inductors.is_empty() {
+        let elimination = match circuit.inductors.is_empty() || !engine.branch_elimination {
             true => None,
             false => {
                 let specs = inductor_ids
@@ -439,6 +451,7 @@ impl<'c> System<'c> {
         let ic_hold = circuit.initial_conditions.clone();
         let mut system = System {
             circuit,
+            engine: *engine,
             size,
             node_count,
             branch_base,
@@ -722,9 +735,10 @@ impl<'c> System<'c> {
         }
         if ctx.coefficients.a0 != 0.0 {
             self.capacitors.history_currents(history, self.size, rhs);
-            let offset = self.capacitors.len();
-            if let Some(e) = Self::eliminating(&mut self.elimination, ctx) {
-                e.rhs(&history[offset..], rhs);
+            let inductor_history = &history[self.capacitors.len()..];
+            match Self::eliminating(&mut self.elimination, ctx) {
+                Some(e) => e.rhs(inductor_history, rhs),
+                None => self.inductors.history_rhs(inductor_history, rhs),
             }
         }
         if self.ic_hold_active {

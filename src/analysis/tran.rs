@@ -40,7 +40,7 @@ use super::reduced::{ReducedFailure, ReducedNewton};
 use super::ringing::{place_snap_step, RingingGuard, SnapStep, RESTART_STEP, SNAP_COOLDOWN};
 use super::system::{LoadContext, System};
 use super::wide;
-use super::TranStats;
+use super::{EngineOptions, TranStats};
 use crate::circuit::{Circuit, Method};
 use crate::error::SimError;
 use crate::output::OutputSink;
@@ -143,10 +143,11 @@ fn sim_error(
 /// Run the transient analysis (see the module docs).
 pub fn run(
     circuit: &Circuit,
+    engine: &EngineOptions,
     sink: &mut dyn OutputSink,
     stop: &AtomicBool,
 ) -> Result<TranStats, SimError> {
-    let mut sys = System::new(circuit).map_err(|m| SimError {
+    let mut sys = System::with_engine(circuit, engine).map_err(|m| SimError {
         message: m,
         time: None,
         step: None,
@@ -203,7 +204,15 @@ fn integrate(
     let tstop = spec.tstop;
     let tmax = spec.max_step();
     let delmin = 1e-11 * tmax;
-    let breakpoints = Breakpoints::new(circuit, &*sys, tstop, tmax, spec.breakpoint_resolution());
+    let engine = sys.engine;
+    let breakpoints = Breakpoints::new(
+        circuit,
+        &*sys,
+        tstop,
+        tmax,
+        spec.breakpoint_resolution(),
+        engine.restart_classification,
+    );
     // As ngspice: XSPICE devices (the ideal diode) run with TRTOL reduced to 1.
     let trtol = if circuit.ideal_diodes.is_empty() {
         options.trtol
@@ -220,7 +229,7 @@ fn integrate(
     let mut stats = TranStats::default();
     let mut state = NewtonState::new(sys);
     let mut row = vec![0.0; plan.variables().len()];
-    let mut reduced = ReducedNewton::new(sys).filter(|_| options.reduced_newton);
+    let mut reduced = ReducedNewton::new(sys).filter(|_| engine.reduced_newton);
 
     if spec.uic {
         apply_uic(sys, &mut state);
@@ -389,6 +398,7 @@ fn integrate(
         ringing.observe(&state.junctions.static_conductance);
         let mid_collapse = ringing
             .mid_collapse()
+            .filter(|_| engine.snap_guard)
             .filter(|_| method == Method::Trapezoidal && order == 2)
             .filter(|_| !at_breakpoint && h > delmin && snap_cooldown == 0);
         if let Some(k) = mid_collapse {
@@ -411,7 +421,8 @@ fn integrate(
         if !ringing.fell() {
             snap_cooldown = snap_cooldown.saturating_sub(1);
         }
-        let rang = method == Method::Trapezoidal
+        let rang = engine.ringing_guard
+            && method == Method::Trapezoidal
             && order == 2
             && history.depth >= 3
             && ringing.rings(

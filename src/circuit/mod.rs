@@ -110,9 +110,6 @@ pub struct SimOptions {
     pub itl4: usize,
     pub method: Method,
     pub maxord: usize,
-    /// Solve transient Newton in the junction-voltage space when the circuit has few
-    /// junctions (`analysis::reduced`); false forces full Newton (for cross-checks).
-    pub reduced_newton: bool,
 }
 
 impl Default for SimOptions {
@@ -128,7 +125,6 @@ impl Default for SimOptions {
             itl4: 10,
             method: Method::Trapezoidal,
             maxord: 2,
-            reduced_newton: true,
         }
     }
 }

@@ -4,6 +4,7 @@
 //! A failed or interrupted (Ctrl-C) run still leaves a complete, valid file with every point
 //! computed so far, and its plot; the exit code is then 1.
 
+use crate::analysis::EngineOptions;
 use crate::cli::plot::UnitsArg;
 use crate::error::Error;
 use crate::output::plot::default_vectors;
@@ -40,6 +41,11 @@ pub struct Args {
     /// Plot only the last SECONDS of the run
     #[arg(long, value_name = "SECONDS")]
     pub last: Option<f64>,
+    /// Switch off every fast path of the engine (series-node and inductor-branch
+    /// elimination, junction-space Newton, breakpoint restart classification, the ringing
+    /// and snap-off guards): the plain SPICE methods, slower, to cross-check a result
+    #[arg(long)]
+    pub no_fast_paths: bool,
 }
 
 /// Set by Ctrl-C: the transient stops at its next step and the output is finished.
@@ -76,7 +82,11 @@ pub fn execute(args: Args) -> Result<u8, Error> {
             first: &mut file,
             second: recorder.as_mut().map(|r| r as &mut dyn OutputSink),
         };
-        crate::analysis::transient_until(circuit, &mut tee, &INTERRUPTED)
+        let engine = match args.no_fast_paths {
+            true => EngineOptions::NONE,
+            false => EngineOptions::ALL,
+        };
+        crate::analysis::transient_with(circuit, &engine, &mut tee, &INTERRUPTED)
     };
     drop(file);
     if let (Some(png), Some(recorder)) = (&args.plot, &recorder) {

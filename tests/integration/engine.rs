@@ -2,7 +2,7 @@
 //! (no parser), so each test isolates the analysis.
 
 use crate::support::resistor;
-use hemospice::analysis::transient;
+use hemospice::analysis::{transient, transient_with, EngineOptions};
 use hemospice::circuit::{
     Capacitor, Circuit, Diode, Inductor, Method, Node, SimOptions, Source, TranSpec,
 };
@@ -241,7 +241,7 @@ fn stop_flag_ends_the_run_and_keeps_points() {
 /// waveform as full Newton.
 #[test]
 fn reduced_newton_matches_full_newton() {
-    let circuit = |reduced: bool| Circuit {
+    let circuit = Circuit {
         title: "diode charger".into(),
         nodes: vec!["in".into(), "a".into(), "out".into()],
         vsources: vec![dc_source("v1", Some(0), None, 5.0)],
@@ -264,16 +264,17 @@ fn reduced_newton_matches_full_newton() {
             ic: None,
         }],
         diode_models: vec![("dmod".into(), DiodeModel::default())],
-        options: SimOptions {
-            reduced_newton: reduced,
-            ..SimOptions::default()
-        },
         tran: tran(1e-5, 5e-3, None, true),
         ..Circuit::default()
     };
     let (mut fast, mut full) = (Waveforms::default(), Waveforms::default());
-    let fast_stats = transient(&circuit(true), &mut fast).unwrap();
-    let full_stats = transient(&circuit(false), &mut full).unwrap();
+    let full_newton = EngineOptions {
+        reduced_newton: false,
+        ..EngineOptions::ALL
+    };
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let fast_stats = transient(&circuit, &mut fast).unwrap();
+    let full_stats = transient_with(&circuit, &full_newton, &mut full, &stop).unwrap();
     assert!(fast_stats.reduced_solves > 0 && full_stats.reduced_solves == 0);
     let (vf, vs) = (column(&fast, "v(out)"), column(&full, "v(out)"));
     assert_eq!(fast.len(), full.len());

@@ -16,21 +16,23 @@
 //!   own error at the deck's settings against that run, floored at 1e-4 nrms / 1e-3 max
 //!   (nrms, and max |error| <= abstol + reltol * peak-to-peak).
 
+use hemospice::analysis::{transient_with, EngineOptions};
 use hemospice::output::compare::{compare, CompareOptions};
 use hemospice::output::{read_rawfile, Waveforms};
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
 #[derive(Debug, Deserialize)]
-struct Manifest {
-    cases: Vec<Case>,
+pub(crate) struct Manifest {
+    pub cases: Vec<Case>,
 }
 
 #[derive(Debug, Deserialize)]
-struct Case {
-    name: String,
-    netlist: String,
+pub(crate) struct Case {
+    pub name: String,
+    pub netlist: String,
     netlist_sha256: String,
     reference: String,
     /// The same deck run by ngspice at reltol 1e-6 and TMAX/10: the oracle for accuracy.
@@ -39,23 +41,23 @@ struct Case {
     vectors: Vec<String>,
     generator: String,
     command: String,
-    tolerances: Tolerances,
+    pub tolerances: Tolerances,
     reference_deck: Option<String>,
     reference_deck_sha256: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
-struct Tolerances {
-    reltol: f64,
-    abstol: f64,
-    nrms: f64,
+pub(crate) struct Tolerances {
+    pub reltol: f64,
+    pub abstol: f64,
+    pub nrms: f64,
 }
 
-fn root() -> PathBuf {
+pub(crate) fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn manifest() -> Manifest {
+pub(crate) fn manifest() -> Manifest {
     let path = root().join("golden/manifest.json");
     let text = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
@@ -163,10 +165,20 @@ fn pick_plot(plots: Vec<Waveforms>, plotname: &str) -> Option<Waveforms> {
         .find(|p| p.plotname.eq_ignore_ascii_case(plotname))
 }
 
-/// Compare one case; `Err` carries every disagreement found, each naming the case.
-fn check_case(case: &Case) -> Result<(), String> {
+/// Run a deck file with the engine's fast paths chosen by `engine`, in memory.
+pub(crate) fn simulate(netlist: &Path, engine: &EngineOptions) -> Result<Waveforms, String> {
+    let loaded = hemospice::load(netlist).map_err(|e| e.to_string())?;
+    let mut waves = Waveforms::default();
+    let stop = AtomicBool::new(false);
+    transient_with(&loaded.circuit, engine, &mut waves, &stop).map_err(|e| e.to_string())?;
+    Ok(waves)
+}
+
+/// Compare one case, run with `engine`; `Err` carries every disagreement found, each naming
+/// the case.
+pub(crate) fn check_case(case: &Case, engine: &EngineOptions) -> Result<(), String> {
     let netlist = root().join(&case.netlist);
-    let ours = hemospice::simulate_file(&netlist)
+    let ours = simulate(&netlist, engine)
         .map_err(|e| format!("{}: hemospice failed on {}: {e}", case.name, case.netlist))?;
     // Accuracy is judged against ngspice's tight run: our error must not exceed ngspice's own
     // error at the deck's settings (the measured tolerances), as the engine issue asks.
@@ -231,19 +243,35 @@ fn check_case(case: &Case) -> Result<(), String> {
     }
 }
 
-#[test]
-fn golden_cases_match_ngspice() {
+fn check_every_case(engine: &EngineOptions) {
     let failures: Vec<String> = manifest()
         .cases
         .iter()
-        .filter_map(|case| check_case(case).err())
+        .filter_map(|case| check_case(case, engine).err())
         .collect();
     assert!(
         failures.is_empty(),
-        "{} golden case(s) disagree with ngspice:\n{}",
+        "{} golden case(s) disagree with ngspice ({engine:?}):\n{}",
         failures.len(),
         failures.join("\n")
     );
+}
+
+#[test]
+fn golden_cases_match_ngspice() {
+    check_every_case(&EngineOptions::ALL);
+}
+
+/// The plain methods, with every fast path of the engine off but the accuracy guards
+/// (`engine_options::guards_are_needed_on_their_decks`), agree with ngspice too.
+#[test]
+fn golden_cases_match_ngspice_with_the_fast_paths_off() {
+    let plain = EngineOptions {
+        ringing_guard: true,
+        snap_guard: true,
+        ..EngineOptions::NONE
+    };
+    check_every_case(&plain);
 }
 
 /// Linear interpolation of `ys(ts)` at `t` (clamped at the ends).
