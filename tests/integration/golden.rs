@@ -163,13 +163,14 @@ fn pick_plot(plots: Vec<Waveforms>, plotname: &str) -> Option<Waveforms> {
         .find(|p| p.plotname.eq_ignore_ascii_case(plotname))
 }
 
-/// Compare one case; `Err` carries every disagreement found, each naming the case.
-fn check_case(case: &Case) -> Result<(), String> {
+/// Compare one case: `Ok` is its line of the figures table (see [`summary`]), `Err` carries
+/// every disagreement found, each naming the case.
+fn check_case(case: &Case) -> Result<String, String> {
     let netlist = root().join(&case.netlist);
     let ours = hemospice::simulate_file(&netlist)
         .map_err(|e| format!("{}: hemospice failed on {}: {e}", case.name, case.netlist))?;
     // Accuracy is judged against ngspice's tight run: our error must not exceed ngspice's own
-    // error at the deck's settings (the measured tolerances), as the engine issue asks.
+    // error at the deck's settings (the measured tolerances).
     let plots = read_rawfile(&root().join(&case.tight_reference))
         .map_err(|e| format!("{}: cannot read {}: {e}", case.name, case.tight_reference))?;
     let reference = pick_plot(plots, &case.plotname).ok_or_else(|| {
@@ -225,19 +226,55 @@ fn check_case(case: &Case) -> Result<(), String> {
         }
     }
     if problems.is_empty() {
-        Ok(())
+        Ok(summary(case, &report.vectors))
     } else {
         Err(problems.join("\n"))
     }
 }
 
+/// One case's figures: vectors compared, the worst nrms and the worst max |error| over
+/// peak-to-peak (each with its vector), and the case's tolerances.
+fn summary(case: &Case, vectors: &[hemospice::output::compare::VectorComparison]) -> String {
+    let max_rel = |v: &hemospice::output::compare::VectorComparison| {
+        if v.peak_to_peak > 0.0 {
+            v.max_abs_error / v.peak_to_peak
+        } else {
+            0.0
+        }
+    };
+    let worst_nrms = vectors
+        .iter()
+        .max_by(|a, b| a.normalized_rms.total_cmp(&b.normalized_rms));
+    let worst_max = vectors
+        .iter()
+        .max_by(|a, b| max_rel(a).total_cmp(&max_rel(b)));
+    match (worst_nrms, worst_max) {
+        (Some(n), Some(m)) => format!(
+            "{:30} {:3} {:.2e} ({}) {:.2e} ({}) tolerance {:.1e} / {:.1e}",
+            case.name,
+            vectors.len(),
+            n.normalized_rms,
+            n.name,
+            max_rel(m),
+            m.name,
+            case.tolerances.nrms,
+            case.tolerances.reltol
+        ),
+        _ => format!("{:30} no vectors", case.name),
+    }
+}
+
+/// Prints, per case, the figures of docs/verification.md's golden table (`-- --nocapture`).
 #[test]
 fn golden_cases_match_ngspice() {
-    let failures: Vec<String> = manifest()
-        .cases
-        .iter()
-        .filter_map(|case| check_case(case).err())
-        .collect();
+    let mut failures = Vec::new();
+    eprintln!("case  vectors  worst nrms  worst max/peak-to-peak  tolerance nrms / reltol");
+    for case in &manifest().cases {
+        match check_case(case) {
+            Ok(line) => eprintln!("{line}"),
+            Err(problem) => failures.push(problem),
+        }
+    }
     assert!(
         failures.is_empty(),
         "{} golden case(s) disagree with ngspice:\n{}",
