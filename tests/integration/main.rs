@@ -10,6 +10,7 @@ mod engine;
 mod golden;
 mod output;
 mod parse;
+mod readme;
 mod robustness;
 mod series_nodes;
 mod support;
