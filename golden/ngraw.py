@@ -1,6 +1,6 @@
 """Read ngspice rawfiles and compare waveforms (python3 standard library only).
 
-Used by regen.py (tolerance measurement) and by research/research.py. This is a tool for
+Used by regen.py (tolerance measurement) and by the scripts in research/. This is a tool for
 producing and checking golden references, not part of hemospice.
 
 Comparison metrics (the same definitions the golden test applies, see golden/README.md):

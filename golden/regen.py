@@ -25,7 +25,7 @@ For every case this
      i.e. hemospice, compared with the tight run at its own time points, must be as close to
      the converged answer as ngspice is at the deck's settings (1.05: the tight run's own
      error), but never held tighter than 1e-4 nrms / 1e-3 max, the realistic agreement of two
-     correct simulators (see /work/shared/ngspice-notes.md).
+     correct simulators (golden/README.md, "Tolerances").
 
 Normal test runs never write any of these files.
 """

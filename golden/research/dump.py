@@ -1,4 +1,4 @@
-import sys; sys.path.insert(0, '..')
+import os, sys; sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
 import ngraw
 p = ngraw.transient_plot(ngraw.read_rawfile(sys.argv[1]))
 names = p['names']; col = names.index(sys.argv[2])

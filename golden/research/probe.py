@@ -1,5 +1,5 @@
 """probe.py RAW VEC T... : print a vector's (interpolated) value at given times."""
-import sys; sys.path.insert(0, '..')
+import os, sys; sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
 import ngraw
 p = ngraw.transient_plot(ngraw.read_rawfile(sys.argv[1]))
 col = p['names'].index(sys.argv[2])

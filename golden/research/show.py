@@ -1,4 +1,4 @@
-import sys; sys.path.insert(0, '..')
+import os, sys; sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
 import ngraw
 for path in sys.argv[1:]:
     for p in ngraw.read_rawfile(path):

@@ -19,8 +19,8 @@
 //! entries are stored sorted by level (stably, so every row receives its updates in the
 //! same order as by columns: the result is bit-identical). Within a level no entry reads
 //! what another writes, so the processor overlaps them; by columns, each column of a
-//! long chain waited for the one before (a store, its reload, a multiply and a subtract:
-//! the arterial deck's solve was bound by that latency). The values are kept in that
+//! long chain would wait for the one before (a store, its reload, a multiply and a
+//! subtract: the latency that bounds the arterial deck's solve). The values are kept in that
 //! order; the by-column view used by the refactorisation and the sparse-vector solve maps
 //! to them through a position array.
 
@@ -336,8 +336,8 @@ pub struct Factors {
     l_val: Vec<f64>,
     /// Ũ's strictly upper entries.
     u_val: Vec<f64>,
-    /// 1 / U's diagonal: the back substitution multiplies (a division on its critical path,
-    /// each column waiting for the previous, cost a third of its time).
+    /// 1 / U's diagonal: the back substitution multiplies (a division would sit on its
+    /// critical path, each column waiting for the previous).
     u_diagonal_recip: Vec<f64>,
 }
 
@@ -418,7 +418,7 @@ impl Factors {
     /// are non-zero (counting costs a vectorised pass):
     /// - mostly non-zero: one loop over all entries, `y[row] -= value · y[col]`, no
     ///   per-column bookkeeping (the arterial deck's factors average under three entries a
-    ///   column, so that bookkeeping cost as much as the arithmetic);
+    ///   column, so that bookkeeping would cost as much as the arithmetic);
     /// - mostly zero (a wave that has not yet travelled far down a long line): by columns,
     ///   skipping those whose solution entry is zero.
     ///

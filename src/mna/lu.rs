@@ -55,10 +55,11 @@ pub struct LuStats {
 }
 
 /// The other column orderings are computed and tried (one more pivoting factorisation
-/// each, and the sparser kept) at the first factorisation after this many solves: a try
-/// costs about as much as a hundred solves or more, so only runs long enough to repay it
-/// make it. (The arterial deck, 12,550 solves: AMD's factors have 18 % fewer entries; RLC
-/// ladders of 1,000 steps: COLAMD's are the sparser and the try cost 3–5 % of the run.)
+/// each, and the sparser kept) at the first factorisation after this many solves. A try
+/// costs about as much as a hundred solves or more, so a run makes it only once it is long
+/// enough to repay it: the arterial deck (about 11,600 solves), where AMD's factors have
+/// 18 % fewer entries, does; a 1,000-step RLC ladder, where COLAMD's are the sparser and
+/// the try would cost 3–5 % of the run, does not. `mna::tests` checks the try itself.
 pub const EXPLORE_AFTER_SOLVES: u64 = 2_000;
 
 /// One cached factorisation and the key it was made for (`None`: not reusable).

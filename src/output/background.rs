@@ -9,7 +9,7 @@
 //! file is the same. The first `begin` (the header) runs on the caller's thread, which then
 //! starts the writing thread: a header error is reported at once, and the simulation does
 //! not sleep waiting for a thread that was just started (on a busy machine, being woken
-//! again took milliseconds). A later `begin` and `finish` wait for the thread (`finish`
+//! again takes milliseconds). A later `begin` and `finish` wait for the thread (`finish`
 //! returns only when the file is complete). A write error during the run is
 //! reported by the first `push` after it, as a direct sink would report it from its own
 //! push a few points earlier; every later point is dropped and `finish` returns the error.
@@ -17,8 +17,8 @@
 //! than the simulation.
 //!
 //! What it buys is the encoding and the kernel's copy into the page cache, off the
-//! simulation's thread: a few per cent of the arterial run (462 vectors, 2,246 points
-//! written), 8 % of a ladder run writing 74 MB (README, Performance).
+//! simulation's thread: a few per cent of the arterial run's wall time (462 vectors, 2,246
+//! points written), 8 % of that of a 3,000-section ladder run writing all its 74 MB.
 
 use super::{OutputSink, Variable};
 use std::io;

@@ -19,7 +19,7 @@ pub fn format_c_e15(x: f64) -> String {
     format!("{mantissa}e{sign}{:02}", exponent.unsigned_abs())
 }
 
-/// Now, in UTC, shaped like ngspice's `Date:` line: `Sat Dec 12 12:17:21  2026`.
+/// Now, in UTC, shaped like ngspice's `Date:` line: `Tue Feb 29 12:34:56  2000`.
 pub fn rawfile_date_now() -> String {
     let secs = SystemTime::now()
         .duration_since(UNIX_EPOCH)

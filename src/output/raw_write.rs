@@ -94,7 +94,7 @@ impl RawWriter {
         self.buffer.clear();
         let end = self.file.stream_position()?;
         self.file.seek(SeekFrom::Start(plot.count_offset))?;
-        // One write: `write!` on the unbuffered file made a system call per padding blank.
+        // One write: `write!` on the unbuffered file would make a system call per padding blank.
         let count = format!("{:<width$}", plot.points, width = COUNT_WIDTH);
         self.file.write_all(count.as_bytes())?;
         self.file.seek(SeekFrom::Start(end))?;
@@ -196,8 +196,8 @@ impl OutputSink for RawWriter {
 
     /// Writes the last points and the final count. No `fsync`: like ngspice (and our CSV
     /// writer), the file is left to the operating system's cache; durability across an OS
-    /// crash is not promised, and the sync cost 16 ms per arterial run (8 MB), 10–15 % of
-    /// its wall time.
+    /// crash is not promised, and a sync of the arterial run's 8 MB takes about 16 ms, a
+    /// quarter of the run.
     fn finish(&mut self) -> io::Result<()> {
         self.flush_points()?;
         self.plot = None;

@@ -3,9 +3,9 @@
 //! `File::create` truncates an existing file, and the truncation frees the old file's pages
 //! and blocks inside that call. For a rawfile the previous run wrote (megabytes, often still
 //! dirty or under writeback) that is not cheap: opening the arterial deck's 8.3 MB rawfile
-//! this way took 4.4–7.2 ms when the deck was re-run a second after the last run (ext4
-//! with `discard`, on this project's VMs), once 60–87 ms, against 0.1 ms for a new file —
-//! up to a tenth of the whole simulation's wall time.
+//! this way takes 4.4–7.2 ms when the deck is re-run a second after the last run (ext4
+//! mounted with `discard`), at times 60–87 ms, against 0.1 ms for a new file: up to a tenth
+//! of the whole simulation's wall time.
 //!
 //! [`create`] instead moves the old file out of the way and creates a new one, as linkers
 //! do with their output: the old file is opened (so its inode stays alive), unlinked (a
@@ -13,7 +13,7 @@
 //! frees it while the simulation runs. Only a plain file with a single name is replaced
 //! this way, and the new file gets the old one's permission bits. A symlink is written
 //! through to its target, a file with other hard links, a device or a pipe is truncated
-//! in place as before, and so is anything that cannot be moved aside (a directory we
+//! in place as `File::create` does, and so is anything that cannot be moved aside (a directory we
 //! may not write): the content other names see is exactly what truncating would give.
 
 use std::fs::File;

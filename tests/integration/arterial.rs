@@ -1,7 +1,8 @@
 //! Integration tests: the arterial generator. The committed `netlists/arterial.cir` is the
 //! generator's default output (drift), emitted decks parse back to the same AST, and the
-//! default deck simulated by our engine shows the physiology of spec §5 and the paper's
-//! verification (issue 4 §4), measured from the simulated waveforms; a stenosis' linearised
+//! default deck simulated by our engine shows the paper's verification and the physiological
+//! targets of docs/arterial-model.md ("What the model shows"), measured from the simulated
+//! waveforms; a stenosis' linearised
 //! expansion loss reproduces the quadratic drop at its simulated peak flow; the same deck in
 //! ngspice gives the same systolic/diastolic pressures along the aorta.
 
@@ -181,8 +182,8 @@ fn dicrotic_notch(
     best
 }
 
-/// Issue 4 §4 on our engine: paper Fig. 13 pressures with a dicrotic notch, the Fig. 3
-/// amplification, cardiac output and a periodic steady state with margin.
+/// The paper's verification on our engine: Fig. 13 pressures with a dicrotic notch, the
+/// Fig. 3 amplification, cardiac output and a periodic steady state with margin.
 #[test]
 fn default_deck_passes_the_papers_verification() {
     let waves = hemospice::simulate_file(Path::new(NETLIST)).unwrap_or_else(|e| panic!("{e}"));

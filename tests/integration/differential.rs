@@ -68,7 +68,7 @@ const NRMS_FLOOR: f64 = 2e-4;
 const MAX_FLOOR: f64 = 2e-3;
 const OWN_FACTOR: f64 = 2.0;
 /// Seeds (from 1) whose disagreement is open and reported to the engine owner (see
-/// the README, "Open disagreements"): printed on every run, not counted as failures, and
+/// docs/verification.md, "Open disagreements"): printed on every run, not counted as failures, and
 /// not counted towards the 200 decks that must agree. Remove a seed once it agrees.
 const KNOWN_DISAGREEMENTS: [u64; 0] = [];
 /// Allowed error as a fraction of a vector's largest |value|, on top of the swing-relative

@@ -1,5 +1,5 @@
-//! Integration tests: elaboration (AST → flat Circuit). ASTs are built by hand (the parser is
-//! written in parallel). Subckt names are checked against ngspice 39.3: the names asserted
+//! Integration tests: elaboration (AST → flat Circuit). ASTs are built by hand, so these tests
+//! do not depend on the parser. Subckt names are checked against ngspice 39.3: the names asserted
 //! below were observed with `ngspice -n -b -r out.raw` and `listing expand`, and
 //! `flattened_names_match_ngspice_rawfile` re-runs ngspice when it is on PATH.
 

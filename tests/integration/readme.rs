@@ -162,6 +162,20 @@ fn logical_lines(block: &Block) -> Vec<(usize, String)> {
     out
 }
 
+/// The binary's arguments in an example's words: after `hemospice`, or after
+/// `cargo run --release --`; `None` for any other form of `cargo run`.
+fn binary_args(words: &[String]) -> Option<Vec<String>> {
+    const CARGO_RUN: [&str; 4] = ["cargo", "run", "--release", "--"];
+    if words.first().is_some_and(|w| w == "hemospice") {
+        return Some(words[1..].to_vec());
+    }
+    let head = words.get(..CARGO_RUN.len())?;
+    head.iter()
+        .zip(CARGO_RUN)
+        .all(|(w, c)| w == c)
+        .then(|| words[CARGO_RUN.len()..].to_vec())
+}
+
 /// The README's examples (see the module docs), or what is wrong with one.
 fn examples(readme: &str) -> Result<Vec<Example>, String> {
     let (blocks, _) = split_blocks(readme);
@@ -177,17 +191,9 @@ fn examples(readme: &str) -> Result<Vec<Example>, String> {
             let place = format!("README.md:{n}");
             let (words, comment) =
                 shell_words(&line).map_err(|e| format!("{place}: {e}: {line}"))?;
-            let args = match words.first().map(String::as_str) {
-                Some("hemospice") => words[1..].to_vec(),
-                _ => match words.get(..4) {
-                    Some([a, b, c, d]) if [a, b, c, d] == ["cargo", "run", "--release", "--"] => {
-                        words[4..].to_vec()
-                    }
-                    _ => return Err(format!(
-                        "{place}: `cargo run` examples are `cargo run --release -- ARGS`: {line}"
-                    )),
-                },
-            };
+            let args = binary_args(&words).ok_or_else(|| {
+                format!("{place}: `cargo run` examples are `cargo run --release -- ARGS`: {line}")
+            })?;
             let exit = match comment.as_deref().and_then(|c| c.strip_prefix("exit ")) {
                 Some(rest) => {
                     let code = rest

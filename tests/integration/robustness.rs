@@ -1,4 +1,4 @@
-//! Robustness (issue 7), through the real `hemospice` binary where the user would meet it:
+//! Robustness, through the real `hemospice` binary where the user would meet it:
 //! the error catalogue (every bad-deck class → exit code, message, file:line:col and caret),
 //! simulation faults that keep their data (timestep too small, Ctrl-C), near-ideal valves in
 //! the arterial deck, size and nesting limits, and a bounded fuzz-style property test over
@@ -858,7 +858,7 @@ fn run_with_hang_guard(dir: &Path, args: &[&str], limit: std::time::Duration) ->
 }
 
 /// The fuzzer's `timeout-*` findings (`fuzz/findings/`) carry control characters: they are
-/// now refused at once, at the first one.
+/// refused at once, at the first one.
 #[test]
 fn fuzz_timeout_findings_are_refused_as_binary() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/findings");
@@ -882,9 +882,10 @@ fn fuzz_timeout_findings_are_refused_as_binary() {
     assert!(seen >= 2, "the findings are in fuzz/findings");
 }
 
-/// The engine half of `timeout-dbd1…`, without its NULs: a PULSE repeating every 1 ps made
-/// every landing on another source's corner schedule the next landing 5e-10 s later, to TSTOP
-/// (10⁹ steps). Such a source is sampled now, with a warning naming it.
+/// The engine half of `timeout-dbd1…`, without its NULs: a PULSE repeating every 1 ps, whose
+/// corners, stepped on, would make every landing on another source's corner schedule the
+/// next landing 5e-10 s later, to TSTOP (10⁹ steps). Such a source is sampled, with a
+/// warning naming it.
 #[test]
 fn a_source_repeating_faster_than_the_breakpoint_resolution_is_sampled() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/findings");
@@ -907,8 +908,8 @@ fn a_source_repeating_faster_than_the_breakpoint_resolution_is_sampled() {
     assert_eq!(time.last().copied(), Some(0.6), "runs to TSTOP");
 }
 
-/// The fuzzer's hang that was an engine bug (`fuzz/findings/`): PULSE corners far denser than
-/// TMAX, where the first step never started. It must finish with a complete rawfile.
+/// A fuzzer finding (`fuzz/findings/pulse_breakpoints_hang.cir`): PULSE corners far denser
+/// than TMAX must not stall the first step. It finishes with a complete rawfile.
 #[test]
 fn fuzz_breakpoint_hang_finishes_with_complete_output() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/findings");

@@ -53,7 +53,7 @@ fn default_sweep_covers_the_papers_five_vessels_with_a_baseline() {
             "{key} downstream probe"
         );
         assert_eq!(upstream.first().map(|r| r.percent), Some(0.0));
-        // Every run is periodic in its reported cycles (spec §5: < 0.5 mmHg).
+        // Every run is periodic in its reported cycles (< 0.5 mmHg, docs/arterial-model.md).
         for r in upstream.iter().chain(&downstream) {
             let change = r.sbp_change_mmhg.unwrap_or(f64::NAN);
             assert!(
@@ -91,12 +91,12 @@ fn downstream_sbp_falls_with_percent() {
 }
 
 /// Upstream SBP non-decreasing with percent in every default sweep: holds for `abd_lower`
-/// only. The README ("Stenosis sweeps", "What differs") gives the numbers and why a local
-/// stenosis model cannot produce it here: occluding iliac_r segment 3 leaves upstream SBP
+/// only. docs/sweeps.md gives the numbers and docs/arterial-model.md ("Known limits") why a
+/// local stenosis model cannot produce it here: occluding iliac_r segment 3 leaves upstream SBP
 /// 5 mmHg *below* the healthy value (leg resonance), and the narrowed segment's inertance
 /// (L ∝ r⁻²) lowers ejection from the prescribed-pressure ventricle (thoracic 30–40 %).
 #[test]
-#[ignore = "model gap: upstream SBP of thoracic (30-40 %), abd_upper (80 %), iliac_r and femoral_r not monotone (README: Stenosis sweeps; issue 5)"]
+#[ignore = "model gap: upstream SBP of thoracic (30-40 %), abd_upper (80 %), iliac_r and femoral_r not monotone (docs/arterial-model.md, Known limits)"]
 fn upstream_sbp_rises_with_percent() {
     let result = default_sweep();
     let mut failures = Vec::new();
