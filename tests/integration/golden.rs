@@ -174,14 +174,14 @@ pub(crate) fn simulate(netlist: &Path, engine: &EngineOptions) -> Result<Wavefor
     Ok(waves)
 }
 
-/// Compare one case, run with `engine`; `Err` carries every disagreement found, each naming
-/// the case.
-pub(crate) fn check_case(case: &Case, engine: &EngineOptions) -> Result<(), String> {
+/// Compare one case, run with `engine`: `Ok` is its line of the figures table (see
+/// [`summary`]), `Err` carries every disagreement found, each naming the case.
+pub(crate) fn check_case(case: &Case, engine: &EngineOptions) -> Result<String, String> {
     let netlist = root().join(&case.netlist);
     let ours = simulate(&netlist, engine)
         .map_err(|e| format!("{}: hemospice failed on {}: {e}", case.name, case.netlist))?;
     // Accuracy is judged against ngspice's tight run: our error must not exceed ngspice's own
-    // error at the deck's settings (the measured tolerances), as the engine issue asks.
+    // error at the deck's settings (the measured tolerances).
     let plots = read_rawfile(&root().join(&case.tight_reference))
         .map_err(|e| format!("{}: cannot read {}: {e}", case.name, case.tight_reference))?;
     let reference = pick_plot(plots, &case.plotname).ok_or_else(|| {
@@ -237,18 +237,54 @@ pub(crate) fn check_case(case: &Case, engine: &EngineOptions) -> Result<(), Stri
         }
     }
     if problems.is_empty() {
-        Ok(())
+        Ok(summary(case, &report.vectors))
     } else {
         Err(problems.join("\n"))
     }
 }
 
-fn check_every_case(engine: &EngineOptions) {
-    let failures: Vec<String> = manifest()
-        .cases
+/// One case's figures: vectors compared, the worst nrms and the worst max |error| over
+/// peak-to-peak (each with its vector), and the case's tolerances.
+fn summary(case: &Case, vectors: &[hemospice::output::compare::VectorComparison]) -> String {
+    let max_rel = |v: &hemospice::output::compare::VectorComparison| {
+        if v.peak_to_peak > 0.0 {
+            v.max_abs_error / v.peak_to_peak
+        } else {
+            0.0
+        }
+    };
+    let worst_nrms = vectors
         .iter()
-        .filter_map(|case| check_case(case, engine).err())
-        .collect();
+        .max_by(|a, b| a.normalized_rms.total_cmp(&b.normalized_rms));
+    let worst_max = vectors
+        .iter()
+        .max_by(|a, b| max_rel(a).total_cmp(&max_rel(b)));
+    match (worst_nrms, worst_max) {
+        (Some(n), Some(m)) => format!(
+            "{:30} {:3} {:.2e} ({}) {:.2e} ({}) tolerance {:.1e} / {:.1e}",
+            case.name,
+            vectors.len(),
+            n.normalized_rms,
+            n.name,
+            max_rel(m),
+            m.name,
+            case.tolerances.nrms,
+            case.tolerances.reltol
+        ),
+        _ => format!("{:30} no vectors", case.name),
+    }
+}
+
+/// Check every case run with `engine`, printing each one's figures (`-- --nocapture`).
+fn check_every_case(engine: &EngineOptions) {
+    let mut failures = Vec::new();
+    eprintln!("case  vectors  worst nrms  worst max/peak-to-peak  tolerance nrms / reltol");
+    for case in &manifest().cases {
+        match check_case(case, engine) {
+            Ok(line) => eprintln!("{line}"),
+            Err(problem) => failures.push(problem),
+        }
+    }
     assert!(
         failures.is_empty(),
         "{} golden case(s) disagree with ngspice ({engine:?}):\n{}",
