@@ -25,6 +25,7 @@ pub mod output;
 pub mod reduced;
 pub mod ringing;
 pub mod series;
+pub mod stamps;
 pub mod storage;
 pub mod system;
 pub mod tran;

@@ -43,7 +43,7 @@ pub struct NewtonState {
 
 impl NewtonState {
     pub fn new(sys: &System) -> Self {
-        let nonlinear = sys.diodes.len() + sys.ideal_diodes.len();
+        let nonlinear = sys.junction_count();
         NewtonState {
             x: vec![0.0; sys.size + 1],
             rhs: vec![0.0; sys.size + 1],
@@ -110,23 +110,14 @@ fn first_unconverged(
     options: &SimOptions,
 ) -> Option<Option<String>> {
     // Junctions first: when both fail, the device is the more useful name to report.
-    let terminals = sys
-        .diodes
-        .iter()
-        .map(|d| d.terminals)
-        .chain(sys.ideal_diodes.iter().map(|d| d.terminals));
-    for (k, t) in terminals.enumerate() {
+    for (k, junction) in sys.junctions.iter().enumerate() {
+        let t = junction.terminals();
         let vd = new[t.a] - new[t.b];
         let id = junctions.current[k];
         let predicted = id + junctions.conductance[k] * (vd - junctions.vd[k]);
         let tol = options.reltol * predicted.abs().max(id.abs()) + options.abstol;
         if (predicted - id).abs() > tol {
-            let name = if k < sys.diodes.len() {
-                sys.circuit.diodes[k].name.clone()
-            } else {
-                sys.circuit.ideal_diodes[k - sys.diodes.len()].name.clone()
-            };
-            return Some(Some(name));
+            return Some(Some(junction.name().to_string()));
         }
     }
     for i in 0..sys.size {

@@ -35,7 +35,7 @@ impl OutputPlan {
             .chain(
                 c.vsources
                     .iter()
-                    .zip(&sys.vsource_branch)
+                    .zip(&sys.sources.vsource_branch)
                     .rev()
                     .map(|(v, &j)| Candidate::new(VarKind::Current, &v.name, j)),
             )

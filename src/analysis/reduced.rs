@@ -82,7 +82,7 @@ pub struct ReducedNewton {
     conductance: Vec<f64>,
     static_conductance: Vec<f64>,
     /// The voltage `current`, `conductance` and `static_conductance` were evaluated at, per
-    /// junction (NaN: none yet). A static junction (see [`System::junction_is_static`])
+    /// junction (NaN: none yet). A static junction (see [`Junction::is_static`](super::stamps::junction::Junction::is_static))
     /// asked again at the same voltage — every step's first iteration starts where the last
     /// one's final load was — reuses them instead of evaluating its exponential again.
     evaluated_at: Vec<f64>,
@@ -113,7 +113,7 @@ impl ReducedNewton {
             conductance: vec![0.0; m],
             static_conductance: vec![0.0; m],
             evaluated_at: vec![f64::NAN; m],
-            is_static: (0..m).map(|k| sys.junction_is_static(k)).collect(),
+            is_static: (0..m).map(|k| sys.junction(k).is_static()).collect(),
             corrected: vec![0.0; m],
             candidate: Vec::with_capacity(m),
         })
@@ -133,7 +133,7 @@ impl ReducedNewton {
         entry.key = None;
         entry.z.resize(n * self.m, 0.0);
         for k in 0..self.m {
-            let t = sys.junction_terminals(k);
+            let t = sys.junction(k).terminals();
             let column = &mut entry.z[k * n..(k + 1) * n];
             column.iter_mut().for_each(|v| *v = 0.0);
             column[t.a] += 1.0;
@@ -144,7 +144,7 @@ impl ReducedNewton {
                 .map_err(|_| ReducedFailure::Fallback)?;
         }
         for j in 0..self.m {
-            let t = sys.junction_terminals(j);
+            let t = sys.junction(j).terminals();
             for k in 0..self.m {
                 let column = &entry.z[k * n..(k + 1) * n];
                 entry.s[(j, k)] = column[t.a] - column[t.b];
@@ -217,7 +217,7 @@ impl ReducedNewton {
         sys.solve_linear_part_dense(&mut self.y)
             .map_err(|_| ReducedFailure::Fallback)?;
         for k in 0..self.m {
-            let t = sys.junction_terminals(k);
+            let t = sys.junction(k).terminals();
             self.w[k] = self.y[t.a] - self.y[t.b];
         }
         let a0 = ctx.coefficients.a0;
@@ -229,7 +229,8 @@ impl ReducedNewton {
             let mut limited = false;
             for k in 0..self.m {
                 let (vd, was_limited) =
-                    sys.limit_junction(k, candidate[k], state.junctions.vd[k], false);
+                    sys.junction(k)
+                        .limit(candidate[k], state.junctions.vd[k], false);
                 limited |= was_limited && iteration > 0;
                 let known = self.is_static[k] && vd.to_bits() == self.evaluated_at[k].to_bits();
                 if !known {
@@ -290,7 +291,7 @@ impl ReducedNewton {
         }
         self.candidate = candidate;
         Err(ReducedFailure::Newton(NewtonFailure::NoConvergence {
-            culprit: culprit.map(|k| sys.junction_name(k).to_string()),
+            culprit: culprit.map(|k| sys.junction(k).name().to_string()),
         }))
     }
 
@@ -327,7 +328,7 @@ impl ReducedNewton {
             return Err(ReducedFailure::Fallback);
         }
         for k in 0..self.m {
-            let t = sys.junction_terminals(k);
+            let t = sys.junction(k).terminals();
             let mismatch = state.x[t.a] - state.x[t.b] - vd_final[k];
             let v_tol = RECONSTRUCT_FRACTION * (options.reltol * vd_final[k].abs() + options.vntol);
             let i_tol =

@@ -116,7 +116,7 @@ impl RingingGuard {
             first_junction_state: sys.junction_state(0),
             watch: 0,
             switched: false,
-            shockley: sys.diodes.len(),
+            shockley: sys.junctions.diodes.len(),
             fell: None,
         }
     }

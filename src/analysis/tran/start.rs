@@ -63,9 +63,9 @@ fn apply_uic(sys: &System, state: &mut NewtonState) {
             state.x[sys.inductors.branch(k)] = i;
         }
     }
-    for (k, d) in sys.diodes.iter().enumerate() {
-        let ic = sys.circuit.diodes[k].ic;
-        state.junctions.vd[k] = ic.unwrap_or(state.x[d.terminals.a] - state.x[d.terminals.b]);
+    for (vd, d) in state.junctions.vd.iter_mut().zip(&sys.junctions.diodes) {
+        *vd =
+            d.ic.unwrap_or(state.x[d.terminals.a] - state.x[d.terminals.b]);
     }
 }
 
@@ -84,15 +84,9 @@ fn seed_uic_states(sys: &System, states: &mut [f64]) {
         }
     }
     let first_diode = sys.junction_state(0);
-    for ((d, stamp), state) in sys
-        .circuit
-        .diodes
-        .iter()
-        .zip(&sys.diodes)
-        .zip(&mut states[first_diode..])
-    {
+    for (d, state) in sys.junctions.diodes.iter().zip(&mut states[first_diode..]) {
         if let Some(v) = d.ic {
-            *state = stamp.junction.evaluate(v, 0.0).charge;
+            *state = d.junction.evaluate(v, 0.0).charge;
         }
     }
 }
