@@ -13,6 +13,7 @@ pub mod circuit;
 pub mod cli;
 pub mod device;
 pub mod error;
+pub mod expr;
 pub mod metrics;
 pub mod mna;
 pub mod output;

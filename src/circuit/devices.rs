@@ -225,6 +225,15 @@ impl Builder<'_, '_> {
             ElementKind::SubcktCall { .. } => {
                 return Err(fail(format!("instance {} was not expanded", leaf.name)));
             }
+            ElementKind::VoltageControlled { .. }
+            | ElementKind::CurrentControlled { .. }
+            | ElementKind::Behavioural { .. } => {
+                return Err(fail(format!(
+                    "element {}: controlled and behavioural sources (B, E, F, G, H) are not \
+                     supported yet",
+                    leaf.name
+                )));
+            }
         }
         Ok(())
     }

@@ -1,15 +1,17 @@
-//! Parameters: scopes of evaluated `.param` values and evaluation of [`Expr`] (`+ − * /`,
-//! unary minus, parameter references; names are case-insensitive).
+//! Parameters: scopes of evaluated `.param` values, and the evaluation of `.param` and `{…}`
+//! value expressions with the shared expression compiler (`crate::expr`, in its `.param`
+//! dialect: numparam's semantics; names are case-insensitive).
 //!
 //! Scoping follows ngspice 39.3 (checked by running it): a subcircuit instance sees its own
 //! parameters first, then those of the instance that called it, and so on up to the global
 //! `.param`s (dynamic scoping). Within one scope definitions are order-independent: a parameter
 //! may use one defined later, and a cycle (`a -> b -> a`) is an error.
 //!
-//! Both the evaluator and the dependency resolution use explicit stacks, so a deep expression
+//! Both the compiler and the dependency resolution use explicit stacks, so a deep expression
 //! tree or a long chain of parameters cannot overflow the call stack.
 
-use crate::parse::ast::{BinOp, Expr, Value};
+use crate::expr::{compile, Context};
+use crate::parse::ast::{Expr, Value};
 use std::collections::HashMap;
 
 /// Index of a scope in [`Scopes`].
@@ -81,6 +83,10 @@ pub(crate) enum EvalError {
     DivisionByZero,
     /// The result (or an intermediate) is infinite or NaN.
     NotFinite,
+    /// An operation out of its domain, described (`sqrt(-4) is out of range …`).
+    OutOfRange(String),
+    /// Not a value expression (`v()` in a `.param`, a bad `pwl` table), described.
+    Invalid(String),
 }
 
 impl EvalError {
@@ -90,14 +96,9 @@ impl EvalError {
             EvalError::Unknown(p) => format!("unknown parameter {p} in {what}"),
             EvalError::DivisionByZero => format!("division by zero in {what}"),
             EvalError::NotFinite => format!("{what} evaluates to a non-finite number"),
+            EvalError::OutOfRange(m) | EvalError::Invalid(m) => format!("{m} in {what}"),
         }
     }
-}
-
-enum Task<'e> {
-    Eval(&'e Expr),
-    Negate,
-    Apply(BinOp),
 }
 
 /// Evaluate an expression; `lookup` receives lowercase parameter names.
@@ -105,57 +106,23 @@ pub(crate) fn eval_expr(
     expr: &Expr,
     lookup: &dyn Fn(&str) -> Option<f64>,
 ) -> Result<f64, EvalError> {
-    // The task order guarantees operands are on the stack; NaN would surface as NotFinite.
-    fn pop(values: &mut Vec<f64>) -> f64 {
-        values.pop().unwrap_or(f64::NAN)
-    }
-    let mut tasks = vec![Task::Eval(expr)];
-    let mut values: Vec<f64> = Vec::new();
-    while let Some(task) = tasks.pop() {
-        let result = match task {
-            Task::Eval(Expr::Number(x)) => *x,
-            Task::Eval(Expr::Param(name)) => {
-                let lower = name.to_lowercase();
-                lookup(&lower).ok_or(EvalError::Unknown(lower))?
-            }
-            Task::Eval(Expr::Neg(inner)) => {
-                tasks.push(Task::Negate);
-                tasks.push(Task::Eval(inner));
-                continue;
-            }
-            Task::Eval(Expr::Binary(op, a, b)) => {
-                tasks.push(Task::Apply(*op));
-                tasks.push(Task::Eval(b));
-                tasks.push(Task::Eval(a));
-                continue;
-            }
-            Task::Negate => -pop(&mut values),
-            Task::Apply(op) => {
-                let b = pop(&mut values);
-                let a = pop(&mut values);
-                match op {
-                    BinOp::Add => a + b,
-                    BinOp::Sub => a - b,
-                    BinOp::Mul => a * b,
-                    BinOp::Div if b == 0.0 => return Err(EvalError::DivisionByZero),
-                    BinOp::Div => a / b,
-                }
-            }
-        };
-        if !result.is_finite() {
-            return Err(EvalError::NotFinite);
-        }
-        values.push(result);
-    }
-    let result = pop(&mut values);
-    if result.is_finite() {
-        Ok(result)
-    } else {
-        Err(EvalError::NotFinite)
+    let program = compile(expr, &Context::param(lookup)).map_err(|e| match e.unknown {
+        Some(name) => EvalError::Unknown(name),
+        None => EvalError::Invalid(e.message),
+    })?;
+    let value = match program.constant() {
+        Some(x) => Ok(x),
+        None => program.value(&[], 0.0, &mut program.scratch()),
+    };
+    match value {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(_) => Err(EvalError::NotFinite),
+        Err(e) if e.is_division_by_zero() => Err(EvalError::DivisionByZero),
+        Err(e) => Err(EvalError::OutOfRange(e.to_string())),
     }
 }
 
-/// The lowercase parameter names an expression refers to (with repeats).
+/// The lowercase names an expression refers to (with repeats).
 fn references(value: &Value) -> Vec<String> {
     let mut out = Vec::new();
     let Value::Expr(expr) = value else {
@@ -164,13 +131,19 @@ fn references(value: &Value) -> Vec<String> {
     let mut stack = vec![expr];
     while let Some(e) = stack.pop() {
         match e {
-            Expr::Number(_) => {}
-            Expr::Param(p) => out.push(p.to_lowercase()),
-            Expr::Neg(inner) => stack.push(inner),
+            Expr::Number(_) | Expr::Voltage { .. } | Expr::Current { .. } => {}
+            Expr::Name(p) => out.push(p.to_lowercase()),
+            Expr::Unary(_, inner) => stack.push(inner),
             Expr::Binary(_, a, b) => {
                 stack.push(a);
                 stack.push(b);
             }
+            Expr::Ternary(c, a, b) => {
+                stack.push(c);
+                stack.push(a);
+                stack.push(b);
+            }
+            Expr::Call { args, .. } => stack.extend(args),
         }
     }
     out
@@ -308,8 +281,10 @@ impl Scopes {
 mod tests {
     use super::*;
 
+    use crate::parse::ast::{BinOp, UnaryOp};
+
     fn p(n: &str) -> Box<Expr> {
-        Box::new(Expr::Param(n.into()))
+        Box::new(Expr::Name(n.into()))
     }
     fn num(x: f64) -> Box<Expr> {
         Box::new(Expr::Number(x))
@@ -326,7 +301,7 @@ mod tests {
             Box::new(Expr::Binary(
                 BinOp::Mul,
                 Box::new(Expr::Binary(BinOp::Add, num(2.0), num(3.0))),
-                Box::new(Expr::Neg(num(4.0))),
+                Box::new(Expr::Unary(UnaryOp::Neg, num(4.0))),
             )),
             num(8.0),
         );

@@ -222,7 +222,10 @@ fn element_nodes(kind: &ElementKind) -> &[String] {
         | ElementKind::Inductor { nodes, .. }
         | ElementKind::Diode { nodes, .. }
         | ElementKind::VSource { nodes, .. }
-        | ElementKind::ISource { nodes, .. } => nodes,
+        | ElementKind::ISource { nodes, .. }
+        | ElementKind::VoltageControlled { nodes, .. }
+        | ElementKind::CurrentControlled { nodes, .. }
+        | ElementKind::Behavioural { nodes, .. } => nodes,
         ElementKind::CodeModel { nodes, .. } => nodes,
         ElementKind::SubcktCall { .. } => &[],
     }

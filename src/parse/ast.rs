@@ -44,13 +44,45 @@ pub enum Value {
     Expr(Expr),
 }
 
-/// Parameter expressions: `+ - * /`, unary minus, parentheses, parameter references.
+/// An expression: the text of a `{…}`/`'…'` value, or of a behavioural source (`B1 a 0 V=…`).
+///
+/// The same tree serves both: `.param`/value expressions simply may not use [`Expr::Voltage`],
+/// [`Expr::Current`] or `time` (the compiler in `crate::expr` refuses them there). Parentheses
+/// leave no node; a unary `+` leaves none either. Function names and names stay as written.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Expr {
+    /// A literal, suffix applied; never negative as parsed (`-2` is `Unary(Neg, 2)`).
     Number(f64),
-    Param(String),
-    Neg(Box<Expr>),
+    /// A `.param` name, or one of the built-in variables `time`, `temper`, `hertz` and
+    /// constants `pi`, `e` of behavioural expressions.
+    Name(String),
+    Unary(UnaryOp, Box<Expr>),
     Binary(BinOp, Box<Expr>, Box<Expr>),
+    /// `cond ? then : otherwise`
+    Ternary(Box<Expr>, Box<Expr>, Box<Expr>),
+    /// `name(args…)`: a built-in function (`crate::expr::Func`); `span` is where its name
+    /// starts.
+    Call {
+        name: String,
+        args: Vec<Expr>,
+        span: Span,
+    },
+    /// `v(pos)` or `v(pos, neg)`; `span` is where the `v` starts.
+    Voltage {
+        pos: String,
+        neg: Option<String>,
+        span: Span,
+    },
+    /// `i(source)`: the branch current of an element; `span` is where the `i` starts.
+    Current { source: String, span: Span },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UnaryOp {
+    /// `-x`
+    Neg,
+    /// `!x`: 1 where x is 0, else 0.
+    Not,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -59,6 +91,24 @@ pub enum BinOp {
     Sub,
     Mul,
     Div,
+    /// `^` or `**`
+    Pow,
+    Eq,
+    Ne,
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    And,
+    Or,
+}
+
+/// What a controlled or behavioural source drives: a voltage across its nodes (with a branch
+/// current of its own, like a V source) or a current from `n+` through it to `n-`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControlledOutput {
+    Voltage,
+    Current,
 }
 
 /// One card of the deck.
@@ -188,6 +238,29 @@ pub enum ElementKind {
     ISource {
         nodes: [String; 2],
         source: SourceSpec,
+    },
+    /// `E n+ n- nc+ nc- gain` (output [`ControlledOutput::Voltage`]) or
+    /// `G n+ n- nc+ nc- gm` ([`ControlledOutput::Current`]): `gain` times v(nc+, nc-).
+    VoltageControlled {
+        output: ControlledOutput,
+        nodes: [String; 2],
+        control: [String; 2],
+        gain: Value,
+    },
+    /// `F n+ n- Vctrl gain` (output [`ControlledOutput::Current`]) or `H n+ n- Vctrl r`
+    /// ([`ControlledOutput::Voltage`]): `gain` times the branch current of `source`.
+    CurrentControlled {
+        output: ControlledOutput,
+        nodes: [String; 2],
+        source: String,
+        gain: Value,
+    },
+    /// `B n+ n- V=expr` / `B n+ n- I=expr`, and `E n+ n- VALUE=expr` (voltage) /
+    /// `G n+ n- VALUE=expr` (current), which ngspice reads as the same thing.
+    Behavioural {
+        output: ControlledOutput,
+        nodes: [String; 2],
+        expr: Expr,
     },
     /// `X… nodes… SUBCKT [p=v …]`
     SubcktCall {

@@ -1,28 +1,31 @@
 //! Element cards, chosen by the first letter of the name (case-insensitive):
 //! `R n+ n- value` (or `r=value`), `C n+ n- value [ic=v]`, `L n+ n- value [ic=i]`,
 //! `D n+ n- model [area] [off] [ic=v]`, `A [%d(]n+ n-[)] model` (XSPICE code model),
-//! `V`/`I n+ n- …` (see [`super::source`]), `X nodes… subckt [params:] [p=v …]`.
+//! `V`/`I n+ n- …` (see [`super::source`]), `X nodes… subckt [params:] [p=v …]`, and the
+//! dependent sources `B`, `E`, `F`, `G`, `H` (see [`super::controlled`]).
 //! Names and nodes are kept as written; nothing is evaluated here.
 
-use super::ast::{Element, ElementKind, ParamAssign, Value};
+use super::ast::{ControlledOutput, Element, ElementKind, ParamAssign, Value};
 use super::cards::{Card, Kind};
+use super::controlled;
 use super::diag::Diag;
 use super::fields::{Fields, Unit, Warnings};
 use super::source;
 
 const SUPPORTED: &str = "supported elements are R (resistor), C (capacitor), L (inductor), \
-                         D (diode), A (XSPICE code model), V and I (sources), X (subcircuit call)";
+                         D (diode), A (XSPICE code model), V and I (sources), B (behavioural \
+                         source), E, F, G, H (controlled sources), X (subcircuit call)";
 
 /// How an element is written, for messages: "resistor R1 (R n+ n- value)".
-struct Form<'n> {
-    noun: &'static str,
-    name: &'n str,
-    usage: &'static str,
+pub(super) struct Form<'n> {
+    pub noun: &'static str,
+    pub name: &'n str,
+    pub usage: &'static str,
 }
 
 /// "expected THING for resistor R1 (R n+ n- value)", formatted only when displayed (on the
 /// error path).
-struct Expected<'f, 'n> {
+pub(super) struct Expected<'f, 'n> {
     form: &'f Form<'n>,
     thing: &'static str,
 }
@@ -35,7 +38,7 @@ impl std::fmt::Display for Expected<'_, '_> {
 }
 
 impl<'n> Form<'n> {
-    fn expected(&self, thing: &'static str) -> Expected<'_, 'n> {
+    pub(super) fn expected(&self, thing: &'static str) -> Expected<'_, 'n> {
         Expected { form: self, thing }
     }
 
@@ -86,6 +89,36 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Element,
             }
         }
         'X' => subckt_call(&mut f, &form("subcircuit call", "X nodes… subckt [p=v …]"))?,
+        'B' => controlled::behavioural(
+            &mut f,
+            &form("behavioural source", "B n+ n- V=expr | B n+ n- I=expr"),
+        )?,
+        'E' => controlled::voltage_controlled(
+            &mut f,
+            &form(
+                "voltage-controlled voltage source",
+                "E n+ n- nc+ nc- gain | E n+ n- VALUE={expr}",
+            ),
+            ControlledOutput::Voltage,
+        )?,
+        'G' => controlled::voltage_controlled(
+            &mut f,
+            &form(
+                "voltage-controlled current source",
+                "G n+ n- nc+ nc- gm | G n+ n- VALUE={expr}",
+            ),
+            ControlledOutput::Current,
+        )?,
+        'F' => controlled::current_controlled(
+            &mut f,
+            &form("current-controlled current source", "F n+ n- Vctrl gain"),
+            ControlledOutput::Current,
+        )?,
+        'H' => controlled::current_controlled(
+            &mut f,
+            &form("current-controlled voltage source", "H n+ n- Vctrl r"),
+            ControlledOutput::Voltage,
+        )?,
         _ => {
             let what = if letter.is_ascii_alphabetic() {
                 format!("unsupported element type '{letter}' in '{name}'")
@@ -102,14 +135,14 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Element,
     })
 }
 
-fn two_nodes(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<[String; 2], Diag> {
+pub(super) fn two_nodes(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<[String; 2], Diag> {
     let plus = f.word(form.expected("node n+"))?;
     let minus = f.word(form.expected("node n-"))?;
     Ok([plus.text.to_string(), minus.text.to_string()])
 }
 
 /// A field left over after the known ones: a named parameter, or a stray field.
-fn leftover(f: &Fields<'_, '_>, form: &Form<'_>, last: &str) -> Diag {
+pub(super) fn leftover(f: &Fields<'_, '_>, form: &Form<'_>, last: &str) -> Diag {
     match f.assign_ahead() {
         Some(p) => f.error_at(
             &p,

@@ -9,8 +9,8 @@
 //! the same). A comment whose text has line breaks is printed as one `*` line per line.
 
 use super::ast::{
-    BinOp, Deck, Element, ElementKind, Expr, IcEntry, Item, ModelDef, OptionValue, ParamAssign,
-    SourceSpec, SubcktDef, TranCard, TranFunction, Value,
+    BinOp, ControlledOutput, Deck, Element, ElementKind, Expr, IcEntry, Item, ModelDef,
+    OptionValue, ParamAssign, SourceSpec, SubcktDef, TranCard, TranFunction, UnaryOp, Value,
 };
 use std::fmt;
 
@@ -39,21 +39,49 @@ impl fmt::Display for Value {
 }
 
 impl fmt::Display for Expr {
-    /// Fully parenthesised binary operations, so precedence never needs re-deriving.
+    /// Every operation parenthesised, so precedence never needs re-deriving (and the two
+    /// grammars, B source and `.param`, read it alike); a negation is `(-(x))`, since
+    /// ngspice's `.param` evaluator refuses `-` right after another operator.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Expr::Number(x) => f.write_str(&number(*x)),
-            Expr::Param(p) => f.write_str(p),
-            Expr::Neg(e) => write!(f, "-({e})"),
+            Expr::Name(p) => f.write_str(p),
+            Expr::Unary(UnaryOp::Neg, e) => write!(f, "(-({e}))"),
+            Expr::Unary(UnaryOp::Not, e) => write!(f, "(!({e}))"),
             Expr::Binary(op, a, b) => {
                 let op = match op {
-                    BinOp::Add => '+',
-                    BinOp::Sub => '-',
-                    BinOp::Mul => '*',
-                    BinOp::Div => '/',
+                    BinOp::Add => "+",
+                    BinOp::Sub => "-",
+                    BinOp::Mul => "*",
+                    BinOp::Div => "/",
+                    BinOp::Pow => "^",
+                    BinOp::Eq => "==",
+                    BinOp::Ne => "!=",
+                    BinOp::Lt => "<",
+                    BinOp::Le => "<=",
+                    BinOp::Gt => ">",
+                    BinOp::Ge => ">=",
+                    BinOp::And => "&&",
+                    BinOp::Or => "||",
                 };
                 write!(f, "({a}{op}{b})")
             }
+            Expr::Ternary(c, a, b) => write!(f, "({c}?{a}:{b})"),
+            Expr::Call { name, args, .. } => {
+                write!(f, "{name}(")?;
+                for (i, a) in args.iter().enumerate() {
+                    if i > 0 {
+                        f.write_str(",")?;
+                    }
+                    write!(f, "{a}")?;
+                }
+                f.write_str(")")
+            }
+            Expr::Voltage { pos, neg: None, .. } => write!(f, "v({pos})"),
+            Expr::Voltage {
+                pos, neg: Some(n), ..
+            } => write!(f, "v({pos},{n})"),
+            Expr::Current { source, .. } => write!(f, "i({source})"),
         }
     }
 }
@@ -113,6 +141,41 @@ fn element_tokens(e: &Element) -> Vec<String> {
             t.extend(nodes.iter().cloned());
             t.push(subckt.clone());
             t.extend(params.iter().map(assign));
+        }
+        ElementKind::VoltageControlled {
+            nodes,
+            control,
+            gain,
+            ..
+        } => {
+            t.extend(nodes.iter().cloned());
+            t.extend(control.iter().cloned());
+            t.push(gain.to_string());
+        }
+        ElementKind::CurrentControlled {
+            nodes,
+            source,
+            gain,
+            ..
+        } => {
+            t.extend(nodes.iter().cloned());
+            t.push(source.clone());
+            t.push(gain.to_string());
+        }
+        ElementKind::Behavioural {
+            output,
+            nodes,
+            expr,
+        } => {
+            t.extend(nodes.iter().cloned());
+            // E and G cards take the VALUE form (their output is given by the letter).
+            let value_form = e.name.starts_with(['E', 'e', 'G', 'g']);
+            let key = match (value_form, output) {
+                (true, _) => "VALUE",
+                (false, ControlledOutput::Voltage) => "V",
+                (false, ControlledOutput::Current) => "I",
+            };
+            t.push(format!("{key}={{{expr}}}"));
         }
     }
     t
@@ -386,10 +449,10 @@ mod tests {
         assert_eq!(tran.to_string(), ".tran 0.001 8 0 0.001 uic\n");
         let expr = Value::Expr(Expr::Binary(
             BinOp::Mul,
-            Box::new(Expr::Param("a".into())),
-            Box::new(Expr::Neg(Box::new(Expr::Number(2.0)))),
+            Box::new(Expr::Name("a".into())),
+            Box::new(Expr::Unary(UnaryOp::Neg, Box::new(Expr::Number(2.0)))),
         ));
-        assert_eq!(expr.to_string(), "{(a*-(2))}");
+        assert_eq!(expr.to_string(), "{(a*(-(2)))}");
         assert_eq!(Item::Comment(" hi".into()).to_string(), "* hi\n");
     }
 }

@@ -6,7 +6,7 @@
 use super::ast::{ParamAssign, Span, Value};
 use super::cards::{Card, Kind, Token};
 use super::diag::{to_u32, Diag};
-use super::expr;
+use super::expr::{self, Grammar};
 use super::number::{self, NumberError, Trap};
 
 /// Warnings as collected during parsing: where, and what.
@@ -174,17 +174,26 @@ impl<'c, 'a> Fields<'c, 'a> {
         }
     }
 
-    /// Parse the inside of a `{…}`/`'…'` token (or a bare word used as an expression).
+    /// Parse the inside of a `{…}`/`'…'` token (or a bare word used as an expression), in
+    /// ngspice's `.param` grammar.
     pub fn expression(&self, token: &Token<'_>) -> Result<Value, Diag> {
         let inner_col = match token.kind {
             Kind::Expr | Kind::Quoted => token.col.saturating_add(1),
             Kind::Word | Kind::Punct => token.col,
         };
-        expr::parse(token.text).map(Value::Expr).map_err(|e| {
-            let before = token.text.get(..e.offset).unwrap_or(token.text);
-            let col = inner_col.saturating_add(to_u32(before.chars().count()));
-            Diag::new(self.card.file, token.line, col, e.message)
-        })
+        let col_of = |offset: usize| {
+            let before = token.text.get(..offset).unwrap_or(token.text);
+            inner_col.saturating_add(to_u32(before.chars().count()))
+        };
+        let file = self.card.file;
+        let locate = |offset: usize| Span {
+            file,
+            line: token.line,
+            col: col_of(offset),
+        };
+        expr::parse(token.text, Grammar::Param, &locate)
+            .map(Value::Expr)
+            .map_err(|e| Diag::new(file, token.line, col_of(e.offset), e.message))
     }
 
     fn number(&mut self, token: &Token<'_>, unit: Unit) -> Result<f64, Diag> {

@@ -15,6 +15,7 @@
 
 pub mod ast;
 mod cards;
+mod controlled;
 mod deck;
 mod diag;
 mod directive;
@@ -24,6 +25,8 @@ mod expr;
 mod fields;
 mod number;
 mod source;
+
+pub use expr::Grammar;
 
 use crate::error::{ParseError, Warning};
 use cards::Reader;
@@ -105,4 +108,21 @@ pub fn parse_str(text: &str, file_name: &str) -> Result<Parsed, ParseError> {
         },
         warnings,
     })
+}
+
+/// Parse one expression on its own: `text` as written inside `{…}` ([`Grammar::Param`]) or
+/// after a B source's `V=` ([`Grammar::Behavioural`]). Positions (errors, the spans of calls
+/// and probes) are line 1 of `<expression>`, columns from 1.
+pub fn parse_expression(text: &str, grammar: Grammar) -> Result<ast::Expr, ParseError> {
+    let col = |offset: usize| {
+        let before = text.get(..offset).unwrap_or(text);
+        diag::to_u32(before.chars().count() + 1)
+    };
+    let locate = |offset: usize| ast::Span {
+        file: 0,
+        line: 1,
+        col: col(offset),
+    };
+    expr::parse(text, grammar, &locate)
+        .map_err(|e| Diag::new(0, 1, col(e.offset), e.message).into_parse_error("<expression>", Some(text)))
 }
