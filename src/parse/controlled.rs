@@ -150,13 +150,33 @@ struct Segment {
     col: u32,
 }
 
-/// An expression's text rebuilt from fields, with braces turned into `fill` characters.
+/// An expression's text rebuilt from fields.
 struct Rebuilt {
     text: String,
     segments: Vec<Segment>,
 }
 
-fn rebuild(tokens: &[Token<'_>], fill: (char, char)) -> Rebuilt {
+/// What the braces and quotes of an expression become when its text is rebuilt.
+#[derive(Clone, Copy, PartialEq)]
+enum Delimiters {
+    /// Blanks: what ngspice does.
+    Removed,
+    /// Parentheses: what the writer may have meant.
+    Grouping,
+}
+
+/// Whether a field holds a `{…}`/`'…'` delimiter (a whole expression field, or braces or
+/// quotes inside a word such as `2*{k}`).
+fn delimited(t: &Token<'_>) -> bool {
+    t.kind == Kind::Expr || (t.kind == Kind::Word && t.text.contains(['{', '}', '\'']))
+}
+
+fn rebuild(tokens: &[Token<'_>], delimiters: Delimiters) -> Rebuilt {
+    let (open, close) = match delimiters {
+        Delimiters::Removed => (' ', ' '),
+        Delimiters::Grouping => ('(', ')'),
+    };
+    let mut quote_open = false;
     let mut text = String::new();
     let mut segments = Vec::new();
     let mut last: Option<(u32, u32)> = None;
@@ -176,13 +196,26 @@ fn rebuild(tokens: &[Token<'_>], fill: (char, char)) -> Rebuilt {
                 });
             }
         }
-        match t.kind {
-            Kind::Expr => {
-                text.push(fill.0);
-                text.push_str(t.text);
-                text.push(fill.1);
-            }
-            _ => text.push_str(t.text),
+        if t.kind == Kind::Expr {
+            text.push(open);
+        }
+        for c in t.text.chars() {
+            text.push(match c {
+                '{' => open,
+                '}' => close,
+                '\'' => {
+                    quote_open = !quote_open;
+                    if quote_open {
+                        open
+                    } else {
+                        close
+                    }
+                }
+                c => c,
+            });
+        }
+        if t.kind == Kind::Expr {
+            text.push(close);
         }
         last = Some((t.line, t.end_col()));
     }
@@ -238,7 +271,7 @@ fn expression(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<Expr, Diag> {
         return Err(f.expected(form.expected("an expression")));
     }
     let file = f.span().file;
-    let removed = rebuild(&tokens, (' ', ' '));
+    let removed = rebuild(&tokens, Delimiters::Removed);
     let locate = |offset: usize| {
         let (line, col) = removed.position(offset);
         Span { file, line, col }
@@ -247,9 +280,9 @@ fn expression(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<Expr, Diag> {
         let (line, col) = removed.position(e.offset);
         Diag::new(file, line, col, e.message)
     })?;
-    let braced = tokens.iter().find(|t| t.kind == Kind::Expr);
-    if let (Some(brace), true) = (braced, tokens.len() > 1) {
-        let grouped = rebuild(&tokens, ('(', ')'));
+    let braced = tokens.iter().find(|t| delimited(t));
+    if let Some(brace) = braced {
+        let grouped = rebuild(&tokens, Delimiters::Grouping);
         let as_parentheses = expr::parse(&grouped.text, Grammar::Behavioural, &|_| Span::default());
         if as_parentheses.is_ok_and(|g| g != expr) {
             f.warn(

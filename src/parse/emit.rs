@@ -40,14 +40,14 @@ impl fmt::Display for Value {
 
 impl fmt::Display for Expr {
     /// Every operation parenthesised, so precedence never needs re-deriving (and the two
-    /// grammars, B source and `.param`, read it alike); a negation is `(-(x))`, since
-    /// ngspice's `.param` evaluator refuses `-` right after another operator.
+    /// grammars, B source and `.param`, read it alike); a negation is `(-x)` too, since
+    /// ngspice's `.param` evaluator refuses `-` right after another operator (`3*-(2)`).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Expr::Number(x) => f.write_str(&number(*x)),
             Expr::Name(p) => f.write_str(p),
-            Expr::Unary(UnaryOp::Neg, e) => write!(f, "(-({e}))"),
-            Expr::Unary(UnaryOp::Not, e) => write!(f, "(!({e}))"),
+            Expr::Unary(UnaryOp::Neg, e) => write!(f, "(-{e})"),
+            Expr::Unary(UnaryOp::Not, e) => write!(f, "(!{e})"),
             Expr::Binary(op, a, b) => {
                 let op = match op {
                     BinOp::Add => "+",
@@ -452,7 +452,7 @@ mod tests {
             Box::new(Expr::Name("a".into())),
             Box::new(Expr::Unary(UnaryOp::Neg, Box::new(Expr::Number(2.0)))),
         ));
-        assert_eq!(expr.to_string(), "{(a*(-(2)))}");
+        assert_eq!(expr.to_string(), "{(a*(-2))}");
         assert_eq!(Item::Comment(" hi".into()).to_string(), "* hi\n");
     }
 }

@@ -29,17 +29,21 @@
 //! its name. Node and source names in `v(…)`/`i(…)` are any run of characters other than
 //! blanks, commas and parentheses (`v(x1.n1)`, `i(v.x1.vs)`).
 //!
-//! Nesting of parentheses, arguments, ternaries and prefix operators, and the height of the
-//! resulting tree (long `a+b+c+…` chains build deep left-leaning trees), are bounded by
-//! [`MAX_DEPTH`], so crafted input can exhaust neither the parser's stack nor that of the
-//! recursive `Drop`/`PartialEq` of the tree.
+//! The height of the resulting tree (long `a+b+c+…` chains build deep left-leaning trees) is
+//! bounded by [`MAX_DEPTH`], and the nesting of parentheses, arguments, ternaries and prefix
+//! operators by twice that (the fully parenthesised text `emit` prints for a tree of the
+//! largest height nests that deep), so crafted input can exhaust neither the parser's stack
+//! nor that of the recursive `Drop`/`PartialEq` of the tree.
 
 use super::ast::{BinOp, Expr, Span, UnaryOp};
 use super::number;
 use crate::expr::{Func, Lookup};
 
-/// Deepest allowed nesting, and tallest allowed tree.
+/// Tallest allowed tree.
 pub(crate) const MAX_DEPTH: usize = 256;
+
+/// Deepest allowed nesting in the text.
+const MAX_NESTING: usize = 2 * MAX_DEPTH;
 
 /// An expression error: byte offset into the expression text and a message.
 #[derive(Debug, Clone, PartialEq)]
@@ -123,6 +127,10 @@ fn too_deep() -> String {
     format!("expression nested too deeply (more than {MAX_DEPTH} levels)")
 }
 
+fn nested_too_deeply() -> String {
+    format!("expression nested too deeply (more than {MAX_NESTING} levels)")
+}
+
 impl Parser<'_, '_> {
     fn peek(&self) -> Option<u8> {
         self.text.as_bytes().get(self.pos).copied()
@@ -178,8 +186,8 @@ impl Parser<'_, '_> {
 
     fn expr(&mut self, depth: usize) -> PResult {
         self.skip_ws();
-        if depth >= MAX_DEPTH {
-            return Err(self.error_here(too_deep()));
+        if depth >= MAX_NESTING {
+            return Err(self.error_here(nested_too_deeply()));
         }
         let cond = self.binary(1, depth)?;
         self.skip_ws();
@@ -269,15 +277,17 @@ impl Parser<'_, '_> {
         let Some(op) = op else {
             return self.power(depth);
         };
-        if depth >= MAX_DEPTH {
-            return Err(self.error_here(too_deep()));
+        if depth >= MAX_NESTING {
+            return Err(self.error_here(nested_too_deeply()));
         }
+        let at = self.pos;
         self.pos += 1;
         let (inner, height) = self.unary(depth + 1)?;
-        Ok(match op {
-            Some(op) => (Expr::Unary(op, Box::new(inner)), height + 1),
-            None => (inner, height),
-        })
+        match op {
+            Some(_) if height + 1 > MAX_DEPTH => Err(self.error_at(at, too_deep())),
+            Some(op) => Ok((Expr::Unary(op, Box::new(inner)), height + 1)),
+            None => Ok((inner, height)),
+        }
     }
 
     fn power(&mut self, depth: usize) -> PResult {

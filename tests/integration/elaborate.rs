@@ -29,7 +29,7 @@ fn num(x: f64) -> Value {
 }
 
 fn p(name: &str) -> Box<Expr> {
-    Box::new(Expr::Param(name.into()))
+    Box::new(Expr::Name(name.into()))
 }
 
 fn n(x: f64) -> Box<Expr> {
@@ -41,7 +41,7 @@ fn ex(op: BinOp, a: Box<Expr>, b: Box<Expr>) -> Value {
 }
 
 fn pv(name: &str) -> Value {
-    Value::Expr(Expr::Param(name.into()))
+    Value::Expr(Expr::Name(name.into()))
 }
 
 fn nodes2(a: &str, b: &str) -> [String; 2] {
@@ -232,7 +232,7 @@ fn params_may_reference_later_params() {
         param(
             vec![
                 assign("r1", num(1e3)),
-                assign("rb", Value::Expr(Expr::Neg(n(10.0)))),
+                assign("rb", Value::Expr(Expr::Unary(UnaryOp::Neg, n(10.0)))),
             ],
             3,
         ),

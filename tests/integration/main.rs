@@ -7,6 +7,7 @@ mod devices;
 mod differential;
 mod elaborate;
 mod engine;
+mod expr;
 mod golden;
 mod output;
 mod parse;

@@ -56,7 +56,7 @@ fn n(v: f64) -> Value {
 }
 
 fn param(name: &str) -> Box<Expr> {
-    Box::new(Expr::Param(name.into()))
+    Box::new(Expr::Name(name.into()))
 }
 
 #[test]
@@ -350,7 +350,7 @@ fn params_and_expressions() {
             "e",
             &Value::Expr(Expr::Binary(
                 BinOp::Div,
-                Box::new(Expr::Neg(Box::new(Expr::Binary(
+                Box::new(Expr::Unary(UnaryOp::Neg, Box::new(Expr::Binary(
                     BinOp::Add,
                     param("a"),
                     param("b")
@@ -361,7 +361,7 @@ fn params_and_expressions() {
     );
     match &elements(&p)[0].kind {
         ElementKind::Resistor { value, .. } => {
-            assert_eq!(value, &Value::Expr(Expr::Param("a".into())))
+            assert_eq!(value, &Value::Expr(Expr::Name("a".into())))
         }
         k => panic!("{k:?}"),
     }
@@ -437,7 +437,7 @@ fn passive_and_diode_forms() {
         &ElementKind::Inductor {
             nodes: ["a".into(), "b".into()],
             value: n(1e-3),
-            ic: Some(Value::Expr(Expr::Param("i0".into())))
+            ic: Some(Value::Expr(Expr::Name("i0".into())))
         }
     );
     assert_eq!(
@@ -489,7 +489,7 @@ fn source_forms() {
     assert_eq!(source_of("V1 a 0 DC 5").dc, Some(n(5.0)));
     assert_eq!(
         source_of("I1 a 0 dc {x}").dc,
-        Some(Value::Expr(Expr::Param("x".into())))
+        Some(Value::Expr(Expr::Name("x".into())))
     );
     assert_eq!(source_of("V1 a 0"), SourceSpec::default());
     assert_eq!(
@@ -524,8 +524,8 @@ fn source_forms() {
     let with_expr = source_of("V1 a 0 PWL(0 {v0} {t1} 5)");
     match with_expr.transient {
         Some(TranFunction::Pwl { points, .. }) => {
-            assert_eq!(points[0].1, Value::Expr(Expr::Param("v0".into())));
-            assert_eq!(points[1].0, Value::Expr(Expr::Param("t1".into())));
+            assert_eq!(points[0].1, Value::Expr(Expr::Name("v0".into())));
+            assert_eq!(points[1].0, Value::Expr(Expr::Name("t1".into())));
         }
         t => panic!("{t:?}"),
     }
@@ -562,7 +562,7 @@ fn directives() {
                 },
                 IcEntry {
                     node: "Out".into(),
-                    value: Value::Expr(Expr::Param("x".into()))
+                    value: Value::Expr(Expr::Name("x".into()))
                 }
             ],
             Span::default()
@@ -913,5 +913,330 @@ fn number_forms_match_ngspice() {
             "{text}: ngspice reads {r:e}, we read {:e}",
             ours[k]
         );
+    }
+}
+
+fn voltage(pos: &str, neg: Option<&str>) -> Box<Expr> {
+    Box::new(Expr::Voltage {
+        pos: pos.into(),
+        neg: neg.map(Into::into),
+        span: Span::default(),
+    })
+}
+
+fn kinds(text: &str) -> Vec<ElementKind> {
+    elements(&ok(text)).iter().map(|e| e.kind.clone()).collect()
+}
+
+#[test]
+fn behavioural_and_controlled_source_forms() {
+    let k = kinds(
+        "t\nB1 out 0 V = v(a, b)*2 + i(Vs)\nB2 x 0 I={abs(v(c))}\n+ + 1\nE1 o 0 c 0 2k\n\
+         G1 o 0 VCCS c 0 gain=1m\nF1 o 0 Vs 3\nH1 o 0 Vs {r1}\nE2 o 0 VALUE={v(a)*2}\n\
+         G2 o 0 cur = 'v(a)'\nE3 o 0 value v(a)\n",
+    );
+    let times = |a: Box<Expr>, b: Box<Expr>| Box::new(Expr::Binary(BinOp::Mul, a, b));
+    let two = || Box::new(Expr::Number(2.0));
+    assert_eq!(
+        k[0],
+        ElementKind::Behavioural {
+            output: ControlledOutput::Voltage,
+            nodes: ["out".into(), "0".into()],
+            expr: Expr::Binary(
+                BinOp::Add,
+                times(voltage("a", Some("b")), two()),
+                Box::new(Expr::Current {
+                    source: "Vs".into(),
+                    span: Span::default()
+                })
+            ),
+        }
+    );
+    assert_eq!(
+        k[1],
+        ElementKind::Behavioural {
+            output: ControlledOutput::Current,
+            nodes: ["x".into(), "0".into()],
+            expr: Expr::Binary(
+                BinOp::Add,
+                Box::new(Expr::Call {
+                    name: "abs".into(),
+                    args: vec![*voltage("c", None)],
+                    span: Span::default()
+                }),
+                Box::new(Expr::Number(1.0))
+            ),
+        }
+    );
+    assert_eq!(
+        k[2],
+        ElementKind::VoltageControlled {
+            output: ControlledOutput::Voltage,
+            nodes: ["o".into(), "0".into()],
+            control: ["c".into(), "0".into()],
+            gain: n(2e3),
+        }
+    );
+    assert_eq!(
+        k[3],
+        ElementKind::VoltageControlled {
+            output: ControlledOutput::Current,
+            nodes: ["o".into(), "0".into()],
+            control: ["c".into(), "0".into()],
+            gain: n(1e-3),
+        }
+    );
+    assert_eq!(
+        k[4],
+        ElementKind::CurrentControlled {
+            output: ControlledOutput::Current,
+            nodes: ["o".into(), "0".into()],
+            source: "Vs".into(),
+            gain: n(3.0),
+        }
+    );
+    assert_eq!(
+        k[5],
+        ElementKind::CurrentControlled {
+            output: ControlledOutput::Voltage,
+            nodes: ["o".into(), "0".into()],
+            source: "Vs".into(),
+            gain: Value::Expr(Expr::Name("r1".into())),
+        }
+    );
+    let value = |output, expr: Box<Expr>| ElementKind::Behavioural {
+        output,
+        nodes: ["o".into(), "0".into()],
+        expr: *expr,
+    };
+    assert_eq!(
+        k[6],
+        value(ControlledOutput::Voltage, times(voltage("a", None), two()))
+    );
+    assert_eq!(k[7], value(ControlledOutput::Current, voltage("a", None)));
+    assert_eq!(k[8], value(ControlledOutput::Voltage, voltage("a", None)));
+}
+
+#[test]
+fn expression_spans_point_into_the_card() {
+    let p = ok("t\nB1 out 0 V = 1 +\n+   abs(v(a))\n");
+    let ElementKind::Behavioural { expr, .. } = &elements(&p)[0].kind else {
+        panic!()
+    };
+    let Expr::Binary(_, _, call) = expr else {
+        panic!("{expr:?}")
+    };
+    let Expr::Call { span, args, .. } = call.as_ref() else {
+        panic!()
+    };
+    assert_eq!((span.line, span.col), (3, 5));
+    let Expr::Voltage { span, .. } = &args[0] else {
+        panic!()
+    };
+    assert_eq!((span.line, span.col), (3, 9));
+}
+
+#[test]
+fn braces_in_behavioural_expressions_are_removed_as_ngspice_removes_them() {
+    // ngspice 39.3 gives 8 for {2+3}*2 (golden/NGSPICE-FACTS.md §10).
+    let p = ok("t\nB1 a 0 V={2+3}*2\n");
+    let ElementKind::Behavioural { expr, .. } = &elements(&p)[0].kind else {
+        panic!()
+    };
+    let two = || Box::new(Expr::Number(2.0));
+    assert_eq!(
+        expr,
+        &Expr::Binary(
+            BinOp::Add,
+            two(),
+            Box::new(Expr::Binary(BinOp::Mul, Box::new(Expr::Number(3.0)), two()))
+        )
+    );
+    assert_eq!(p.warnings.len(), 1);
+    assert!(
+        p.warnings[0].message.contains("only delimit text"),
+        "{}",
+        p.warnings[0].message
+    );
+    assert_eq!(p.warnings[0].location.as_deref(), Some("t.cir:2:10"));
+    for quiet in [
+        "t\nB1 a 0 V={v(a)*2}\n",
+        "t\nB5 2 0 V = V(1) < {Vlow} ? {Vlow} : V(1)\n",
+        "t\nE1 a 0 VALUE = {v(a) + 1}\n",
+    ] {
+        assert!(ok(quiet).warnings.is_empty(), "{quiet}");
+    }
+}
+
+const CONTROLLED_ERRORS: &[(&str, usize, usize, &str)] = &[
+    (
+        "t\nB1 a 0 v(a)\n",
+        2,
+        8,
+        "expected V=expr or I=expr for behavioural source B1",
+    ),
+    ("t\nB1 a 0 V=\n", 2, 11, "expected an expression for behavioural source B1"),
+    ("t\nB1 a 0 V=1 + foo(2)\n", 2, 14, "unknown function 'foo'"),
+    ("t\nB1 a 0 V=(1+2\n", 2, 10, "unclosed '(' in expression"),
+    ("t\nB1 a 0 V=1+2)\n", 2, 13, "unmatched ')'"),
+    ("t\nB1 a 0 V=v(a) > 0 ? 2\n", 2, 19, "'?' without ':'"),
+    ("t\nB1 a 0 V=1 +\n+ sqrt(2\n", 3, 7, "unclosed '('"),
+    ("t\nB1 a 0 V=min(1)\n", 2, 10, "function 'min' takes 2 arguments, found 1"),
+    ("t\nB1 a 0 V=ddt(v(a))\n", 2, 10, "function 'ddt' is not supported"),
+    (
+        "t\nB1 a 0 V=v(a) tc1=1\n",
+        2,
+        15,
+        "instance parameter 'tc1=' of behavioural source B1 is not supported",
+    ),
+    (
+        "t\nE1 a 0 b\n",
+        2,
+        10,
+        "expected control node nc- for voltage-controlled voltage source E1",
+    ),
+    (
+        "t\nE1 a 0 b 0\n",
+        2,
+        12,
+        "expected gain for voltage-controlled voltage source E1",
+    ),
+    (
+        "t\nG1 a 0\n",
+        2,
+        8,
+        "expected control node nc+ for voltage-controlled current source G1",
+    ),
+    (
+        "t\nF1 a 0\n",
+        2,
+        8,
+        "expected a controlling source name for current-controlled current source F1",
+    ),
+    (
+        "t\nH1 a 0 V1\n",
+        2,
+        11,
+        "expected transresistance for current-controlled voltage source H1",
+    ),
+    (
+        "t\nE1 a 0 POLY(1) b 0 1 2\n",
+        2,
+        8,
+        "the POLY form of voltage-controlled voltage source E1 is not supported",
+    ),
+    (
+        "t\nG1 a 0 TABLE {v(1)} = (0,0) (1,1)\n",
+        2,
+        8,
+        "the TABLE form of voltage-controlled current source G1 is not supported",
+    ),
+    (
+        "t\nE1 a 0 LAPLACE {v(1)} {1/s}\n",
+        2,
+        8,
+        "the LAPLACE form",
+    ),
+    ("t\nF1 a 0 POLY(1) V1 0 1\n", 2, 8, "the POLY form of current-controlled"),
+    (
+        "t\nE1 a 0 b 0 2 3\n",
+        2,
+        14,
+        "polynomial coefficient lists (POLY) are not supported",
+    ),
+    (
+        "t\nG1 a 0 b 0 1 m=2\n",
+        2,
+        14,
+        "unknown parameter 'm' for voltage-controlled current source G1",
+    ),
+];
+
+#[test]
+fn controlled_source_errors_report_line_column_and_message() {
+    let mut failures = Vec::new();
+    for &(deck, line, col, fragment) in CONTROLLED_ERRORS {
+        let got = parse_str(deck, "t.cir").map(|_| ()).map_err(|e| {
+            ((e.line, e.col), e.message)
+        });
+        match got {
+            Err((at, message)) if message.contains(fragment) && at == (line, col) => {}
+            other => failures.push(format!(
+                "{deck:?}: expected {line}:{col} {fragment:?}, got {other:?}"
+            )),
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A deck with every controlled and behavioural form, for the round trip.
+const CONTROLLED_DECK: &str = "controlled sources\n\
+    .param k=2 r0=1k\n\
+    V1 a 0 DC 1\n\
+    Vs s 0 0\n\
+    B1 b 0 V=v(a)^2 - -2**k + (v(a) > 0.5 ? tanh(v(a,s)) : min(i(Vs), pwl(time, 0,0, 1m,1)))\n\
+    B2 c 0 I={!v(a) || v(b) >= 1 && u(time-1m) != 0} * r0\n\
+    B3 d 0 V=pwr(v(a), 3) + pow(-v(a), 0.5) + ternary_fcn(v(a) <= 0, 1, 2) + uramp(-time)\n\
+    E1 e 0 a 0 {k*2}\n\
+    G1 f 0 a s 1m\n\
+    F1 g 0 Vs -3\n\
+    H1 h 0 Vs {r0}\n\
+    E2 i 0 VALUE={v(a)*2 + temper}\n\
+    G2 j 0 cur='exp(-v(a))/r0'\n";
+
+#[test]
+fn controlled_sources_round_trip_through_emit() {
+    let first = ok(CONTROLLED_DECK);
+    let text = first.deck.to_string();
+    let second = ok(&text);
+    assert_eq!(first.deck, second.deck, "{text}");
+    assert_eq!(elements(&second).len(), 11);
+}
+
+/// Behavioural expressions as text, from the whole grammar.
+fn behavioural_text() -> impl Strategy<Value = String> {
+    let leaf = prop_oneof![
+        Just("v(a)".to_string()),
+        Just("V(x1.n2, 0)".to_string()),
+        Just("i(Vs)".to_string()),
+        Just("time".to_string()),
+        Just("k".to_string()),
+        (0.0f64..1e4).prop_map(|c| format!("{c}")),
+        Just("2.5meg".to_string()),
+    ];
+    leaf.prop_recursive(4, 24, 3, |inner| {
+        let ops = prop::sample::select(vec![
+            "+", "-", "*", "/", "^", "**", "==", "!=", "<>", "<", "<=", ">", ">=", "&&", "||",
+        ]);
+        let funcs = prop::sample::select(vec!["abs", "sqrt", "exp", "ln", "sin", "u", "floor"]);
+        prop_oneof![
+            (inner.clone(), ops, inner.clone()).prop_map(|(a, op, b)| format!("{a} {op} {b}")),
+            (prop::sample::select(vec!["-", "!", "+"]), inner.clone())
+                .prop_map(|(op, a)| format!("{op}{a}")),
+            inner.clone().prop_map(|a| format!("({a})")),
+            (funcs, inner.clone()).prop_map(|(f, a)| format!("{f}({a})")),
+            (inner.clone(), inner.clone()).prop_map(|(a, b)| format!("max({a}, {b})")),
+            (inner.clone(), inner.clone(), inner.clone())
+                .prop_map(|(c, a, b)| format!("{c} ? {a} : {b}")),
+            inner.prop_map(|a| format!("pwl({a}, 0, 1, 2, 3)")),
+        ]
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+    #[test]
+    fn generated_controlled_cards_round_trip(
+        expr in behavioural_text(),
+        letter in prop::sample::select(vec!["B1 o 0 V=", "B2 o 0 I=", "E1 o 0 VALUE=", "G1 o 0 value "]),
+        gain in 0.0f64..1e3,
+    ) {
+        let deck = format!(
+            "t\n{letter}{expr}\nE2 a 0 b c {gain}\nF1 a 0 Vs {{k*{gain}}}\n"
+        );
+        let first = ok(&deck);
+        let again = ok(&first.deck.to_string());
+        prop_assert_eq!(&first.deck, &again.deck);
     }
 }
