@@ -8,6 +8,7 @@ mod differential;
 mod elaborate;
 mod engine;
 mod engine_options;
+mod expr;
 mod golden;
 mod output;
 mod parse;
