@@ -26,11 +26,12 @@
 //!
 //! A breakpoint restarts the integration when any source that needs a restart has a corner
 //! there (or within the merging gap after it): a current source, any other voltage source,
-//! or a waveform whose value jumps anywhere ([`Waveform::is_continuous`]).
+//! or a waveform whose value jumps anywhere ([`TimeBreaks::is_continuous`]): a behavioural
+//! source's breakpoints of time always restart.
 
 use crate::circuit::topology::{Entry, Kind, Topology};
 use crate::circuit::{Circuit, Node};
-use crate::device::source::Waveform;
+use crate::device::breaks::TimeBreaks;
 
 /// The element values the classification reads, by index into the circuit's lists: the
 /// circuit's own, or a system's, which a sweep changes in place.
@@ -62,7 +63,7 @@ pub struct Breakpoint {
 /// Tracks the next breakpoint over all sources and TSTOP.
 pub struct Breakpoints<'c> {
     /// Every source waveform whose corners are landed on, and whether they restart.
-    waveforms: Vec<(&'c Waveform, bool)>,
+    waveforms: Vec<(&'c dyn TimeBreaks, bool)>,
     tstop: f64,
     min_gap: f64,
 }
@@ -88,7 +89,7 @@ impl<'c> Breakpoints<'c> {
         // A source repeating faster than `min_gap` would force a landing every `min_gap`, for
         // ever: it is sampled instead (elaboration warns about it).
         let waveforms = (topology.entries.iter())
-            .filter_map(|e| e.waveform.map(|w| (w, smooth(e))))
+            .filter_map(|e| e.breaks.map(|w| (w, smooth(e))))
             .filter(|(w, _)| w.repeats_faster_than(min_gap).is_none())
             .map(|(w, smooth)| (w, !(smooth && w.is_continuous())))
             .collect();
@@ -280,6 +281,7 @@ impl Incidence {
 mod tests {
     use super::*;
     use crate::circuit::{Capacitor, Diode, Inductor, Resistor, Source};
+    use crate::device::source::Waveform;
 
     /// TMAX the test circuits' L–C mode (1/√(LC) = 3.2e4 rad/s) is resolved by.
     const TMAX: f64 = 1e-5;

@@ -5,9 +5,16 @@
 //! the second iteration on, with no junction limited in the load —
 //! `|xₖ₊₁ − xₖ| ≤ RELTOL·max(|xₖ₊₁|, |xₖ|) + VNTOL` for voltages (`ABSTOL` for branch
 //! currents) and every junction's current predicted by its linearisation,
-//! `îd = id + gd·Δvd`, is within `RELTOL·max(|îd|, |id|) + ABSTOL` of `id`.
-//! Linear circuits are solved exactly by one iteration.
+//! `îd = id + gd·Δvd`, is within `RELTOL·max(|îd|, |id|) + ABSTOL` of `id`, and every
+//! behavioural source's value at the new iterate is within its tolerance of the value it was
+//! loaded with ([`super::stamps::behavioural`]). Linear circuits are solved exactly by one
+//! iteration.
+//!
+//! A behavioural source whose expression cannot be evaluated at an iterate (`sqrt` of a
+//! negative number, …) ends the iteration with [`NewtonFailure::Domain`]; the caller treats it
+//! as a failure to converge (a shorter step may avoid that iterate).
 
+use super::stamps::behavioural::{EvalFault, Tolerances};
 use super::system::{JunctionState, LoadContext, System};
 use crate::circuit::SimOptions;
 
@@ -18,6 +25,8 @@ pub enum NewtonFailure {
     NoConvergence { culprit: Option<String> },
     /// The matrix could not be factored; the unknown where the pivot failed, when known.
     Singular { culprit: Option<String> },
+    /// A behavioural source's expression has no value at the iterate.
+    Domain(EvalFault),
 }
 
 impl NewtonFailure {
@@ -26,6 +35,16 @@ impl NewtonFailure {
             NewtonFailure::NoConvergence { culprit } | NewtonFailure::Singular { culprit } => {
                 culprit.as_deref()
             }
+            NewtonFailure::Domain(fault) => Some(&fault.element),
+        }
+    }
+
+    /// What went wrong, for messages: the element and its expression's fault for a domain
+    /// failure.
+    pub fn fault(&self) -> Option<&EvalFault> {
+        match self {
+            NewtonFailure::Domain(fault) => Some(fault),
+            _ => None,
         }
     }
 }
@@ -70,13 +89,15 @@ pub fn solve(
     let linear = sys.is_linear() && !sys.ic_hold_active;
     let mut culprit = None;
     for iteration in 0..max_iterations.max(1) {
-        let limited = sys.load(
-            &state.x,
-            &ctx,
-            &state.history,
-            &mut state.junctions,
-            &mut state.rhs,
-        );
+        let limited = sys
+            .load(
+                &state.x,
+                &ctx,
+                &state.history,
+                &mut state.junctions,
+                &mut state.rhs,
+            )
+            .map_err(NewtonFailure::Domain)?;
         if let Err(unknown) = sys.solve(&mut state.rhs, &ctx) {
             return Err(NewtonFailure::Singular {
                 culprit: unknown.map(|i| sys.unknown_name(i)),
@@ -90,6 +111,7 @@ pub fn solve(
             Some(None)
         } else {
             first_unconverged(sys, &state.rhs, &state.x, &state.junctions, options)
+                .or_else(|| behavioural_unconverged(sys, &state.rhs, ctx.time, options))
         };
         std::mem::swap(&mut state.x, &mut state.rhs);
         ctx.init_junctions = false;
@@ -132,4 +154,21 @@ fn first_unconverged(
         }
     }
     None
+}
+
+/// `None` when every behavioural source's value at `new` is within tolerance of the value
+/// it was loaded with; otherwise `Some(its name)`.
+fn behavioural_unconverged(
+    sys: &mut System,
+    new: &[f64],
+    time: f64,
+    options: &SimOptions,
+) -> Option<Option<String>> {
+    let tol = Tolerances {
+        reltol: options.reltol,
+        vntol: options.vntol,
+        abstol: options.abstol,
+    };
+    let name = sys.behavioural.first_unconverged(new, time, &tol)?;
+    Some(Some(name.to_string()))
 }

@@ -2,10 +2,12 @@
 //!
 //! Default (as ngspice 39.3 orders them): `time`, every circuit node voltage `v(node)` in
 //! order of first appearance (diode-internal nodes are not written), then the branch
-//! currents: inductors `i(l…)`, then voltage sources `i(v…)`, each in reverse deck order. A `.save`/`.print` list restricts it to those
-//! vectors, in their order (time always first).
+//! currents in the order ngspice creates them ([`branch_order`]). A `.save`/`.print` list
+//! restricts it to those vectors, in their order (time always first).
 
 use super::system::System;
+use crate::circuit::topology::{Control, ElementRef, Kind};
+use crate::circuit::{Circuit, Output};
 use crate::output::{VarKind, Variable};
 
 /// The output vectors and the unknown each one reads.
@@ -25,20 +27,14 @@ impl OutputPlan {
         let nodes = c.nodes.iter().enumerate();
         let all: Vec<Candidate> = nodes
             .map(|(i, n)| Candidate::new(VarKind::Voltage, n, i))
-            .chain((0..c.inductors.len()).rev().map(|k| {
-                Candidate::new(
+            .chain(branch_order(c).into_iter().filter_map(|owner| {
+                let unknown = sys.unknowns.branch_of(owner)?;
+                Some(Candidate::new(
                     VarKind::Current,
-                    &c.inductors[k].name,
-                    sys.inductors.branch(k),
-                )
+                    branch_name(c, owner),
+                    unknown,
+                ))
             }))
-            .chain(
-                c.vsources
-                    .iter()
-                    .zip(&sys.sources.vsource_branch)
-                    .rev()
-                    .map(|(v, &j)| Candidate::new(VarKind::Current, &v.name, j)),
-            )
             .collect();
         let chosen: Vec<&Candidate> = if c.saves.is_empty() {
             all.iter().collect()
@@ -123,5 +119,59 @@ fn normalise(name: &str) -> String {
         lower
     } else {
         format!("v({lower})")
+    }
+}
+
+/// The branch currents in the order ngspice 39.3 creates them (`golden/NGSPICE-FACTS.md`):
+/// device types in its order — B sources, F, H, inductors, E, V sources — each type's
+/// elements in reverse deck order; an element creates its own branch first, then those of
+/// the elements it reads (an F's or H's controlling source, a B source's `i(…)`s), unless
+/// they exist already.
+fn branch_order(c: &Circuit) -> Vec<ElementRef> {
+    let mut order = Vec::new();
+    let mut created = std::collections::HashSet::new();
+    let mut create = |e: ElementRef, order: &mut Vec<ElementRef>| {
+        if e.kind.owns_branch() && created.insert(e) {
+            order.push(e);
+        }
+    };
+    let at = |kind, index| ElementRef { kind, index };
+    for (k, b) in c.behavioural.iter().enumerate().rev() {
+        if b.output == Output::Voltage {
+            create(at(Kind::BehaviouralVoltage, k), &mut order);
+        }
+        for control in &b.controls {
+            if let Control::Branch(owner) = control {
+                create(*owner, &mut order);
+            }
+        }
+    }
+    for f in c.cccs.iter().rev() {
+        create(f.source, &mut order);
+    }
+    for (k, h) in c.ccvs.iter().enumerate().rev() {
+        create(at(Kind::Ccvs, k), &mut order);
+        create(h.source, &mut order);
+    }
+    for k in (0..c.inductors.len()).rev() {
+        create(at(Kind::Inductor, k), &mut order);
+    }
+    for k in (0..c.vcvs.len()).rev() {
+        create(at(Kind::Vcvs, k), &mut order);
+    }
+    for k in (0..c.vsources.len()).rev() {
+        create(at(Kind::VoltageSource, k), &mut order);
+    }
+    order
+}
+
+/// The name of an element that owns a branch.
+fn branch_name(c: &Circuit, e: ElementRef) -> &str {
+    match e.kind {
+        Kind::VoltageSource => &c.vsources[e.index].name,
+        Kind::Inductor => &c.inductors[e.index].name,
+        Kind::Vcvs => &c.vcvs[e.index].name,
+        Kind::Ccvs => &c.ccvs[e.index].name,
+        _ => &c.behavioural[e.index].name,
     }
 }

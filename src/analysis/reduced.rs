@@ -1,6 +1,8 @@
 //! Newton on the junction voltages alone, for circuits that are linear apart from a few
 //! two-terminal junctions (diodes, ideal diodes) — the arterial deck's four valves among
-//! ~600 unknowns.
+//! ~600 unknowns. A circuit with a behavioural source that reads the solution is left to
+//! full Newton ([`ReducedNewton::new`] declines it); sources of time alone are part of the
+//! linear right-hand side and stay.
 //!
 //! With the linear part `A` (resistors, sources, companion conductances) factored once per
 //! step size, and `U` the m incidence columns of the junctions (`e_a − e_b`), MNA reads
@@ -96,7 +98,9 @@ impl ReducedNewton {
     /// A workspace for `sys`, or `None` when the circuit has no junctions or too many.
     pub fn new(sys: &System) -> Option<Self> {
         let m = sys.junction_count();
-        if m == 0 || m > MAX_JUNCTIONS {
+        // Behavioural sources that read the solution are not junctions: such a circuit is
+        // solved by full Newton.
+        if m == 0 || m > MAX_JUNCTIONS || !sys.behavioural.nonlinear.is_empty() {
             return None;
         }
         let n = sys.size + 1;
@@ -210,7 +214,8 @@ impl ReducedNewton {
             .factor_linear_part(ctx)
             .map_err(|_| ReducedFailure::Fallback)?;
         self.select_influence(sys, key, refactored)?;
-        sys.linear_rhs(ctx, &state.history, &mut self.y);
+        sys.linear_rhs(ctx, &state.history, &mut self.y)
+            .map_err(|fault| ReducedFailure::Newton(NewtonFailure::Domain(fault)))?;
         // The junctions' terminals are coupled unknowns: the branch currents and series
         // nodes are completed once, on the final solution. The reconstruction checks that
         // the solution is finite (`sane_scale`).

@@ -189,7 +189,7 @@ fn unresolvable_sources(
     };
     (topology.entries.iter())
         .filter_map(|s| {
-            let period = s.waveform?.repeats_faster_than(resolution)?;
+            let period = s.breaks?.repeats_faster_than(resolution)?;
             Some(Warning {
                 message: format!(
                     "{} repeats every {period:e} s, faster than the breakpoint resolution \

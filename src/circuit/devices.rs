@@ -3,8 +3,10 @@
 //! accepts some zero or negative values, hemospice refuses them); a diode's area must be
 //! positive; initial conditions must be finite.
 
+use super::controlled::PendingBranch;
 use super::diag::{error_at, warning_at};
 use super::models::{ModelEnv, ModelUse, Models};
+use super::nodes::NodeTable;
 use super::params::Scopes;
 use super::sources;
 use super::subckt::Leaf;
@@ -19,6 +21,12 @@ pub(crate) struct Builder<'a, 'd> {
     pub tran: Option<&'a TranSpec>,
     pub models: Models,
     pub warnings: Vec<Warning>,
+    /// The flat circuit's nodes (a behavioural source's `v(…)` is looked up there).
+    pub nodes: &'a NodeTable,
+    /// The circuit's GMIN (a behavioural source's divisions are guarded with it).
+    pub gmin: f64,
+    /// Branch currents read by elements, resolved once every element exists.
+    pub pending: Vec<PendingBranch>,
 }
 
 /// An element for messages ("resistor r1"), formatted only when a message is made.
@@ -47,7 +55,12 @@ fn positive(what: &Named, quantity: &str, v: f64, zero_hint: &str) -> Result<f64
 }
 
 impl Builder<'_, '_> {
-    fn eval(&self, leaf: &Leaf, value: &Value, what: impl Display) -> Result<f64, ElabError> {
+    pub(crate) fn eval(
+        &self,
+        leaf: &Leaf,
+        value: &Value,
+        what: impl Display,
+    ) -> Result<f64, ElabError> {
         self.env.scopes.eval(leaf.scope, value).map_err(|e| {
             error_at(
                 self.env.deck,
@@ -225,14 +238,17 @@ impl Builder<'_, '_> {
             ElementKind::SubcktCall { .. } => {
                 return Err(fail(format!("instance {} was not expanded", leaf.name)));
             }
-            ElementKind::VoltageControlled { .. }
-            | ElementKind::CurrentControlled { .. }
-            | ElementKind::Behavioural { .. } => {
-                return Err(fail(format!(
-                    "element {}: controlled and behavioural sources (B, E, F, G, H) are not \
-                     supported yet",
-                    leaf.name
-                )));
+            ElementKind::VoltageControlled { output, gain, .. } => {
+                return self.add_voltage_controlled(leaf, *output, gain, circuit);
+            }
+            ElementKind::CurrentControlled {
+                output,
+                source,
+                gain,
+                ..
+            } => return self.add_current_controlled(leaf, *output, source, gain, circuit),
+            ElementKind::Behavioural { output, expr, .. } => {
+                return self.add_behavioural(leaf, *output, expr, circuit);
             }
         }
         Ok(())

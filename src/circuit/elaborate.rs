@@ -15,7 +15,7 @@ use super::directives::{self, OptionOutcome, Vector, VectorNames};
 use super::models::{ModelEnv, Models};
 use super::names::NameSet;
 use super::params::{ParamDef, Scopes};
-use super::{checks, subckt, Circuit, SimOptions, TranSpec};
+use super::{checks, controlled, subckt, Circuit, SimOptions, TranSpec};
 use crate::error::{ElabError, Warning};
 use crate::parse::ast::{Deck, Item, Span};
 use std::collections::HashSet;
@@ -37,6 +37,7 @@ pub fn elaborate(deck: &Deck) -> Result<(Circuit, Vec<Warning>), ElabError> {
 
     let mut circuit = Circuit {
         title: deck.title.clone(),
+        options: options(deck, &scopes, &mut warnings)?,
         ..Circuit::default()
     };
     let mut builder = Builder {
@@ -48,24 +49,26 @@ pub fn elaborate(deck: &Deck) -> Result<(Circuit, Vec<Warning>), ElabError> {
         tran: tran.as_ref(),
         models: Models::default(),
         warnings: Vec::new(),
+        nodes: &flat.nodes,
+        gmin: circuit.options.gmin,
+        pending: Vec::new(),
     };
     for leaf in flat.leaves {
         builder.add(leaf, &mut circuit)?;
     }
+    controlled::resolve_branches(&mut circuit, &builder.pending, deck)?;
     warnings.append(&mut builder.warnings);
     circuit.diode_models = builder.models.diodes;
     circuit.sidiode_models = builder.models.sidiodes;
     circuit.tran = tran;
     let nodes = flat.nodes;
 
-    circuit.options = options(deck, &scopes, &mut warnings)?;
     circuit.op = deck.items.iter().any(|i| matches!(i, Item::Op(_)));
     circuit.initial_conditions = initial_conditions(deck, &scopes, &|n| nodes.get(n))?;
-    let branches: NameSet<&str> = circuit
-        .vsources
-        .iter()
-        .map(|v| v.name.as_str())
-        .chain(circuit.inductors.iter().map(|l| l.name.as_str()))
+    let topology = circuit.topology();
+    let branches: NameSet<&str> = (topology.entries.iter())
+        .filter(|e| e.kind().owns_branch())
+        .map(|e| e.name)
         .collect();
     let known = VectorNames {
         node_exists: &|n| nodes.get(n).is_some(),

@@ -7,6 +7,7 @@
 //! Nodes are numbered 0.. in order of first appearance; ground (`0`, `gnd`) is `None`.
 
 mod checks;
+mod controlled;
 mod devices;
 mod diag;
 mod directives;
@@ -19,10 +20,11 @@ mod sources;
 mod subckt;
 pub mod topology;
 
+use crate::device::breaks::{TimeBreaks, TimeEvents};
 use crate::device::diode::DiodeModel;
 use crate::device::sidiode::SidiodeModel;
 use crate::device::source::Waveform;
-use topology::{Device, ElementRef, Kind};
+use topology::{Control, Device, ElementRef, Kind};
 
 /// A circuit node: `None` is ground, `Some(i)` indexes [`Circuit::nodes`].
 pub type Node = Option<usize>;
@@ -87,6 +89,46 @@ pub struct IdealDiode {
     pub nodes: [Node; 2],
     /// Index into [`Circuit::sidiode_models`].
     pub model: usize,
+}
+
+/// `E n+ n- nc+ nc- gain` (voltage output) and `G n+ n- nc+ nc- gm` (current output): the
+/// output is `gain · (v(nc+) − v(nc−))`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VoltageControlled {
+    pub name: String,
+    pub nodes: [Node; 2],
+    pub control: [Node; 2],
+    pub gain: f64,
+}
+
+/// `F n+ n- Vctrl gain` (current output) and `H n+ n- Vctrl r` (voltage output): the output
+/// is `gain · i(Vctrl)`, `Vctrl` any element that owns a branch current
+/// ([`topology::Kind::owns_branch`]) other than an inductor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurrentControlled {
+    pub name: String,
+    pub nodes: [Node; 2],
+    pub source: ElementRef,
+    pub gain: f64,
+}
+
+/// What a controlled or behavioural source drives.
+pub use crate::parse::ast::ControlledOutput as Output;
+
+/// `B n+ n- V=expr` / `I=expr`: a voltage across its nodes (a branch of its own) or a current
+/// from n+ through it to n−, the value of a compiled expression of `time` and of the
+/// unknowns in `controls`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Behavioural {
+    pub name: String,
+    pub nodes: [Node; 2],
+    pub output: Output,
+    pub program: crate::expr::Program,
+    /// What each control slot of `program` reads: a node voltage (ground reads 0) or a
+    /// branch current.
+    pub controls: Vec<topology::Control>,
+    /// Where the value has corners or jumps in time alone.
+    pub events: TimeEvents,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -170,6 +212,16 @@ pub struct Circuit {
     pub diode_models: Vec<(String, DiodeModel)>,
     pub ideal_diodes: Vec<IdealDiode>,
     pub sidiode_models: Vec<(String, SidiodeModel)>,
+    /// `E` elements.
+    pub vcvs: Vec<VoltageControlled>,
+    /// `G` elements.
+    pub vccs: Vec<VoltageControlled>,
+    /// `F` elements.
+    pub cccs: Vec<CurrentControlled>,
+    /// `H` elements.
+    pub ccvs: Vec<CurrentControlled>,
+    /// `B` elements (and `E`/`G` with `VALUE=`).
+    pub behavioural: Vec<Behavioural>,
     pub options: SimOptions,
     pub tran: Option<TranSpec>,
     /// `.op` present.
@@ -199,6 +251,45 @@ macro_rules! two_terminal {
 
 two_terminal!(Resistor, Capacitor, Inductor, Diode, IdealDiode);
 
+impl Device for VoltageControlled {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn terminals(&self) -> [Node; 2] {
+        self.nodes
+    }
+    fn for_each_control(&self, read: &mut dyn FnMut(Control)) {
+        read(Control::Voltage(self.control[0], self.control[1]));
+    }
+}
+
+impl Device for CurrentControlled {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn terminals(&self) -> [Node; 2] {
+        self.nodes
+    }
+    fn for_each_control(&self, read: &mut dyn FnMut(Control)) {
+        read(Control::Branch(self.source));
+    }
+}
+
+impl Device for Behavioural {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn terminals(&self) -> [Node; 2] {
+        self.nodes
+    }
+    fn for_each_control(&self, read: &mut dyn FnMut(Control)) {
+        self.controls.iter().for_each(|&c| read(c));
+    }
+    fn breaks(&self) -> Option<&dyn TimeBreaks> {
+        (!self.events.is_empty()).then_some(&self.events as &dyn TimeBreaks)
+    }
+}
+
 impl Device for Source {
     fn name(&self) -> &str {
         &self.name
@@ -206,8 +297,8 @@ impl Device for Source {
     fn terminals(&self) -> [Node; 2] {
         self.nodes
     }
-    fn waveform(&self) -> Option<&Waveform> {
-        self.waveform.as_ref()
+    fn breaks(&self) -> Option<&dyn TimeBreaks> {
+        self.waveform.as_ref().map(|w| w as &dyn TimeBreaks)
     }
 }
 
@@ -239,6 +330,11 @@ impl Circuit {
         each(&self.inductors, |_| Kind::Inductor, visit);
         each(&self.diodes, |_| Kind::Diode, visit);
         each(&self.ideal_diodes, |_| Kind::IdealDiode, visit);
+        each(&self.vcvs, |_| Kind::Vcvs, visit);
+        each(&self.vccs, |_| Kind::Vccs, visit);
+        each(&self.cccs, |_| Kind::Cccs, visit);
+        each(&self.ccvs, |_| Kind::Ccvs, visit);
+        each(&self.behavioural, |b| Kind::behavioural(b.output), visit);
     }
 
     /// The topology view of the circuit.

@@ -23,6 +23,7 @@ use crate::error::{ElabError, Warning};
 use crate::parse::ast::{Deck, Element, ElementKind, Item, ModelDef, ParamAssign, Span, SubcktDef};
 use std::borrow::Cow;
 use std::collections::HashMap;
+use std::rc::Rc;
 
 /// Deepest allowed subcircuit nesting.
 pub(crate) const MAX_DEPTH: usize = 100;
@@ -40,6 +41,11 @@ pub(crate) struct Leaf<'d> {
     /// Its first two nodes (`None` past the last one): every element has two, and a code
     /// model written with another count is refused when it is built.
     pub nodes: [Node; 2],
+    /// The controlling nodes of an `E`/`G` (`[None, None]` for other elements).
+    pub control_nodes: [Node; 2],
+    /// How the names written in its subcircuit map to flat names (a behavioural source's
+    /// `v(…)` and `i(…)`, a current-controlled source's controlling source).
+    pub namer: Rc<Namer>,
     /// Parameter scope its values are evaluated in.
     pub scope: ScopeId,
     /// Definition scope its model names are looked up in.
@@ -167,21 +173,27 @@ pub(crate) struct Flat<'d> {
     pub names: NameMap<String, Span>,
 }
 
-struct Frame<'d> {
-    items: &'d [Item],
-    next: usize,
+/// How names written inside one subcircuit instance (or at the top level) map to flat names.
+#[derive(Debug, Default)]
+pub(crate) struct Namer {
     /// Instance path, empty at top level.
     path: String,
     /// Port name (lowercase) → the caller's flat node name.
     ports: NameMap<String, String>,
+}
+
+struct Frame<'d> {
+    items: &'d [Item],
+    next: usize,
+    namer: Rc<Namer>,
     scope: ScopeId,
     defs: usize,
     subckt: Option<&'d SubcktDef>,
 }
 
-impl Frame<'_> {
-    /// Flat name of a node as written in this frame ("0" for ground).
-    fn node_name<'a>(&'a self, written: &'a str) -> Cow<'a, str> {
+impl Namer {
+    /// Flat name of a node as written here ("0" for ground).
+    pub(crate) fn node_name<'a>(&'a self, written: &'a str) -> Cow<'a, str> {
         let lower = lowercase(written);
         if is_ground(&lower) {
             return Cow::Borrowed("0");
@@ -196,7 +208,7 @@ impl Frame<'_> {
     }
 
     /// Flat element name: `r1` at top level, `r.x1.r1` inside `x1` (ngspice's scheme).
-    fn element_name(&self, written: &str) -> String {
+    pub(crate) fn element_name(&self, written: &str) -> String {
         let lower = lowercase(written);
         match lower.chars().next() {
             Some(first) if !self.path.is_empty() => format!("{first}.{}.{lower}", self.path),
@@ -268,8 +280,7 @@ pub(crate) fn flatten<'d>(
     let mut stack = vec![Frame {
         items: &deck.items,
         next: 0,
-        path: String::new(),
-        ports: NameMap::default(),
+        namer: Rc::new(Namer::default()),
         scope: GLOBAL,
         defs: top_defs,
         subckt: None,
@@ -313,22 +324,31 @@ pub(crate) fn flatten<'d>(
             stack.push(child);
             continue;
         }
-        let name = frame.element_name(&element.name);
+        let name = frame.namer.element_name(&element.name);
         if name.is_empty() {
             return Err(error_at(deck, element.span, "element with an empty name"));
         }
+        let namer = &frame.namer;
         let mut nodes = [None; 2];
         for (i, written) in element_nodes(&element.kind).iter().enumerate() {
-            let node = flat.nodes.intern(&frame.node_name(written));
+            let node = flat.nodes.intern(&namer.node_name(written));
             if let Some(slot) = nodes.get_mut(i) {
                 *slot = node;
             }
         }
+        let control_nodes = match &element.kind {
+            ElementKind::VoltageControlled { control, .. } => control
+                .each_ref()
+                .map(|c| flat.nodes.intern(&namer.node_name(c))),
+            _ => [None; 2],
+        };
         register(deck, &mut flat.names, &name, element.span, "element")?;
         flat.leaves.push(Leaf {
             name,
             element,
             nodes,
+            control_nodes,
+            namer: Rc::clone(namer),
             scope: frame.scope,
             defs: frame.defs,
         });
@@ -387,7 +407,7 @@ fn instantiate<'d>(
     let Some(caller) = stack.last() else {
         return Err(error_at(deck, span, "instance outside any scope"));
     };
-    let path = caller.instance_path(&call.element.name);
+    let path = caller.namer.instance_path(&call.element.name);
     register(deck, names, &path, span, "instance")?;
     let subckt_name = call.subckt.to_lowercase();
     let Some(def) = defs.subckt(caller.defs, &subckt_name) else {
@@ -493,7 +513,7 @@ fn instantiate<'d>(
     for (formal, actual) in def.ports.iter().zip(call.nodes) {
         let formal = formal.to_lowercase();
         if ports
-            .insert(formal.clone(), caller.node_name(actual).into_owned())
+            .insert(formal.clone(), caller.namer.node_name(actual).into_owned())
             .is_some()
         {
             return Err(error_at(
@@ -509,8 +529,7 @@ fn instantiate<'d>(
     Ok(Frame {
         items: &def.items,
         next: 0,
-        path,
-        ports,
+        namer: Rc::new(Namer { path, ports }),
         scope,
         defs: local_defs,
         subckt: Some(def),

@@ -20,7 +20,7 @@
 //! matrix, since a stamp reads its voltage).
 
 use super::{Circuit, Node};
-use crate::device::source::Waveform;
+use crate::device::breaks::TimeBreaks;
 
 /// The element kinds, one per family of [`Circuit`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -32,6 +32,18 @@ pub enum Kind {
     CurrentSource,
     Diode,
     IdealDiode,
+    /// `E`: voltage-controlled voltage source.
+    Vcvs,
+    /// `G`: voltage-controlled current source.
+    Vccs,
+    /// `F`: current-controlled current source.
+    Cccs,
+    /// `H`: current-controlled voltage source.
+    Ccvs,
+    /// `B … V=`.
+    BehaviouralVoltage,
+    /// `B … I=`.
+    BehaviouralCurrent,
 }
 
 /// What an element is between its two terminals at DC.
@@ -51,8 +63,16 @@ impl Kind {
     pub fn dc(self) -> Dc {
         match self {
             Kind::Resistor | Kind::Diode | Kind::IdealDiode => Dc::Conducts,
-            Kind::Inductor | Kind::VoltageSource => Dc::FixesVoltage,
-            Kind::Capacitor | Kind::CurrentSource => Dc::Open,
+            Kind::Inductor
+            | Kind::VoltageSource
+            | Kind::Vcvs
+            | Kind::Ccvs
+            | Kind::BehaviouralVoltage => Dc::FixesVoltage,
+            Kind::Capacitor
+            | Kind::CurrentSource
+            | Kind::Vccs
+            | Kind::Cccs
+            | Kind::BehaviouralCurrent => Dc::Open,
         }
     }
 
@@ -72,6 +92,20 @@ impl Kind {
             Kind::CurrentSource => "current source",
             Kind::Diode => "diode",
             Kind::IdealDiode => "ideal diode",
+            Kind::Vcvs => "voltage-controlled voltage source",
+            Kind::Vccs => "voltage-controlled current source",
+            Kind::Cccs => "current-controlled current source",
+            Kind::Ccvs => "current-controlled voltage source",
+            Kind::BehaviouralVoltage => "behavioural voltage source",
+            Kind::BehaviouralCurrent => "behavioural current source",
+        }
+    }
+
+    /// The kind of a behavioural source with this output.
+    pub fn behavioural(output: crate::parse::ast::ControlledOutput) -> Kind {
+        match output {
+            crate::parse::ast::ControlledOutput::Voltage => Kind::BehaviouralVoltage,
+            crate::parse::ast::ControlledOutput::Current => Kind::BehaviouralCurrent,
         }
     }
 }
@@ -100,13 +134,13 @@ pub trait Device {
     /// The voltages and branch currents the element reads.
     fn for_each_control(&self, _read: &mut dyn FnMut(Control)) {}
     /// The element's own breakpoints in time (source corners), if it has any.
-    fn waveform(&self) -> Option<&Waveform> {
+    fn breaks(&self) -> Option<&dyn TimeBreaks> {
         None
     }
 }
 
 /// One element in the view.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Entry<'c> {
     pub element: ElementRef,
     pub name: &'c str,
@@ -115,7 +149,8 @@ pub struct Entry<'c> {
     pub control_nodes: Vec<usize>,
     /// Branch currents the element reads.
     pub control_branches: Vec<ElementRef>,
-    pub waveform: Option<&'c Waveform>,
+    /// Its breakpoints in time, if its value is a function of time.
+    pub breaks: Option<&'c dyn TimeBreaks>,
 }
 
 impl Entry<'_> {
@@ -148,7 +183,7 @@ impl<'c> Topology<'c> {
                 terminals: device.terminals(),
                 control_nodes,
                 control_branches,
-                waveform: device.waveform(),
+                breaks: device.breaks(),
             });
         });
         Topology {

@@ -116,7 +116,10 @@ pub fn compile(expr: &Expr, ctx: &Context<'_>) -> Result<Program, CompileError> 
         (TimeBreak::At(_), TimeBreak::Every { .. }) => std::cmp::Ordering::Less,
         (TimeBreak::Every { .. }, TimeBreak::At(_)) => std::cmp::Ordering::Greater,
         (
-            TimeBreak::Every { first: f, period: p },
+            TimeBreak::Every {
+                first: f,
+                period: p,
+            },
             TimeBreak::Every {
                 first: g,
                 period: q,
@@ -166,7 +169,8 @@ impl Entry {
 
     /// The time-dependent affine form, when the value is one (a ≠ 0).
     fn in_time(&self) -> Option<(f64, f64)> {
-        self.affine.filter(|&(a, b)| a != 0.0 && a.is_finite() && b.is_finite())
+        self.affine
+            .filter(|&(a, b)| a != 0.0 && a.is_finite() && b.is_finite())
     }
 }
 
@@ -276,9 +280,10 @@ impl Compiler<'_, '_> {
                     self.materialize_top()?;
                     self.pop()?;
                     self.push(Entry::dynamic(None));
-                    let jump = self.jumps.pop().ok_or_else(|| {
-                        error("internal error: ternary without its jump", None)
-                    })?;
+                    let jump = self
+                        .jumps
+                        .pop()
+                        .ok_or_else(|| error("internal error: ternary without its jump", None))?;
                     self.patch(jump)?;
                 }
                 Task::Dead {
@@ -321,7 +326,10 @@ impl Compiler<'_, '_> {
                 let func = match Func::lookup(name) {
                     Lookup::Known(f) => f,
                     Lookup::Unsupported(n) => {
-                        return Err(error(format!("function '{n}' is not supported"), Some(*span)))
+                        return Err(error(
+                            format!("function '{n}' is not supported"),
+                            Some(*span),
+                        ))
                     }
                     Lookup::Unknown => {
                         return Err(error(format!("unknown function '{name}'"), Some(*span)))
@@ -472,8 +480,8 @@ impl Compiler<'_, '_> {
     }
 
     fn patch(&mut self, at: usize) -> Result<(), CompileError> {
-        let target = u32::try_from(self.code.len())
-            .map_err(|_| error("expression too long", None))?;
+        let target =
+            u32::try_from(self.code.len()).map_err(|_| error("expression too long", None))?;
         match self.code.get_mut(at) {
             Some(Op::JumpIfZero(t) | Op::Jump(t)) => {
                 *t = target;

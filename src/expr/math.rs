@@ -387,10 +387,7 @@ impl Arith {
                     (value * b * self.div(1.0, a), value * self.ln(a.abs()))
                 }
             }
-            Bin::PowAbs => (
-                b * a.abs().powf(b - 1.0) * sgn(a),
-                value * a.abs().ln(),
-            ),
+            Bin::PowAbs => (b * a.abs().powf(b - 1.0) * sgn(a), value * a.abs().ln()),
             Bin::PowSigned => (b * a.abs().powf(b - 1.0), value * a.abs().ln()),
             Bin::PowC => (b * a.powf(b - 1.0), value * a.ln()),
             Bin::Min => {

@@ -66,7 +66,10 @@ impl Control {
 pub enum TimeBreak {
     At(f64),
     /// `first`, `first + period`, `first + 2·period`, … (from `floor`, `ceil`, `int`, `nint`).
-    Every { first: f64, period: f64 },
+    Every {
+        first: f64,
+        period: f64,
+    },
 }
 
 /// A value out of range during evaluation (ngspice: "… out of range for …").

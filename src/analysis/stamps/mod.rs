@@ -14,11 +14,15 @@
 //!
 //! - [`resistor`]: resistors (a conductance, or `−R` on a series inductor's branch row);
 //! - [`source`]: independent voltage and current sources;
-//! - [`junction`]: diodes and ideal diodes, the nonlinear two-terminal junctions.
+//! - [`junction`]: diodes and ideal diodes, the nonlinear two-terminal junctions;
+//! - [`controlled`]: the linear controlled sources E, F, G, H (constant stamps);
+//! - [`behavioural`]: B sources, linearised with their exact gradient.
 //!
 //! Capacitors and inductors are the compact arrays of [`super::storage`], set up here by
 //! [`reactive`].
 
+pub mod behavioural;
+pub mod controlled;
 pub mod junction;
 pub mod reactive;
 pub mod resistor;

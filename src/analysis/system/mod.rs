@@ -30,11 +30,13 @@ use super::elimination::BranchElimination;
 use super::engine::EngineOptions;
 use super::integrate::Coefficients;
 use super::series::{self, SeriesNode};
+use super::stamps::behavioural::{self, Behaviourals, EvalFault};
 use super::stamps::junction::{self, Junction, Junctions};
 use super::stamps::resistor::{self, ResistorStamp};
 use super::stamps::source::{self, Sources};
-use super::stamps::{reactive, Setup};
+use super::stamps::{controlled, reactive, Setup};
 use super::storage::{compact, Capacitors, Inductors};
+use crate::circuit::topology::Control;
 use crate::circuit::Circuit;
 use crate::mna::SparseLu;
 use numbering::Unknowns;
@@ -87,6 +89,7 @@ pub struct System<'c> {
     pub inductors: Inductors,
     pub sources: Sources,
     pub junctions: Junctions,
+    pub behavioural: Behaviourals,
     /// Slots of node diagonals (for gshunt and `.ic` forcing).
     node_diagonals: Vec<usize>,
     /// Constant stamps other than resistors, fixed at construction.
@@ -177,6 +180,17 @@ impl<'c> System<'c> {
         let inductor_ids =
             reactive::reserve_inductors(circuit, unknowns.inductor_base, &series_node, &mut setup);
         let junction_ids = junction::reserve(circuit, &unknowns.diode_internal, &mut setup);
+        controlled::setup(circuit, &unknowns, &mut setup)?;
+        let control_unknown = |c| match c {
+            Control::Voltage(node, _) => Some(node.unwrap_or(size)),
+            Control::Branch(owner) => unknowns.branch_of(owner),
+        };
+        let behavioural_ids = behavioural::reserve(
+            circuit,
+            &unknowns.behavioural_branch,
+            &control_unknown,
+            &mut setup,
+        )?;
         for &node in &floating {
             setup.constant(node, node, circuit.options.gmin);
         }
@@ -207,6 +221,7 @@ impl<'c> System<'c> {
             inductors: reactive::bind_inductors(circuit, &inductor_ids, &pattern),
             sources,
             junctions: junction::bind(circuit, junction_ids, &pattern),
+            behavioural: behavioural::bind(circuit, behavioural_ids, &pattern),
             node_diagonals: (0..unknowns.branch_base)
                 .map(|i| pattern.diagonal_slot(i))
                 .collect(),
@@ -287,7 +302,7 @@ impl<'c> System<'c> {
 
     /// True when no element depends on the solution: one solve per time point suffices.
     pub fn is_linear(&self) -> bool {
-        self.junctions.is_empty()
+        self.junctions.is_empty() && self.behavioural.nonlinear.is_empty()
     }
 
     /// Number of junctions (diodes, then ideal diodes).
@@ -340,10 +355,17 @@ impl<'c> System<'c> {
         }
     }
 
-    /// Right-hand side of the linear part: sources, integration history, `.ic` hold.
-    pub fn linear_rhs(&mut self, ctx: &LoadContext, history: &[f64], rhs: &mut [f64]) {
+    /// Right-hand side of the linear part: sources (behavioural ones of time alone among
+    /// them), integration history, `.ic` hold.
+    pub fn linear_rhs(
+        &mut self,
+        ctx: &LoadContext,
+        history: &[f64],
+        rhs: &mut [f64],
+    ) -> Result<(), EvalFault> {
         rhs.iter_mut().for_each(|v| *v = 0.0);
         self.sources.stamp_rhs(self.circuit, ctx, rhs);
+        self.behavioural.stamp_timed(ctx.time, rhs)?;
         if ctx.coefficients.a0 != 0.0 {
             self.capacitors.history_currents(history, self.size, rhs);
             let inductor_history = &history[self.capacitors.len()..];
@@ -360,12 +382,14 @@ impl<'c> System<'c> {
             }
         }
         rhs[self.size] = 0.0;
+        Ok(())
     }
 
     /// Assemble matrix and right-hand side linearised at `x`; junction voltages are limited
     /// against `junctions.vd` (the previous load) and recorded there. `history[s]` is the
     /// integration history of state `s` (capacitors, inductors, then diodes). Returns true
-    /// when some junction voltage was limited (the iterate cannot be final).
+    /// when some junction voltage was limited (the iterate cannot be final); an error when a
+    /// behavioural source's expression cannot be evaluated there.
     pub fn load(
         &mut self,
         x: &[f64],
@@ -373,12 +397,12 @@ impl<'c> System<'c> {
         history: &[f64],
         junctions: &mut JunctionState,
         rhs: &mut [f64],
-    ) -> bool {
+    ) -> Result<bool, EvalFault> {
         // A linear circuit whose factorisation is cached needs no values at all.
         if !(self.is_linear() && self.linear_factor_matches(ctx)) {
             self.assemble_linear_matrix(ctx);
         }
-        self.linear_rhs(ctx, history, rhs);
+        self.linear_rhs(ctx, history, rhs)?;
         let mut limited = false;
         for k in 0..self.junction_count() {
             let junction = self.junctions.get(k);
@@ -393,8 +417,9 @@ impl<'c> System<'c> {
             junctions.static_conductance[k] = j.static_conductance;
             self.junctions.get(k).stamp(vd, &j, &mut self.values, rhs);
         }
+        (self.behavioural).load(x, ctx.time, &mut self.values, rhs)?;
         rhs[self.size] = 0.0;
-        limited
+        Ok(limited)
     }
 
     /// Index of junction `k`'s charge among the integration states (capacitors and

@@ -2,13 +2,14 @@
 //!
 //! 1. node voltages, in circuit order;
 //! 2. diode-internal nodes, one per diode with RS > 0, in diode order;
-//! 3. branch currents: voltage sources, then inductors — inductors always last, so that the
-//!    transient's branch elimination ([`crate::analysis::elimination`]) leaves a prefix of
-//!    coupled unknowns.
+//! 3. branch currents: voltage sources, `E`, `H`, `B … V=` sources, then inductors —
+//!    inductors always last, so that the transient's branch elimination
+//!    ([`crate::analysis::elimination`]) leaves a prefix of coupled unknowns.
 //!
 //! Ground is the extra index `size`.
 
-use crate::circuit::Circuit;
+use crate::circuit::topology::{ElementRef, Kind};
+use crate::circuit::{Circuit, Output};
 use crate::device::diode;
 
 /// Where each kind of unknown starts.
@@ -21,6 +22,11 @@ pub struct Unknowns {
     internal_owner: Vec<usize>,
     /// First branch unknown (the first voltage source's).
     pub branch_base: usize,
+    /// First `E` branch, first `H` branch.
+    pub vcvs_base: usize,
+    pub ccvs_base: usize,
+    /// Branch of each behavioural source with a voltage output.
+    pub behavioural_branch: Vec<Option<usize>>,
     /// First inductor branch.
     pub inductor_base: usize,
     /// Number of unknowns; also the index of ground.
@@ -44,7 +50,18 @@ impl Unknowns {
             .filter_map(|(d, inner)| inner.map(|_| d))
             .collect();
         let branch_base = next;
-        let inductor_base = branch_base + circuit.vsources.len();
+        let vcvs_base = branch_base + circuit.vsources.len();
+        let ccvs_base = vcvs_base + circuit.vcvs.len();
+        let mut next = ccvs_base + circuit.ccvs.len();
+        let behavioural_branch = (circuit.behavioural.iter())
+            .map(|b| {
+                (b.output == Output::Voltage).then(|| {
+                    next += 1;
+                    next - 1
+                })
+            })
+            .collect();
+        let inductor_base = next;
         let size = inductor_base + circuit.inductors.len();
         // The compact per-element arrays hold unknown indices, ground included, as u32.
         if u32::try_from(size).is_err() {
@@ -55,9 +72,25 @@ impl Unknowns {
             diode_internal,
             internal_owner,
             branch_base,
+            vcvs_base,
+            ccvs_base,
+            behavioural_branch,
             inductor_base,
             size,
         })
+    }
+
+    /// The branch unknown of an element that owns one.
+    pub fn branch_of(&self, element: ElementRef) -> Option<usize> {
+        let k = element.index;
+        match element.kind {
+            Kind::VoltageSource => Some(self.branch_base + k),
+            Kind::Vcvs => Some(self.vcvs_base + k),
+            Kind::Ccvs => Some(self.ccvs_base + k),
+            Kind::BehaviouralVoltage => self.behavioural_branch.get(k).copied().flatten(),
+            Kind::Inductor => Some(self.inductor_base + k),
+            _ => None,
+        }
     }
 
     /// Human-readable name of unknown `i`: `node <name>`, `node <diode>#internal`, or the
@@ -73,12 +106,19 @@ impl Unknowns {
                 None => format!("internal node {i}"),
             };
         }
-        let j = i - self.branch_base;
-        if let Some(v) = circuit.vsources.get(j) {
-            return v.name.clone();
-        }
-        (circuit.inductors.get(i.wrapping_sub(self.inductor_base)))
-            .map(|l| l.name.clone())
-            .unwrap_or_else(|| format!("unknown {i}"))
+        let c = circuit;
+        let name = if i >= self.inductor_base {
+            c.inductors.get(i - self.inductor_base).map(|l| &l.name)
+        } else if i >= self.ccvs_base + c.ccvs.len() {
+            let k = self.behavioural_branch.iter().position(|&b| b == Some(i));
+            k.map(|k| &c.behavioural[k].name)
+        } else if i >= self.ccvs_base {
+            c.ccvs.get(i - self.ccvs_base).map(|h| &h.name)
+        } else if i >= self.vcvs_base {
+            c.vcvs.get(i - self.vcvs_base).map(|e| &e.name)
+        } else {
+            c.vsources.get(i - self.branch_base).map(|v| &v.name)
+        };
+        name.cloned().unwrap_or_else(|| format!("unknown {i}"))
     }
 }

@@ -45,6 +45,7 @@ use super::newton::{self, NewtonFailure, NewtonState};
 use super::output::OutputPlan;
 use super::reduced::{ReducedFailure, ReducedNewton};
 use super::ringing::{place_snap_step, RingingGuard, SnapStep, RESTART_STEP, SNAP_COOLDOWN};
+use super::stamps::behavioural::EvalFault;
 use super::system::{LoadContext, System};
 use super::wide;
 use super::{EngineOptions, TranStats};
@@ -170,8 +171,10 @@ struct StepControl {
     /// longest the step before the breakpoint counts for in the truncation estimate.
     left_span_cap: f64,
     next_bp: Breakpoint,
-    /// The element that last failed to converge, for "timestep too small".
+    /// The element that last failed to converge, for "timestep too small", and the last
+    /// expression fault of a behavioural source.
     last_culprit: Option<String>,
+    last_fault: Option<EvalFault>,
 }
 
 /// One attempt's step: its length, method and coefficients.
@@ -272,6 +275,7 @@ impl<'s, 'c> Transient<'s, 'c> {
                 left_span_cap: f64::INFINITY,
                 next_bp,
                 last_culprit: None,
+                last_fault: None,
             },
             stats,
             sys,
@@ -416,12 +420,19 @@ impl<'s, 'c> Transient<'s, 'c> {
             .culprit()
             .map(str::to_string)
             .or(step.last_culprit.take());
+        if let Some(fault) = failure.fault() {
+            step.last_fault = Some(fault.clone());
+        }
         self.last_accepted.restore(&mut self.state);
         step.h = planned.h / 8.0;
         step.order = 1;
         if step.h < self.delmin {
+            let message = match &step.last_fault {
+                Some(f) => format!("timestep too small: {}", f.error),
+                None => "timestep too small".to_string(),
+            };
             return Err(sim_error(
-                "timestep too small",
+                message,
                 step.t,
                 step.h,
                 step.last_culprit.clone(),

@@ -21,9 +21,12 @@ pub(super) fn initial_point(
     }
     operating_point(sys, state, options).map_err(|f| {
         let what = match &f {
-            NewtonFailure::Singular { .. } => "singular matrix in the operating point",
+            NewtonFailure::Singular { .. } => "singular matrix in the operating point".into(),
             NewtonFailure::NoConvergence { .. } => {
-                "the operating point did not converge (gmin and source stepping failed)"
+                "the operating point did not converge (gmin and source stepping failed)".into()
+            }
+            NewtonFailure::Domain(fault) => {
+                format!("the operating point failed: {}", fault.error)
             }
         };
         sim_error(what, 0.0, 0.0, f.culprit().map(str::to_string))
