@@ -18,6 +18,7 @@ pub mod mna;
 pub mod output;
 pub mod parse;
 pub mod sweep;
+pub mod zerod;
 
 use std::path::Path;
 

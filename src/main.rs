@@ -40,6 +40,8 @@ enum Command {
     Demo(cli::demo::Args),
     /// Sweep stenosis percentages over arteries, in parallel
     Sweep(cli::sweep::Args),
+    /// svZeroDSolver models: import as SPICE decks, run, compare results
+    Zerod(cli::zerod::Args),
 }
 
 fn main() -> ExitCode {
@@ -60,6 +62,7 @@ fn main() -> ExitCode {
         Command::Arterial(a) => cli::arterial::execute(a),
         Command::Demo(a) => cli::demo::execute(a),
         Command::Sweep(a) => cli::sweep::execute(a),
+        Command::Zerod(a) => cli::zerod::execute(a),
     };
     match result {
         Ok(code) => ExitCode::from(code),

@@ -13,6 +13,7 @@ pub mod metrics;
 pub mod plot;
 pub mod run;
 pub mod sweep;
+pub mod zerod;
 
 /// Write `text` to stdout. A closed pipe (`hemospice compare … | head -1`) is a normal end,
 /// not an error (and never a panic, as `println!` would).

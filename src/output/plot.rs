@@ -43,6 +43,8 @@ pub enum Units {
     Si,
     /// Pressure in mmHg, flow in ml/s (the arterial netlist's 1 V = 1 mmHg, 1 A = 1 ml/s).
     Arterial,
+    /// Pressure and flow in the units of an imported model (svZeroD's configuration).
+    Model,
 }
 
 /// Appearance of a plot.
@@ -249,6 +251,9 @@ fn y_label(series: &[Series], units: Units) -> &'static str {
         (Units::Arterial, true, false) => "pressure (mmHg)",
         (Units::Arterial, false, true) => "flow (ml/s)",
         (Units::Arterial, _, _) => "value (mmHg, ml/s)",
+        (Units::Model, true, false) => "pressure (model units)",
+        (Units::Model, false, true) => "flow (model units)",
+        (Units::Model, _, _) => "value (model units)",
     }
 }
 
