@@ -87,6 +87,7 @@ pub fn build(config: &Config, timing: &Timing, source: &str) -> Imported {
         steady,
         stop: timing.stop(),
         period: config.period,
+        dt: timing.dt,
         block_notes: Vec::new(),
     };
     let n = config.blocks.len();
@@ -260,6 +261,8 @@ struct Emitter<'c> {
     steady: bool,
     stop: f64,
     period: f64,
+    /// svZeroD's step.
+    dt: f64,
     block_notes: Vec<String>,
 }
 
@@ -282,8 +285,8 @@ impl Emitter<'_> {
         if s.is_constant() {
             return Wave::Dc(s.values[0]);
         }
-        let jump = 1e-9 * self.period;
-        let mut points = s.expanded(self.stop, jump);
+        // svZeroD resolves a jump at the period boundary over one of its steps.
+        let mut points = s.expanded(self.stop, self.dt);
         if self.steady {
             let delta = 1e-6 * self.period;
             points.retain(|p| p.0 > delta);

@@ -62,14 +62,16 @@ impl Series {
         }
     }
 
+    /// One value, or every listed value the same.
     pub fn is_constant(&self) -> bool {
-        self.values.len() == 1
+        self.values.iter().all(|&v| v == self.values[0])
     }
 
-    /// The repeat period, for a non-constant series.
+    /// The repeat period of a listed series (of more than one value, even if all are the
+    /// same: svZeroD takes the cardiac period from it).
     pub fn period(&self) -> Option<f64> {
-        match (self.is_constant(), self.times.last()) {
-            (false, Some(last)) => Some(last - self.times[0]),
+        match (self.values.len() > 1, self.times.last()) {
+            (true, Some(last)) => Some(last - self.times[0]),
             _ => None,
         }
     }
@@ -97,14 +99,21 @@ impl Series {
     }
 
     /// PWL corner points of the series repeated over `[0, stop]`: the listed points of each
-    /// period; where the last value differs from the first, the jump back at each period
-    /// boundary is a ramp of `jump` seconds ending on the boundary.
+    /// period (the last value taken as the first when they differ by at most 1e-6 of the
+    /// series' range, a sampled smooth waveform); where they differ more, the jump back at each period
+    /// boundary is a ramp of `jump` seconds (at most half the last interval) ending on the
+    /// boundary.
     pub fn expanded(&self, stop: f64, jump: f64) -> Vec<(f64, f64)> {
         let Some(period) = self.period() else {
             return vec![(0.0, self.values[0])];
         };
         let n = self.values.len();
-        let continuous = self.values[n - 1] == self.values[0];
+        // A smooth periodic waveform sampled at both ends differs there by rounding only.
+        let range = self
+            .values
+            .iter()
+            .fold(0.0f64, |m, v| m.max((v - self.values[0]).abs()));
+        let continuous = (self.values[n - 1] - self.values[0]).abs() <= 1e-6 * range;
         let periods = ((stop / period).ceil() as usize).max(1);
         let mut points = Vec::with_capacity(periods * (n + 1) + 1);
         for k in 0..periods {
@@ -112,9 +121,9 @@ impl Series {
             for i in 0..n - 1 {
                 points.push((start + self.times[i], self.values[i]));
             }
-            let ramp = start + period - jump;
-            if !continuous && ramp > start + self.times[n - 2] {
-                points.push((ramp, self.values[n - 1]));
+            if !continuous {
+                let last = self.times[n - 1] - self.times[n - 2];
+                points.push((start + period - jump.min(0.5 * last), self.values[n - 1]));
             }
         }
         points.retain(|p| p.0 < stop);
