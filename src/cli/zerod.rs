@@ -3,7 +3,10 @@
 //! [`crate::zerod`].
 
 use crate::error::Error;
-use crate::output::{plot_panels, Panel, PlotOptions, Units, VarKind, Variable, Waveforms};
+use crate::output::{
+    plot_panels, read_results, select_plot, Panel, PlotOptions, Units, VarKind, Variable,
+    Waveforms,
+};
 use crate::zerod::{self, compare, Outcome, Table};
 use std::path::{Path, PathBuf};
 
@@ -48,7 +51,8 @@ flow_in, flow_out, pressure_in, pressure_out`, or variable-based `name, time, y`
 output_variable_based; derivatives and means as the configuration asks), on svZeroD's \
 output times (the last cycle, or all cycles with output_all_cycles); result.png with the \
 inlet and outlet pressures and flows; model.cir, the deck that ran.\n\n\
-With use_cycle_to_cycle_error, cycles are added as svZeroD adds them.\n\n\
+With use_cycle_to_cycle_error, cycles are added as svZeroD adds them. With --rawfile, \
+the results of another simulator run on the imported deck are laid out instead.\n\n\
 Exit codes: 0 ok, 1 the simulation failed (the points computed are written), 2 a fault in \
 the configuration.")]
     Run(RunArgs),
@@ -78,6 +82,10 @@ pub struct RunArgs {
     /// Output directory [default: CONFIG's name with `-results`, in the current directory]
     #[arg(short, long, value_name = "DIR")]
     pub output: Option<PathBuf>,
+    /// Do not simulate: lay out this rawfile of the imported deck instead (e.g. ngspice's
+    /// `ngspice -b -r out.raw model.cir`)
+    #[arg(long, value_name = "RAW")]
+    pub rawfile: Option<PathBuf>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -125,7 +133,14 @@ fn run(args: RunArgs) -> Result<u8, Error> {
         PathBuf::from(format!("{}-results", stem.to_string_lossy()))
     });
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(dir.display().to_string(), e))?;
-    let outcome = zerod::run(&config, &source_name(&args.config))?;
+    let source = source_name(&args.config);
+    let outcome = match &args.rawfile {
+        Some(raw) => {
+            let waves = select_plot(read_results(raw)?, None, raw)?;
+            zerod::from_waveforms(&config, &source, waves)?
+        }
+        None => zerod::run(&config, &source)?,
+    };
     write(&dir.join("model.cir"), &outcome.imported.deck)?;
     write(&dir.join("result.csv"), &outcome.table.to_csv())?;
     write(&dir.join("result.json"), &outcome.table.to_json())?;

@@ -29,6 +29,9 @@ pub struct SimParams {
     pub cycle_to_cycle: Option<f64>,
     /// `cardiac_period`, when given.
     pub cardiac_period: Option<f64>,
+    /// `rho_infty`, the spectral radius of svZeroD's generalized-α integrator at infinite
+    /// step (it defines the derivatives svZeroD reports).
+    pub rho_infty: f64,
 }
 
 /// One svZeroD block: its name, where it is in the file, what it is.
@@ -412,8 +415,13 @@ fn sim_params(node: &Node<'_>) -> Result<SimParams> {
         Some(p) if p > 0.0 => Some(p),
         _ => None,
     };
-    for key in ["absolute_tolerance", "rho_infty"] {
-        node.opt_number(key)?;
+    node.opt_number("absolute_tolerance")?;
+    let rho_infty = node.opt_number("rho_infty")?.unwrap_or(0.5);
+    if !(0.0..=1.0).contains(&rho_infty) {
+        return Err(ConfigError::new(
+            format!("{}.rho_infty", node.path),
+            format!("{rho_infty} must be in [0, 1]"),
+        ));
     }
     node.opt_integer("maximum_nonlinear_iterations")?;
     Ok(SimParams {
@@ -427,6 +435,7 @@ fn sim_params(node: &Node<'_>) -> Result<SimParams> {
         steady_initial: node.opt_bool("steady_initial")?.unwrap_or(true),
         cycle_to_cycle,
         cardiac_period,
+        rho_infty,
     })
 }
 

@@ -34,7 +34,7 @@ use super::config::{Chamber, ChamberLaw, Config, Kind, VarRes};
 use super::deck::{num, term, v, Deck, Naming, NodeId, Wave, GROUND};
 use super::layout::{Layout, Quantity, Variable, VesselRow};
 use super::series::Series;
-use super::timing::{self, Timing};
+use super::timing::Timing;
 
 /// A deck made from a configuration, and how to read svZeroD's variables from its output.
 #[derive(Debug, Clone)]
@@ -219,12 +219,12 @@ pub fn build(config: &Config, timing: &Timing, source: &str) -> Imported {
     layout.caps = caps(config, &ins, &outs);
     let header = e.header(source, timing);
     let mut directives = vec![
-        format!(".options reltol={}", num(timing::RELTOL)),
+        format!(".options reltol={}", num(timing.accuracy.reltol)),
         format!(
             ".tran {} {} 0 {}{}",
             num(timing.dt),
             num(timing.stop()),
-            num(timing::tmax(timing.period)),
+            num(timing.accuracy.tmax(timing.period)),
             if steady { "" } else { " uic" }
         ),
     ];
@@ -785,11 +785,12 @@ impl Emitter<'_> {
             h.push("between cycles (`hemospice zerod run` does too; this deck has the cycles above).".into());
         }
         h.push(format!(
-            "Tolerances: reltol {} and steps of at most T/{} keep the deck within 1e-6 of",
-            num(timing::RELTOL),
-            num(timing.period / timing::tmax(timing.period))
+            "Tolerances: reltol {} and steps of at most T/{} keep the deck converged well",
+            num(timing.accuracy.reltol),
+            num(timing.accuracy.steps_per_cycle)
         ));
-        h.push("its converged answer; periodic waveforms are written out period by period.".into());
+        h.push("below svZeroD's own step error; periodic waveforms are written out period by".into());
+        h.push("period.".into());
         if self.steady {
             h.push("Initial state: svZeroD's steady state (boundary values at the means of".into());
             h.push("their samples at t = 0, their waveforms from t = 1e-6 T on).".into());

@@ -134,7 +134,7 @@ impl Layout {
 }
 
 /// `y(t)` from samples `(ts, ys)` by linear interpolation (clamped outside the range).
-/// With the deck's steps (at most 1/2000 of a cycle, see [`super::timing::tmax`]) its
+/// With the deck's steps (at most 1/2000 of a cycle, see [`super::timing::Accuracy`]) its
 /// error on a smooth waveform is below 2e-6 of the swing, and it stays exact at the corners
 /// of a PWL input, where the simulator puts a time point.
 pub fn interpolate(ts: &[f64], ys: &[f64], t: f64) -> f64 {

@@ -124,6 +124,45 @@ pub fn run(config: &Config, source: &str) -> Result<Outcome, Error> {
     }
 }
 
+/// Lay out the waveforms of an imported deck simulated elsewhere (ngspice's rawfile, say):
+/// svZeroD's output times of as many whole cycles as the waveforms span.
+pub fn from_waveforms(config: &Config, source: &str, waves: Waveforms) -> Result<Outcome, Error> {
+    let mut t = timing::Timing::new(config);
+    let end = waves
+        .data
+        .first()
+        .and_then(|c| c.last())
+        .copied()
+        .unwrap_or(0.0);
+    let cycles = (end / t.period + 1e-9).floor() as usize;
+    if cycles < t.base_cycles {
+        return Err(Error::Usage(format!(
+            "{source}: the results end at {end} s, before the {} cycles of the configuration \
+             ({} s)",
+            t.base_cycles,
+            t.base_cycles as f64 * t.period
+        )));
+    }
+    if t.settle.is_some() {
+        t.cycles = cycles;
+    }
+    let imported = emit::build(config, &t, source);
+    let missing = imported.layout.missing(&waves);
+    if !missing.is_empty() {
+        return Err(Error::Usage(format!(
+            "{source}: the results lack vectors {} (are they from this configuration's deck?)",
+            missing.join(", ")
+        )));
+    }
+    let table = results::table(&imported, &waves, &config.sim);
+    Ok(Outcome {
+        imported,
+        waves,
+        table,
+        failure: None,
+    })
+}
+
 /// The first cycle count from the configured one on at which svZeroD's settling test passes
 /// in this simulation, if any.
 fn settled_at(imported: &Imported, waves: &Waveforms, eps: f64) -> Option<usize> {

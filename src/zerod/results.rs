@@ -6,9 +6,12 @@
 //!   `LinearElastanceChamber`) and output time;
 //! - variable-based (`output_variable_based`): `name, time, y` per variable (`flow:A:B`,
 //!   `pressure:A:B`, then internal variables such as `pressure_c:OUT`, `Vc:LV`);
-//! - `output_derivative` adds `d_…` (or `ydot`) columns: our derivative is the centred
-//!   difference of the solution over one svZeroD step, (y(t + dt/2) − y(t − dt/2))/dt
-//!   (one-sided at the ends);
+//! - `output_derivative` adds `d_…` (or `ydot`) columns: the derivative svZeroD's
+//!   generalized-α integrator reports, applied to our solution sampled at its steps:
+//!   ẏ_{n+1} = ((y_{n+1} − y_n)/dt − (1 − γ)·ẏ_n)/γ with γ = ½ + α_m − α_f,
+//!   α_m = (3 − ρ∞)/(2(1 + ρ∞)), α_f = 1/(1 + ρ∞), from ẏ_0 = 0 (with `rho_infty` 0 that
+//!   is the backward difference over one step; it is first order in dt, not the exact
+//!   derivative);
 //! - `output_mean_only` writes one row per vessel or variable: the mean over the output
 //!   points, with an empty time.
 
@@ -66,7 +69,7 @@ pub fn table(imported: &Imported, waves: &Waveforms, sim: &super::config::SimPar
     }
     let derivatives = sim
         .output_derivative
-        .then(|| derivative(layout, waves, &times, timing.dt, timing.stop()));
+        .then(|| derivative(layout, waves, timing, &output, sim.rho_infty));
     let labels: Vec<f64> = output.iter().map(|&(_, t)| t).collect();
     let (mut columns, series): (Vec<String>, Vec<(String, Vec<usize>)>) =
         if sim.output_variable_based {
@@ -137,32 +140,34 @@ pub fn table(imported: &Imported, waves: &Waveforms, sim: &super::config::SimPar
     Table { columns, rows }
 }
 
-/// Centred differences over one svZeroD step `dt`, clipped to `[0, stop]`.
+/// svZeroD's ẏ (see the module docs) at every output step, from our solution at every one
+/// of its steps.
 fn derivative(
     layout: &super::layout::Layout,
     waves: &Waveforms,
-    times: &[f64],
-    dt: f64,
-    stop: f64,
+    timing: &super::timing::Timing,
+    output: &[(usize, f64)],
+    rho: f64,
 ) -> Samples {
-    let lo: Vec<f64> = times.iter().map(|&t| (t - dt / 2.0).max(0.0)).collect();
-    let hi: Vec<f64> = times.iter().map(|&t| (t + dt / 2.0).min(stop)).collect();
-    let a = layout.sample(waves, &lo);
-    let b = layout.sample(waves, &hi);
-    let values = a
+    let alpha_m = 0.5 * (3.0 - rho) / (1.0 + rho);
+    let alpha_f = 1.0 / (1.0 + rho);
+    let gamma = 0.5 + alpha_m - alpha_f;
+    let last = output.last().map_or(0, |o| o.0);
+    let grid: Vec<f64> = (0..=last).map(|i| timing.time(i)).collect();
+    let y = layout.sample(waves, &grid);
+    let values = y
         .values
         .iter()
-        .zip(&b.values)
-        .map(|(ya, yb)| {
-            ya.iter()
-                .zip(yb)
-                .zip(lo.iter().zip(&hi))
-                .map(|((p, q), (t0, t1))| (q - p) / (t1 - t0))
-                .collect()
+        .map(|ys| {
+            let mut yd = vec![0.0; ys.len()];
+            for n in 1..ys.len() {
+                yd[n] = ((ys[n] - ys[n - 1]) / timing.dt - (1.0 - gamma) * yd[n - 1]) / gamma;
+            }
+            output.iter().map(|&(i, _)| yd[i]).collect()
         })
         .collect();
     Samples {
-        times: times.to_vec(),
+        times: output.iter().map(|&(i, _)| timing.time(i)).collect(),
         values,
     }
 }

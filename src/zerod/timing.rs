@@ -9,21 +9,51 @@
 //! every vessel cap change by less than ε between the last two cycles ([`cap_converged`]).
 //!
 //! The deck integrates the same equations with SPICE's variable-step trapezoidal rule to a
-//! tight tolerance ([`RELTOL`], [`tmax`]); its results are sampled at svZeroD's output times.
+//! tight tolerance ([`Accuracy`]); its results are sampled at svZeroD's output times.
 
 use super::config::{Config, Kind};
 
-/// The deck's RELTOL: the truncation-error and Newton tolerance relative to each unknown.
-/// Tight enough that our answer is within 1e-6 of its own converged value on the svZeroD
-/// cases, so what remains against svZeroD's results is svZeroD's own time discretisation
-/// (pinned by `tests/integration/zerod.rs`, `imported_decks_are_converged`).
-pub const RELTOL: f64 = 1e-6;
+/// The deck's RELTOL (truncation-error and Newton tolerance relative to each unknown) and
+/// largest step, as a fraction of the cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Accuracy {
+    pub reltol: f64,
+    pub steps_per_cycle: f64,
+}
 
-/// The deck's largest step for period `period`: 1/2000 of the cycle, so every feature of a
-/// boundary waveform sampled at svZeroD's rate (at most a few hundred points a cycle) is
-/// stepped through (pinned by the same test as [`RELTOL`]).
-pub fn tmax(period: f64) -> f64 {
-    period / 2000.0
+impl Accuracy {
+    /// Tight enough that our answer is converged well below svZeroD's own discretisation
+    /// error, which is what remains against its results (`tests/integration/zerod.rs`,
+    /// `imported_decks_are_converged`, runs every case 10x tighter):
+    /// - smooth models (vessels, junctions, boundary conditions): reltol 1e-6 and steps of at
+    ///   most T/2000, within 1e-6 of the converged answer;
+    /// - models with valves or chambers, whose flows switch within a fraction of a
+    ///   millisecond: reltol 1e-7 and T/10000 (at 1e-6 and T/2000 a valve's flow was 2e-3
+    ///   off at its switching instants).
+    pub fn for_config(config: &Config) -> Accuracy {
+        let switching = config.blocks.iter().any(|b| {
+            matches!(
+                b.kind,
+                Kind::ValveTanh { .. } | Kind::PiecewiseValve { .. } | Kind::Chamber(_)
+            )
+        });
+        if switching {
+            Accuracy {
+                reltol: 1e-7,
+                steps_per_cycle: 1e4,
+            }
+        } else {
+            Accuracy {
+                reltol: 1e-6,
+                steps_per_cycle: 2e3,
+            }
+        }
+    }
+
+    /// The largest step for cardiac period `period`.
+    pub fn tmax(&self, period: f64) -> f64 {
+        period / self.steps_per_cycle
+    }
 }
 
 /// The simulated cycles and the output points, in svZeroD's step numbering.
@@ -41,6 +71,7 @@ pub struct Timing {
     pub output_interval: usize,
     /// The cycles of the configuration before any settling was added.
     pub base_cycles: usize,
+    pub accuracy: Accuracy,
 }
 
 impl Timing {
@@ -72,6 +103,7 @@ impl Timing {
             output_all_cycles: sim.output_all_cycles,
             output_interval: sim.output_interval,
             base_cycles: cycles,
+            accuracy: Accuracy::for_config(config),
         }
     }
 
@@ -153,6 +185,10 @@ mod tests {
             output_all_cycles: all,
             output_interval: interval,
             base_cycles: cycles,
+            accuracy: Accuracy {
+                reltol: 1e-6,
+                steps_per_cycle: 2e3,
+            },
         }
     }
 
