@@ -74,7 +74,13 @@ const SETTLE_LIMIT: usize = 50;
 /// Import and simulate a configuration as svZeroD would run it (adding cycles until it
 /// settles when asked to) and lay out the results.
 pub fn run(config: &Config, source: &str) -> Result<Outcome, Error> {
+    run_with(config, source, timing::Accuracy::for_config(config))
+}
+
+/// [`run`] with the deck's tolerances given (a convergence study runs it tighter).
+pub fn run_with(config: &Config, source: &str, accuracy: timing::Accuracy) -> Result<Outcome, Error> {
     let mut t = timing::Timing::new(config);
+    t.accuracy = accuracy;
     loop {
         let imported = emit::build(config, &t, source);
         let (waves, failure) = simulate(&imported.deck, &format!("{source} (imported)"))?;

@@ -14,3 +14,4 @@ mod robustness;
 mod series_nodes;
 mod support;
 mod sweep;
+mod zerod;
