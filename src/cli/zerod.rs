@@ -4,8 +4,7 @@
 
 use crate::error::Error;
 use crate::output::{
-    plot_panels, read_results, select_plot, Panel, PlotOptions, Units, VarKind, Variable,
-    Waveforms,
+    plot_panels, read_results, select_plot, Panel, PlotOptions, Units, VarKind, Variable, Waveforms,
 };
 use crate::zerod::{self, compare, Outcome, Table};
 use std::path::{Path, PathBuf};
@@ -45,7 +44,8 @@ Exit codes: 0 ok, 2 a fault in the configuration (the message gives its JSON pat
 vessels[2].zero_d_element_values.R_poiseuille) or an unsupported block.")]
     Import(ImportArgs),
     /// Simulate a configuration; write result.csv, result.json, result.png and the deck
-    #[command(long_about = "Import and simulate an svZeroDSolver configuration and write, \
+    #[command(
+        long_about = "Import and simulate an svZeroDSolver configuration and write, \
 into DIR: result.csv and result.json in svZeroD's output layout (vessel-based `name, time, \
 flow_in, flow_out, pressure_in, pressure_out`, or variable-based `name, time, y` with \
 output_variable_based; derivatives and means as the configuration asks), on svZeroD's \
@@ -54,7 +54,8 @@ inlet and outlet pressures and flows; model.cir, the deck that ran.\n\n\
 With use_cycle_to_cycle_error, cycles are added as svZeroD adds them. With --rawfile, \
 the results of another simulator run on the imported deck are laid out instead.\n\n\
 Exit codes: 0 ok, 1 the simulation failed (the points computed are written), 2 a fault in \
-the configuration.")]
+the configuration."
+    )]
     Run(RunArgs),
     /// Compare a result with svZeroD's, per variable; exit 1 when they differ
     #[command(long_about = "Compare OURS with a reference RESULT (svZeroD's \
@@ -108,8 +109,10 @@ pub fn execute(args: Args) -> Result<u8, Error> {
 }
 
 fn source_name(path: &Path) -> String {
-    path.file_name()
-        .map_or_else(|| path.display().to_string(), |n| n.to_string_lossy().into())
+    path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into(),
+    )
 }
 
 fn import(args: ImportArgs) -> Result<u8, Error> {
@@ -218,8 +221,16 @@ fn plot(outcome: &Outcome, path: &Path, title: &str) -> Result<(), Error> {
             .take(4)
             .flat_map(|r| {
                 [
-                    (format!("{} pressure_in", r.name), r.pressure_in, VarKind::Voltage),
-                    (format!("{} pressure_out", r.name), r.pressure_out, VarKind::Voltage),
+                    (
+                        format!("{} pressure_in", r.name),
+                        r.pressure_in,
+                        VarKind::Voltage,
+                    ),
+                    (
+                        format!("{} pressure_out", r.name),
+                        r.pressure_out,
+                        VarKind::Voltage,
+                    ),
                     (format!("{} flow_in", r.name), r.flow_in, VarKind::Current),
                     (format!("{} flow_out", r.name), r.flow_out, VarKind::Current),
                 ]

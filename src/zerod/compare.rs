@@ -114,7 +114,11 @@ pub fn compare(reference: &Table, ours: &Table, reltol: f64) -> Comparison {
                     worst = (e, r.time);
                 }
             }
-            let relative = if scale > 0.0 { worst.0 / scale } else { worst.0 };
+            let relative = if scale > 0.0 {
+                worst.0 / scale
+            } else {
+                worst.0
+            };
             series.push(SeriesError {
                 name: name.clone(),
                 column: column.clone(),
@@ -208,7 +212,11 @@ mod tests {
 
     #[test]
     fn error_is_relative_to_the_largest_value() {
-        let c = compare(&table(&[100.0, 50.0, 0.0]), &table(&[100.0, 50.5, 0.2]), 1e-2);
+        let c = compare(
+            &table(&[100.0, 50.0, 0.0]),
+            &table(&[100.0, 50.5, 0.2]),
+            1e-2,
+        );
         assert_eq!(c.series.len(), 1);
         assert!((c.series[0].relative - 0.005).abs() < 1e-12);
         assert_eq!(c.series[0].at, Some(1.0));

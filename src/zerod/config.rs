@@ -397,9 +397,9 @@ fn sim_params(node: &Node<'_>) -> Result<SimParams> {
     }
     let cycle_to_cycle = if node.opt_bool("use_cycle_to_cycle_error")? == Some(true) {
         if cycles < 2 {
-            return Err(node.error(
-                "use_cycle_to_cycle_error needs number_of_cardiac_cycles of at least 2",
-            ));
+            return Err(
+                node.error("use_cycle_to_cycle_error needs number_of_cardiac_cycles of at least 2")
+            );
         }
         let percent = node
             .opt_number("sim_cycle_to_cycle_percent_error")?
@@ -529,9 +529,9 @@ impl Builder {
             other => return Err(unsupported(&type_node, other)),
         };
         if let Some(previous) = self.vessel_ids.insert(id, name.to_string()) {
-            return Err(v
-                .get("vessel_id")?
-                .error(format!("vessel_id {id} is already used by vessel {previous}")));
+            return Err(v.get("vessel_id")?.error(format!(
+                "vessel_id {id} is already used by vessel {previous}"
+            )));
         }
         self.add(v, name, kind)?;
         if let Some(bcs) = v.opt("boundary_conditions")? {
@@ -676,7 +676,10 @@ impl Builder {
         let mut outlets = Vec::new();
         let by_id = j.opt("inlet_vessels")?.is_some() || j.opt("outlet_vessels")?.is_some();
         if by_id {
-            for (key, list) in [("inlet_vessels", &mut inlets), ("outlet_vessels", &mut outlets)] {
+            for (key, list) in [
+                ("inlet_vessels", &mut inlets),
+                ("outlet_vessels", &mut outlets),
+            ] {
                 for item in j.get(key)?.items()? {
                     let id = item.integer()?;
                     let vessel = self.vessel_ids.get(&id).ok_or_else(|| {
@@ -688,7 +691,10 @@ impl Builder {
                 }
             }
         } else {
-            for (key, list) in [("inlet_blocks", &mut inlets), ("outlet_blocks", &mut outlets)] {
+            for (key, list) in [
+                ("inlet_blocks", &mut inlets),
+                ("outlet_blocks", &mut outlets),
+            ] {
                 for item in j.get(key)?.items()? {
                     list.push((item.string()?.to_string(), item.path.clone()));
                 }
@@ -819,15 +825,7 @@ impl Builder {
         };
         non_negative(&values, &[("Impedance", l)])?;
         let activation = Activation::read(&c.get("activation_function")?)?;
-        self.add(
-            c,
-            name,
-            Kind::Chamber(Chamber {
-                law,
-                l,
-                activation,
-            }),
-        )
+        self.add(c, name, Kind::Chamber(Chamber { law, l, activation }))
     }
 
     /// Resolve connections by name and check that every block is connected as its type
@@ -885,7 +883,9 @@ impl Builder {
                             .to_string(),
                     ),
                     1 => None,
-                    n => Some(format!("connected {n} times; a boundary condition has one end")),
+                    n => Some(format!(
+                        "connected {n} times; a boundary condition has one end"
+                    )),
                 }
             } else {
                 let (need_in, need_out) = match &b.kind {

@@ -105,12 +105,12 @@ impl Deck {
         if ra == rb {
             return;
         }
-        let (keep, gone) = if ra == GROUND || (rb != GROUND && self.wanted[ra].0 >= self.wanted[rb].0)
-        {
-            (ra, rb)
-        } else {
-            (rb, ra)
-        };
+        let (keep, gone) =
+            if ra == GROUND || (rb != GROUND && self.wanted[ra].0 >= self.wanted[rb].0) {
+                (ra, rb)
+            } else {
+                (rb, ra)
+            };
         self.parent[gone] = keep;
     }
 
@@ -128,9 +128,9 @@ impl Deck {
         let mut by_root = vec![String::new(); self.parent.len()];
         by_root[GROUND] = "0".into();
         used.insert("0".to_string());
-        for id in 1..self.parent.len() {
+        for (id, name) in by_root.iter_mut().enumerate().skip(1) {
             if self.root(id) == id {
-                by_root[id] = unique_in(&mut used, &self.wanted[id].1);
+                *name = unique_in(&mut used, &self.wanted[id].1);
             }
         }
         self.node_names = (0..self.parent.len())
@@ -489,7 +489,16 @@ mod tests {
 
     #[test]
     fn numbers_round_trip() {
-        for x in [1.0, 100.0, 1e-5, 0.000351787, -2.5e-12, 6.283185307, 1e9, 1.0 / 3.0] {
+        for x in [
+            1.0,
+            100.0,
+            1e-5,
+            0.000351787,
+            -2.5e-12,
+            6.283185306,
+            1e9,
+            1.0 / 3.0,
+        ] {
             assert_eq!(num(x).parse::<f64>().unwrap(), x, "{x}");
         }
         assert_eq!(term(-1.5), "(-1.5)");

@@ -94,13 +94,14 @@ pub fn build(config: &Config, timing: &Timing, source: &str) -> Imported {
     let mut ins: Vec<Vec<(usize, NodeId)>> = vec![Vec::new(); n];
     let mut outs: Vec<Vec<(usize, NodeId)>> = vec![Vec::new(); n];
     for (bi, b) in config.blocks.iter().enumerate() {
-        let shared = matches!(b.kind, Kind::Junction)
-            .then(|| e.deck.node(Naming::Junction, &b.name));
+        let shared =
+            matches!(b.kind, Kind::Junction).then(|| e.deck.node(Naming::Junction, &b.name));
         for (ci, c) in config.connections.iter().enumerate() {
             for (side, list, suffix) in [(c.down, &mut ins, "in"), (c.up, &mut outs, "out")] {
                 if side == bi {
-                    let node = shared
-                        .unwrap_or_else(|| e.deck.node(Naming::Block, &format!("{}_{suffix}", b.name)));
+                    let node = shared.unwrap_or_else(|| {
+                        e.deck.node(Naming::Block, &format!("{}_{suffix}", b.name))
+                    });
                     list[bi].push((ci, node));
                 }
             }
@@ -132,7 +133,8 @@ pub fn build(config: &Config, timing: &Timing, source: &str) -> Imported {
     }
     // Connections: one node, or two with a meter.
     let mut flows: Vec<(Quantity, NodeId)> = Vec::new();
-    e.deck.comment("connections without a flow meter of their own");
+    e.deck
+        .comment("connections without a flow meter of their own");
     for (ci, c) in config.connections.iter().enumerate() {
         let ui = outs[c.up].iter().position(|p| p.0 == ci).unwrap_or(0);
         let di = ins[c.down].iter().position(|p| p.0 == ci).unwrap_or(0);
@@ -154,7 +156,8 @@ pub fn build(config: &Config, timing: &Timing, source: &str) -> Imported {
                 let meter = e.deck.unique(&format!("vq_{name}"));
                 e.deck
                     .voltage_source_named(&meter, up_node, down_node, &Wave::Dc(0.0));
-                e.deck.rename(down_node, Naming::Connection, &format!("{name}_q"));
+                e.deck
+                    .rename(down_node, Naming::Connection, &format!("{name}_q"));
                 Quantity::vector(1.0, format!("i({meter})"))
             }
         };
@@ -188,10 +191,7 @@ pub fn build(config: &Config, timing: &Timing, source: &str) -> Imported {
                     offset,
                     from_start,
                 } => Quantity::Linear {
-                    terms: terms
-                        .into_iter()
-                        .map(|(c, n)| (c, e.resolve(&n)))
-                        .collect(),
+                    terms: terms.into_iter().map(|(c, n)| (c, e.resolve(&n))).collect(),
                     offset,
                     from_start,
                 },
@@ -242,7 +242,11 @@ pub fn build(config: &Config, timing: &Timing, source: &str) -> Imported {
 /// svZeroD's vessel caps: every vessel with a boundary condition named in its own
 /// `boundary_conditions` (its outlet connection when it names an outlet, else its inlet
 /// connection, as svZeroD marks a vessel with both an outlet); flow and pressure variables.
-fn caps(config: &Config, ins: &[Vec<(usize, NodeId)>], outs: &[Vec<(usize, NodeId)>]) -> Vec<(usize, usize)> {
+fn caps(
+    config: &Config,
+    ins: &[Vec<(usize, NodeId)>],
+    outs: &[Vec<(usize, NodeId)>],
+) -> Vec<(usize, usize)> {
     let named = |list: &Vec<(usize, NodeId)>| {
         list.iter()
             .find(|(ci, _)| config.connections[*ci].named_by_vessel)
@@ -303,7 +307,10 @@ impl Emitter<'_> {
 
     /// Resolve [`Emitter::vnode`] placeholders to `v(name)`.
     fn resolve(&self, name: &str) -> String {
-        match name.strip_prefix('\u{0}').and_then(|n| n.parse::<usize>().ok()) {
+        match name
+            .strip_prefix('\u{0}')
+            .and_then(|n| n.parse::<usize>().ok())
+        {
             Some(node) => self.deck.voltage(node),
             None => name.to_string(),
         }
@@ -335,8 +342,7 @@ impl Emitter<'_> {
     fn meter(&mut self, name: &str, a: NodeId, hint: &str) -> (NodeId, String) {
         let b = self.deck.node(Naming::Block, hint);
         let meter = self.deck.unique(name);
-        self.deck
-            .voltage_source_named(&meter, a, b, &Wave::Dc(0.0));
+        self.deck.voltage_source_named(&meter, a, b, &Wave::Dc(0.0));
         (b, meter)
     }
 
@@ -401,7 +407,8 @@ impl Emitter<'_> {
                 if c > 0.0 {
                     let q = qin0(self);
                     let pc = pin0(self) - (r + s * q.abs()) * q;
-                    self.deck.capacitor(&format!("c_{name}"), x, GROUND, c, None);
+                    self.deck
+                        .capacitor(&format!("c_{name}"), x, GROUND, c, None);
                     self.ic_node(x, pc);
                 }
                 if l > 0.0 {
@@ -418,7 +425,8 @@ impl Emitter<'_> {
             Kind::BloodVesselCrl { r, c, l, s } => {
                 let (a, z) = (ins[0], outs[0]);
                 if c > 0.0 {
-                    self.deck.capacitor(&format!("c_{name}"), a, GROUND, c, None);
+                    self.deck
+                        .capacitor(&format!("c_{name}"), a, GROUND, c, None);
                     let p = pin0(self);
                     self.ic_node(a, p);
                 }
@@ -445,7 +453,8 @@ impl Emitter<'_> {
                 ports.inlet[0] = Probe::current(&vq, 1.0);
                 ports.outlet[0] = Probe::current(&vq, 1.0);
                 if cp > 0.0 {
-                    self.deck.capacitor(&format!("c_{name}"), x, GROUND, cp, None);
+                    self.deck
+                        .capacitor(&format!("c_{name}"), x, GROUND, cp, None);
                     let p = pin0(self);
                     self.ic_node(x, p);
                 }
@@ -518,7 +527,8 @@ impl Emitter<'_> {
                 let n = ins[0];
                 let pc = self.resistor(&format!("rp_{name}"), n, rp, &format!("{name}_pc"));
                 if c > 0.0 {
-                    self.deck.capacitor(&format!("c_{name}"), pc, GROUND, c, None);
+                    self.deck
+                        .capacitor(&format!("c_{name}"), pc, GROUND, c, None);
                     let p = self.initial(&format!("pressure_c:{name}"));
                     self.ic_node(pc, p);
                 }
@@ -544,7 +554,8 @@ impl Emitter<'_> {
                 let pa = self.resistor(&format!("ra_{name}"), n, ra, &format!("{name}_pa"));
                 let (p0, q0) = (pin0(self), qin0(self));
                 if ca > 0.0 {
-                    self.deck.capacitor(&format!("ca_{name}"), pa, GROUND, ca, None);
+                    self.deck
+                        .capacitor(&format!("ca_{name}"), pa, GROUND, ca, None);
                     self.ic_node(pa, p0 - ra * q0);
                 }
                 let pcim = self.deck.node(Naming::Block, &format!("{name}_pcim"));
@@ -600,7 +611,8 @@ impl Emitter<'_> {
                 let pc = self.resistor(&format!("rp_{name}"), a, rp, &format!("{name}_pc"));
                 let var = format!("P_c:{name}");
                 if c > 0.0 {
-                    self.deck.capacitor(&format!("c_{name}"), pc, GROUND, c, None);
+                    self.deck
+                        .capacitor(&format!("c_{name}"), pc, GROUND, c, None);
                     let p = self.initial(&var);
                     self.ic_node(pc, p);
                 }
@@ -625,7 +637,8 @@ impl Emitter<'_> {
                     half = term(0.5 * (rmax - rmin)),
                     k = term(k),
                 );
-                self.deck.behavioural(&format!("b_{name}"), a, z, true, expr);
+                self.deck
+                    .behavioural(&format!("b_{name}"), a, z, true, expr);
                 let var = format!("valve_status:{name}");
                 ports.internals.push(Variable {
                     initial: self.initial(&var),
@@ -646,7 +659,8 @@ impl Emitter<'_> {
                     rmin = term(rmin),
                     rmax = term(rmax),
                 );
-                self.deck.behavioural(&format!("b_{name}"), a, z, true, expr);
+                self.deck
+                    .behavioural(&format!("b_{name}"), a, z, true, expr);
             }
             Kind::Chamber(ch) => {
                 let (a, z) = (ins[0], outs[0]);
@@ -782,14 +796,19 @@ impl Emitter<'_> {
                 "svZeroD adds cycles until the mean cap flows and pressures change by < {}%",
                 num(eps * 100.0)
             ));
-            h.push("between cycles (`hemospice zerod run` does too; this deck has the cycles above).".into());
+            h.push(
+                "between cycles (`hemospice zerod run` does too; this deck has the cycles above)."
+                    .into(),
+            );
         }
         h.push(format!(
             "Tolerances: reltol {} and steps of at most T/{} keep the deck converged well",
             num(timing.accuracy.reltol),
             num(timing.accuracy.steps_per_cycle)
         ));
-        h.push("below svZeroD's own step error; periodic waveforms are written out period by".into());
+        h.push(
+            "below svZeroD's own step error; periodic waveforms are written out period by".into(),
+        );
         h.push("period.".into());
         if self.steady {
             h.push("Initial state: svZeroD's steady state (boundary values at the means of".into());

@@ -58,9 +58,8 @@ impl<'a> Node<'a> {
 
     /// The member `key` of this object; a missing key or a non-object is an error.
     pub fn get(&self, key: &str) -> Result<Node<'a>> {
-        self.opt(key)?.ok_or_else(|| {
-            ConfigError::new(self.child_path(key), "missing (this key is required)")
-        })
+        self.opt(key)?
+            .ok_or_else(|| ConfigError::new(self.child_path(key), "missing (this key is required)"))
     }
 
     /// The member `key` when present (`null` counts as absent).
@@ -106,7 +105,9 @@ impl<'a> Node<'a> {
     }
 
     pub fn boolean(&self) -> Result<bool> {
-        self.value.as_bool().ok_or_else(|| self.expected("true or false"))
+        self.value
+            .as_bool()
+            .ok_or_else(|| self.expected("true or false"))
     }
 
     /// A whole number (svZeroD's counts and ids), given as `3` or `3.0`.
@@ -155,7 +156,10 @@ impl<'a> Node<'a> {
             if !key.starts_with('_') && !allowed.contains(&key.as_str()) {
                 return Err(ConfigError::new(
                     self.child_path(key),
-                    format!("unknown parameter (expected one of: {})", allowed.join(", ")),
+                    format!(
+                        "unknown parameter (expected one of: {})",
+                        allowed.join(", ")
+                    ),
                 ));
             }
         }
@@ -199,7 +203,10 @@ mod tests {
             "vessels[1].a: expected a number, found a string"
         );
         let e = items[0].get_number("b").unwrap_err();
-        assert_eq!(e.to_string(), "vessels[0].b: missing (this key is required)");
+        assert_eq!(
+            e.to_string(),
+            "vessels[0].b: missing (this key is required)"
+        );
     }
 
     #[test]

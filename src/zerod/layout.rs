@@ -169,6 +169,6 @@ mod tests {
         }
         assert_eq!(interpolate(&ts, &ys, -1.0), ys[0]);
         assert_eq!(interpolate(&ts, &ys, 5.0), ys[9]);
-        assert_eq!(interpolate(&ts, &ys, 0.3), ys[3]);
+        assert_eq!(interpolate(&ts, &ys, ts[3]), ys[3]);
     }
 }

@@ -78,7 +78,11 @@ pub fn run(config: &Config, source: &str) -> Result<Outcome, Error> {
 }
 
 /// [`run`] with the deck's tolerances given (a convergence study runs it tighter).
-pub fn run_with(config: &Config, source: &str, accuracy: timing::Accuracy) -> Result<Outcome, Error> {
+pub fn run_with(
+    config: &Config,
+    source: &str,
+    accuracy: timing::Accuracy,
+) -> Result<Outcome, Error> {
     let mut t = timing::Timing::new(config);
     t.accuracy = accuracy;
     loop {

@@ -256,7 +256,10 @@ impl Table {
         let n = names.len();
         let times = column("time")?;
         if times.len() != n {
-            return Err(format!("column `time` has {} rows, `name` {n}", times.len()));
+            return Err(format!(
+                "column `time` has {} rows, `name` {n}",
+                times.len()
+            ));
         }
         let columns: Vec<String> = root
             .keys()
@@ -287,7 +290,10 @@ impl Table {
                     name: names[i]
                         .1
                         .as_str()
-                        .ok_or(format!("column `name`, row {}: expected a string", names[i].0))?
+                        .ok_or(format!(
+                            "column `name`, row {}: expected a string",
+                            names[i].0
+                        ))?
                         .to_string(),
                     time: times[i].1.as_f64(),
                     values: data.iter().map(|col| col[i]).collect(),

@@ -30,11 +30,7 @@ impl Series {
         let t_node = values.get("t")?;
         let t = t_node.numbers()?;
         if t.len() != v.len() {
-            return Err(t_node.error(format!(
-                "{} times for {} values of {key}",
-                t.len(),
-                v.len()
-            )));
+            return Err(t_node.error(format!("{} times for {} values of {key}", t.len(), v.len())));
         }
         if t[0] != 0.0 {
             return Err(t_node.error(format!(

@@ -65,14 +65,26 @@ const NEEDS_CONTROLLED_SOURCES: &[&str] = &[
 /// Cases the importer refuses, and a word its message must contain.
 const REFUSED: &[(&str, &str)] = &[
     ("chamber_sphere", "ChamberSphere"),
-    ("closedLoopHeart_singleVessel", "ClosedLoopHeartAndPulmonary"),
-    ("closedLoopHeart_withCoronaries", "ClosedLoopHeartAndPulmonary"),
-    ("closedLoopHeart_singleVessel_mistmatchPeriod", "ClosedLoopHeartAndPulmonary"),
+    (
+        "closedLoopHeart_singleVessel",
+        "ClosedLoopHeartAndPulmonary",
+    ),
+    (
+        "closedLoopHeart_withCoronaries",
+        "ClosedLoopHeartAndPulmonary",
+    ),
+    (
+        "closedLoopHeart_singleVessel_mistmatchPeriod",
+        "ClosedLoopHeartAndPulmonary",
+    ),
     ("closedLoopHeart_singleVessel_decomposed", "fourier"),
     ("coupledBlock_closedLoopHeart_singleVessel", "external"),
     ("coupledBlock_closedLoopHeart_withCoronaries", "external"),
     // svZeroD itself refuses it (its tests mark it an expected failure).
-    ("pulsatileFlow_R_RCR_mismatchPeriod", "inconsistent cardiac cycle period"),
+    (
+        "pulsatileFlow_R_RCR_mismatchPeriod",
+        "inconsistent cardiac cycle period",
+    ),
     ("steadyFlow_calibration", "svZeroDCalibrator"),
 ];
 
@@ -307,7 +319,10 @@ fn case_names(dir: &Path) -> Vec<String> {
 /// behavioural (`b_…`) or controlled (`f_…`, `g_…`) sources.
 fn is_pending(message: &str) -> bool {
     let m = message.to_ascii_lowercase();
-    m.contains("support") && ["'b_", "'f_", "'g_", " b_", " f_", " g_"].iter().any(|p| m.contains(p))
+    m.contains("support")
+        && ["'b_", "'f_", "'g_", " b_", " f_", " g_"]
+            .iter()
+            .any(|p| m.contains(p))
 }
 
 #[test]
@@ -324,7 +339,10 @@ fn svzerod_cases_agree_with_their_references() {
     );
     let mut failures = Vec::new();
     let mut pending = Vec::new();
-    println!("{:<52} {:>10} {:>10} {:>10}  status", "case", "pressure", "flow", "other");
+    println!(
+        "{:<52} {:>10} {:>10} {:>10}  status",
+        "case", "pressure", "flow", "other"
+    );
     for case in case_names(&dir) {
         let path = dir.join(format!("{case}.json"));
         let read = zerod::read_config(&path);
@@ -347,7 +365,10 @@ fn svzerod_cases_agree_with_their_references() {
         };
         let outcome = match zerod::run(&config, &case) {
             Ok(o) => o,
-            Err(e) if NEEDS_CONTROLLED_SOURCES.contains(&case.as_str()) && is_pending(&e.to_string()) => {
+            Err(e)
+                if NEEDS_CONTROLLED_SOURCES.contains(&case.as_str())
+                    && is_pending(&e.to_string()) =>
+            {
                 println!("{case:<52} pending: hemospice does not run its B/F/G elements yet");
                 pending.push(case);
                 continue;
@@ -366,7 +387,10 @@ fn svzerod_cases_agree_with_their_references() {
             if ok { "ok" } else { "FAILS" }
         );
         if !want.why.is_empty() {
-            println!("    allowed {:.0e} / {:.0e} / {:.0e}: {}", want.pressure, want.flow, want.other, want.why);
+            println!(
+                "    allowed {:.0e} / {:.0e} / {:.0e}: {}",
+                want.pressure, want.flow, want.other, want.why
+            );
         }
         if !ok {
             failures.push(format!(
@@ -427,7 +451,8 @@ fn ngspice_table(config: &config::Config, case: &str, deck: &str, dir: &Path) ->
         .arg(&cir)
         .output()
         .expect("ngspice runs");
-    let log = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    let log =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     let failed = log.lines().any(|l| {
         let l = l.trim_start().to_ascii_lowercase();
         l.starts_with("error") || l.contains("timestep too small") || l.contains("singular matrix")
@@ -479,10 +504,7 @@ fn imported_decks_run_in_ngspice() {
                 let (p, q, o, problems) = errors(&reference(&dir, &case), &theirs, want.skip);
                 println!("{case:<52} ngspice vs svZeroD: {p:.2e} {q:.2e} {o:.2e}");
                 assert!(
-                    problems.is_empty()
-                        && p <= want.pressure
-                        && q <= want.flow
-                        && o <= want.other,
+                    problems.is_empty() && p <= want.pressure && q <= want.flow && o <= want.other,
                     "{case}: ngspice on the imported deck: pressure {p:.2e}, flow {q:.2e}, \
                      other {o:.2e} {problems:?}"
                 );
@@ -518,10 +540,14 @@ fn golden_rule(reference: &Table, other: &Table) -> (f64, f64) {
             if scale == 0.0 {
                 scale = 1.0;
             }
-            let errs: Vec<f64> = a.iter().zip(&b).map(|(x, y)| y.values[oc] - x.values[c]).collect();
+            let errs: Vec<f64> = a
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| y.values[oc] - x.values[c])
+                .collect();
             let max = errs.iter().map(|e| e.abs()).fold(0.0, f64::max) / scale;
-            let rms = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len().max(1) as f64).sqrt()
-                / scale;
+            let rms =
+                (errs.iter().map(|e| e * e).sum::<f64>() / errs.len().max(1) as f64).sqrt() / scale;
             worst = (worst.0.max(max), worst.1.max(rms));
         }
     }
@@ -543,7 +569,8 @@ fn single_vessel(q: f64, vessel: &str, rd: f64, pd: f64, sim: &str) -> String {
     )
 }
 
-const STEADY: &str = r#"{"number_of_cardiac_cycles": 3, "number_of_time_pts_per_cardiac_cycle": 11}"#;
+const STEADY: &str =
+    r#"{"number_of_cardiac_cycles": 3, "number_of_time_pts_per_cardiac_cycle": 11}"#;
 
 fn run_text(text: &str) -> Result<zerod::Outcome, hemospice::error::Error> {
     let config = config::parse(text).map_err(|e| hemospice::error::Error::Usage(e.to_string()))?;
@@ -607,7 +634,11 @@ fn a_vessel_capacitance_charges_with_its_time_constant() {
             continue;
         }
         let p_out = (pd + q * rd) * (1.0 - (-t / tau).exp());
-        assert!((v[3] - p_out).abs() <= 1e-5 * (q * rd), "t = {t}: {} vs {p_out}", v[3]);
+        assert!(
+            (v[3] - p_out).abs() <= 1e-5 * (q * rd),
+            "t = {t}: {} vs {p_out}",
+            v[3]
+        );
         assert!((v[2] - (p_out + q * r)).abs() <= 1e-5 * (q * rd), "t = {t}");
         assert_close(v[0], q, "flow_in");
         checked += 1;
@@ -674,7 +705,10 @@ fn steady_stenosis_loses_s_q_abs_q() {
         if have_ngspice() {
             let work = tempfile::tempdir().expect("temp dir");
             let deck = zerod::import(&config, "inline").deck;
-            tables.push(("ngspice", ngspice_table(&config, "stenosis", &deck, work.path())));
+            tables.push((
+                "ngspice",
+                ngspice_table(&config, "stenosis", &deck, work.path()),
+            ));
         }
         for (who, table) in tables {
             for (_, v) in rows(&table, "v") {
@@ -722,7 +756,10 @@ fn import_file(text: &str) -> (Option<i32>, String) {
         .arg(&path)
         .output()
         .expect("run hemospice");
-    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 #[test]
@@ -731,7 +768,11 @@ fn bad_configurations_exit_2_naming_the_json_path() {
     assert_eq!(import_file(&good.to_string()).0, Some(0));
     let mut faults: Vec<(&str, String, &[&str])> = Vec::new();
     let text = good.to_string();
-    faults.push(("malformed", text[..text.len() / 2].to_string(), &["line", "column"]));
+    faults.push((
+        "malformed",
+        text[..text.len() / 2].to_string(),
+        &["line", "column"],
+    ));
     let mut v = good.clone();
     v["vessels"][1]["zero_d_element_values"]
         .as_object_mut()
@@ -751,7 +792,10 @@ fn bad_configurations_exit_2_naming_the_json_path() {
     ));
     let mut v = good.clone();
     v["vessels"][2]["boundary_conditions"] = serde_json::json!({});
-    v["boundary_conditions"].as_array_mut().expect("array").pop();
+    v["boundary_conditions"]
+        .as_array_mut()
+        .expect("array")
+        .pop();
     faults.push((
         "one-sided vessel",
         v.to_string(),
@@ -765,7 +809,10 @@ fn bad_configurations_exit_2_naming_the_json_path() {
         &["junctions[0].outlet_vessels[1]", "vessel_id 7"],
     ));
     let mut v = good.clone();
-    v["boundary_conditions"].as_array_mut().expect("array").push(serde_json::json!(
+    v["boundary_conditions"]
+        .as_array_mut()
+        .expect("array")
+        .push(serde_json::json!(
         {"bc_name": "OUT3", "bc_type": "RESISTANCE", "bc_values": {"R": 1.0, "Pd": 0.0}}));
     faults.push((
         "unused boundary condition",
@@ -774,10 +821,18 @@ fn bad_configurations_exit_2_naming_the_json_path() {
     ));
     let mut v = good.clone();
     v["boundary_conditions"][0]["bc_type"] = "WOMERSLEY".into();
-    faults.push(("unknown block type", v.to_string(), &["boundary_conditions[0].bc_type", "WOMERSLEY"]));
+    faults.push((
+        "unknown block type",
+        v.to_string(),
+        &["boundary_conditions[0].bc_type", "WOMERSLEY"],
+    ));
     let mut v = good.clone();
     v["vessels"][0]["zero_d_element_type"] = "ChamberSphere".into();
-    faults.push(("unsupported block", v.to_string(), &["vessels[0]", "ChamberSphere", "not supported"]));
+    faults.push((
+        "unsupported block",
+        v.to_string(),
+        &["vessels[0]", "ChamberSphere", "not supported"],
+    ));
     for (what, text, words) in faults {
         let (code, err) = import_file(&text);
         assert_eq!(code, Some(2), "{what}: {err}");
@@ -856,8 +911,13 @@ fn run_writes_svzerod_layout_and_compare_reports_per_variable() {
     let report = String::from_utf8_lossy(&same.stdout);
     assert!(report.contains("branch1_seg0.pressure_in"), "{report}");
     // A reference 1 % off in one vessel's inlet pressure: exit 1, naming it.
-    let mut table = Table::from_json(&std::fs::read_to_string(&ours).expect("json")).expect("table");
-    let col = table.columns.iter().position(|c| c == "pressure_in").expect("column");
+    let mut table =
+        Table::from_json(&std::fs::read_to_string(&ours).expect("json")).expect("table");
+    let col = table
+        .columns
+        .iter()
+        .position(|c| c == "pressure_in")
+        .expect("column");
     for r in table.rows.iter_mut().filter(|r| r.name == "branch2_seg0") {
         r.values[col] *= 1.01;
     }
@@ -867,7 +927,9 @@ fn run_writes_svzerod_layout_and_compare_reports_per_variable() {
     assert_eq!(differs.status.code(), Some(1));
     let report = String::from_utf8_lossy(&differs.stdout);
     assert!(
-        report.lines().any(|l| l.starts_with("branch2_seg0.pressure_in") && l.contains("DIFFERS")),
+        report
+            .lines()
+            .any(|l| l.starts_with("branch2_seg0.pressure_in") && l.contains("DIFFERS")),
         "{report}"
     );
     let bad = dir.path().join("bad.json");
