@@ -180,11 +180,7 @@ impl Deck {
         farads: f64,
         ic: Option<f64>,
     ) -> String {
-        let rest = match ic {
-            Some(v) => format!("{} ic={}", num(farads), num(v)),
-            None => num(farads),
-        };
-        self.element(wanted, a, b, rest)
+        self.element(wanted, a, b, with_ic(farads, ic))
     }
 
     pub fn inductor(
@@ -195,11 +191,7 @@ impl Deck {
         henries: f64,
         ic: Option<f64>,
     ) -> String {
-        let rest = match ic {
-            Some(i) => format!("{} ic={}", num(henries), num(i)),
-            None => num(henries),
-        };
-        self.element(wanted, a, b, rest)
+        self.element(wanted, a, b, with_ic(henries, ic))
     }
 
     pub fn voltage_source(&mut self, wanted: &str, a: NodeId, b: NodeId, wave: &Wave) -> String {
@@ -425,6 +417,14 @@ fn write_wrapped(out: &mut String, line: &str) {
         width += word.len();
     }
     out.push('\n');
+}
+
+/// `value` or `value ic=x`.
+fn with_ic(value: f64, ic: Option<f64>) -> String {
+    match ic {
+        Some(x) => format!("{} ic={}", num(value), num(x)),
+        None => num(value),
+    }
 }
 
 fn wave_text(wave: &Wave) -> String {
