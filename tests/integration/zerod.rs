@@ -936,3 +936,61 @@ fn run_writes_svzerod_layout_and_compare_reports_per_variable() {
     std::fs::write(&bad, "{\"name\": 3}").expect("write");
     assert_eq!(compare(&bad).status.code(), Some(2));
 }
+
+/// Steady flow Q through vessel `a` (R0), a junction, a ClosedLoopRCR (Rp, C, Rd), a
+/// junction, a BloodVesselRC (Rpd, Cp) and a RESISTANCE (Rout, Pd): every drop is Q times
+/// its resistance, and the RC vessel passes its inflow on unchanged.
+#[test]
+fn steady_flow_through_closed_loop_rcr_and_rc_vessel() {
+    let (q, r0, rp, rd, rpd, rout, pd) = (3.0, 20.0, 40.0, 60.0, 80.0, 100.0, 5.0);
+    let text = format!(
+        r#"{{"simulation_parameters": {STEADY},
+  "boundary_conditions": [
+    {{"bc_name": "IN", "bc_type": "FLOW", "bc_values": {{"Q": {q}}}}},
+    {{"bc_name": "LOOP", "bc_type": "ClosedLoopRCR",
+      "bc_values": {{"Rp": {rp}, "C": 1e-3, "Rd": {rd}, "closed_loop_outlet": false}}}},
+    {{"bc_name": "OUT", "bc_type": "RESISTANCE", "bc_values": {{"R": {rout}, "Pd": {pd}}}}}],
+  "junctions": [
+    {{"junction_name": "J1", "junction_type": "NORMAL_JUNCTION",
+      "inlet_blocks": ["a"], "outlet_blocks": ["LOOP"]}},
+    {{"junction_name": "J2", "junction_type": "NORMAL_JUNCTION",
+      "inlet_blocks": ["LOOP"], "outlet_blocks": ["b"]}}],
+  "vessels": [
+    {{"vessel_id": 0, "vessel_name": "a", "zero_d_element_type": "BloodVessel",
+      "zero_d_element_values": {{"R_poiseuille": {r0}}}, "boundary_conditions": {{"inlet": "IN"}}}},
+    {{"vessel_id": 1, "vessel_name": "b", "zero_d_element_type": "BloodVesselRC",
+      "zero_d_element_values": {{"Rpd": {rpd}, "Cp": 1e-3}},
+      "boundary_conditions": {{"outlet": "OUT"}}}}]}}"#
+    );
+    let config = config::parse(&text).expect("config");
+    let p_b_out = pd + q * rout;
+    let p_j2 = p_b_out + q * rpd;
+    let p_j1 = p_j2 + q * (rp + rd);
+    let p_in = p_j1 + q * r0;
+    let mut tables = Vec::new();
+    match zerod::run(&config, "inline") {
+        Ok(o) => tables.push(("hemospice", o.table)),
+        Err(e) if is_pending(&e.to_string()) => println!("RC vessel: pending in hemospice ({e})"),
+        Err(e) => panic!("{e}"),
+    }
+    if have_ngspice() {
+        let work = tempfile::tempdir().expect("temp dir");
+        let deck = zerod::import(&config, "inline").deck;
+        tables.push((
+            "ngspice",
+            ngspice_table(&config, "loop", &deck, work.path()),
+        ));
+    }
+    for (who, table) in tables {
+        for (_, v) in rows(&table, "a") {
+            assert_close(v[2], p_in, &format!("{who}: a inlet"));
+            assert_close(v[3], p_j1, &format!("{who}: J1"));
+        }
+        for (_, v) in rows(&table, "b") {
+            assert_close(v[0], q, &format!("{who}: b inflow"));
+            assert_close(v[1], q, &format!("{who}: b outflow"));
+            assert_close(v[2], p_j2, &format!("{who}: J2"));
+            assert_close(v[3], p_b_out, &format!("{who}: b outlet"));
+        }
+    }
+}
