@@ -813,6 +813,13 @@ impl Emitter<'_> {
         if self.steady {
             h.push("Initial state: svZeroD's steady state (boundary values at the means of".into());
             h.push("their samples at t = 0, their waveforms from t = 1e-6 T on).".into());
+            let ic = &self.config.initial;
+            if !ic.values.is_empty() || ic.pressure_all.is_some() || ic.flow_all.is_some() {
+                h.push(
+                    "initial_condition only starts svZeroD's relaxation to that state; the".into(),
+                );
+                h.push("deck does not use it.".into());
+            }
         } else {
             h.push("Initial state: initial_condition (0 where not given), with UIC.".into());
             if sim.steady_initial {
