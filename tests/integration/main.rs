@@ -17,3 +17,4 @@ mod robustness;
 mod series_nodes;
 mod support;
 mod sweep;
+mod zerod;
