@@ -4,19 +4,89 @@
 //! Segment k of vessel `key`: `R<key>_<k>` from the input node to `<key>_<k>_m`, `L<key>_<k>`
 //! from there to the output node `<key>_<k>`, `C<key>_<k>` from the output node to ground.
 //! Segment 1's input is the parent's attachment node (or `<key>_in` behind a wall-motion
-//! source); segment k > 1 starts at `<key>_<k-1>`.
+//! source); segment k > 1 starts at `<key>_<k-1>`. With the Young–Tsai stenosis model the
+//! stenosed segment's resistor is replaced by a sensor and a drop source
+//! ([`super::young_tsai`]).
+//!
+//! The cards come out as a [`Generated`] list: AST items, and the `B`/`F` cards as text
+//! ([`Card`]); [`Generated::text`] is the deck ngspice reads, [`Generated::deck`] its AST.
 
-use super::cards::{capacitor, comment, inductor, pwl_source, resistor};
+use super::cards::{capacitor, comment, inductor, pwl_source, resistor, Card};
 use super::damping::{damping_name, damping_resistance};
 use super::data::{Attach, Vessel, VESSELS};
 use super::expansion::loss_resistance;
-use super::heart::{self, LV_PRESSURE, RV_PRESSURE};
+use super::heart::{self, HeartKind, LV_PRESSURE, RV_PRESSURE};
 use super::lumped::{round_sig, segment_rlc, Rlc, SIGNIFICANT_DIGITS};
-use super::periphery::{self as p, initial};
-use super::stenosis::{radius_scale, resolve_all, ResolvedStenosis};
-use super::{header, wall_motion, ArterialOptions};
+use super::periphery::{self as p, InitialState};
+use super::stenosis::{radius_scale, resolve_all, ResolvedStenosis, StenosisModel};
+use super::{elastance, header, wall_motion, young_tsai, ArterialOptions};
 use crate::parse::ast::{Deck, Item, OptionEntry, OptionValue, Span, TranCard, Value};
 use crate::parse::emit::number;
+
+/// A generated deck: its title and cards in order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Generated {
+    pub title: String,
+    pub cards: Vec<Card>,
+}
+
+impl Generated {
+    /// The deck text: the title, every card, `.end` (for a deck without text cards,
+    /// exactly `self.deck()?.to_string()`).
+    pub fn text(&self) -> String {
+        let mut out = format!("{}\n", self.title);
+        for card in &self.cards {
+            match card {
+                Card::Item(item) => out.push_str(&item.to_string()),
+                Card::Text(text) => {
+                    out.push_str(text);
+                    out.push('\n');
+                }
+            }
+        }
+        out.push_str(".end\n");
+        out
+    }
+
+    /// The AST: items as built, text cards as the deck parser reads them. Errors name the
+    /// card the parser refused.
+    pub fn deck(&self) -> Result<Deck, String> {
+        let texts: Vec<&str> = self
+            .cards
+            .iter()
+            .filter_map(|c| match c {
+                Card::Text(t) => Some(t.as_str()),
+                Card::Item(_) => None,
+            })
+            .collect();
+        let mut parsed = if texts.is_empty() {
+            Vec::new()
+        } else {
+            let source = format!("generated cards\n{}\n.end\n", texts.join("\n"));
+            crate::parse::parse_str(&source, "<generated>")
+                .map_err(|e| format!("the generated B/F cards do not parse: {e}"))?
+                .deck
+                .items
+        }
+        .into_iter();
+        let mut items = Vec::with_capacity(self.cards.len());
+        for card in &self.cards {
+            match card {
+                Card::Item(item) => items.push(item.clone()),
+                Card::Text(text) => items.push(
+                    parsed
+                        .next()
+                        .ok_or_else(|| format!("the generated card `{text}` did not parse"))?,
+                ),
+            }
+        }
+        Ok(Deck {
+            title: self.title.clone(),
+            items,
+            files: Vec::new(),
+        })
+    }
+}
 
 /// Names of one segment's elements and nodes.
 #[derive(Debug, Clone, PartialEq)]
@@ -93,96 +163,148 @@ pub struct PlacedStenosis {
 }
 
 /// Build the deck for `opts`; `healthy_peak_flows` holds one flow per stenosis of `opts`, in
-/// order (see [`super::expansion::healthy_peak_flows`]).
-pub fn build(opts: &ArterialOptions, healthy_peak_flows: &[f64]) -> Result<Deck, String> {
+/// order, for the linear stenosis model (see [`super::expansion::healthy_peak_flows`]), and
+/// is empty for the Young–Tsai model.
+pub fn build(opts: &ArterialOptions, healthy_peak_flows: &[f64]) -> Result<Generated, String> {
     opts.validate()?;
     let resolved = resolve_all(&opts.stenoses)?;
-    if resolved.len() != healthy_peak_flows.len() {
+    let flows_needed = match opts.stenosis_model {
+        StenosisModel::Linear => resolved.len(),
+        StenosisModel::YoungTsai => 0,
+    };
+    if flows_needed != healthy_peak_flows.len() {
         return Err(format!(
-            "{} stenoses but {} healthy peak flows",
-            resolved.len(),
+            "{flows_needed} stenoses need a healthy peak flow, but {} were given",
             healthy_peak_flows.len()
         ));
     }
     let stenoses: Vec<PlacedStenosis> = resolved
         .into_iter()
-        .zip(healthy_peak_flows)
-        .map(|(stenosis, &healthy_peak_flow)| PlacedStenosis {
+        .enumerate()
+        .map(|(i, stenosis)| PlacedStenosis {
             stenosis,
-            healthy_peak_flow,
+            healthy_peak_flow: healthy_peak_flows.get(i).copied().unwrap_or(f64::NAN),
         })
         .collect();
     let period = opts.period();
-    let mut items = header::header(opts, &stenoses);
-    items.extend(heart_items(opts, period));
+    let init = initial_state(opts.heart);
+    let mut cards: Vec<Card> = heart_cards(opts, period, &init);
     for v in &VESSELS {
-        items.extend(vessel_items(v, opts, &stenoses, period)?);
+        cards.extend(vessel_cards(v, opts, &stenoses, period, &init)?);
     }
-    items.extend(bed_items());
-    items.extend(return_items());
-    items.extend(analysis_items(opts, period));
-    Ok(Deck {
+    cards.extend(bed_items(&init).into_iter().map(Card::from));
+    cards.extend(return_items(&init).into_iter().map(Card::from));
+    cards.extend(analysis_items(opts, period).into_iter().map(Card::from));
+    let volume = elastance::circuit_volume(&cards);
+    let mut all: Vec<Card> = header::header(opts, &stenoses, volume)
+        .into_iter()
+        .map(Card::from)
+        .collect();
+    all.extend(cards);
+    Ok(Generated {
         title: "hemospice arterial tree: Mirzaee et al. Table 1, 135 RLC segments, closed loop"
             .to_string(),
-        items,
-        files: Vec::new(),
+        cards: all,
     })
+}
+
+/// The initial capacitor voltages of the deck for `heart`.
+pub fn initial_state(heart: HeartKind) -> InitialState {
+    match heart {
+        HeartKind::Pwl => p::INITIAL_PWL,
+        HeartKind::Elastance => p::INITIAL_ELASTANCE,
+    }
 }
 
 fn section(title: &str) -> Item {
     comment(format!(" ==== {title} ===="))
 }
 
-fn heart_items(opts: &ArterialOptions, period: f64) -> Vec<Item> {
+fn heart_cards(opts: &ArterialOptions, period: f64, init: &InitialState) -> Vec<Card> {
     let kind = opts.valves;
-    vec![
-        section("heart: ventricles (PWL pressure sources) and valves"),
-        comment(" Vlv feeds the aortic valve, Vlv_fill takes the mitral flow (same waveform)"),
-        heart::ventricle("lv", "lv", &LV_PRESSURE, period),
-        heart::ventricle("lv_fill", "lv_fill", &LV_PRESSURE, period),
-        heart::ventricle("rv", "rv", &RV_PRESSURE, period),
-        heart::ventricle("rv_fill", "rv_fill", &RV_PRESSURE, period),
-        heart::valve("aortic", "lv", "aortic_root", kind),
-        heart::valve("mitral", "la", "lv_fill", kind),
-        heart::valve("pulmonary", "rv", "pa", kind),
-        heart::valve("tricuspid", "ra", "rv_fill", kind),
-        comment(" aortic root compliance (a closed valve must not face an inductor alone)"),
-        capacitor(
-            "Caortic_root".into(),
-            "aortic_root",
-            "0",
-            p::AORTIC_ROOT_COMPLIANCE,
-            initial::ARTERIAL,
-        ),
-    ]
+    let mut cards: Vec<Card> = match opts.heart {
+        HeartKind::Pwl => vec![
+            section("heart: ventricles (PWL pressure sources) and valves").into(),
+            comment(" Vlv feeds the aortic valve, Vlv_fill takes the mitral flow (same waveform)")
+                .into(),
+            heart::ventricle("lv", "lv", &LV_PRESSURE, period).into(),
+            heart::ventricle("lv_fill", "lv_fill", &LV_PRESSURE, period).into(),
+            heart::ventricle("rv", "rv", &RV_PRESSURE, period).into(),
+            heart::ventricle("rv_fill", "rv_fill", &RV_PRESSURE, period).into(),
+        ],
+        HeartKind::Elastance => {
+            let mut cards: Vec<Card> = vec![
+                section("heart: time-varying elastance ventricles and valves").into(),
+                comment(" normalised cycle time and double-Hill activation (both ventricles)")
+                    .into(),
+            ];
+            cards.extend(elastance::activation_cards(period));
+            for chamber in [&elastance::LEFT, &elastance::RIGHT] {
+                cards.push(
+                    comment(format!(
+                        " {}: P = (Emin + (Emax-Emin)*act)*(V - V0); V = v({}_vol) ml",
+                        chamber.name, chamber.name
+                    ))
+                    .into(),
+                );
+                cards.extend(elastance::chamber_cards(chamber));
+            }
+            cards
+        }
+    };
+    cards.extend(
+        [
+            heart::valve("aortic", "lv", "aortic_root", kind),
+            heart::valve("mitral", "la", "lv_fill", kind),
+            heart::valve("pulmonary", "rv", "pa", kind),
+            heart::valve("tricuspid", "ra", "rv_fill", kind),
+            comment(" aortic root compliance (a closed valve must not face an inductor alone)"),
+            capacitor(
+                "Caortic_root".into(),
+                "aortic_root",
+                "0",
+                p::AORTIC_ROOT_COMPLIANCE,
+                init.arterial,
+            ),
+        ]
+        .into_iter()
+        .map(Card::from),
+    );
+    cards
 }
 
-fn vessel_items(
+fn vessel_cards(
     v: &Vessel,
     opts: &ArterialOptions,
     stenoses: &[PlacedStenosis],
     period: f64,
-) -> Result<Vec<Item>, String> {
+    init: &InitialState,
+) -> Result<Vec<Card>, String> {
     let healthy = segment_rlc(v, 1.0);
-    let mut items = vec![
-        section(&format!("{} ({})", v.key, v.name)),
+    let mut items: Vec<Card> = vec![
+        section(&format!("{} ({})", v.key, v.name)).into(),
         comment(format!(
             " Table 1 row {}: n={} segments of {} cm, r={} cm",
             v.row, v.segments, v.segment_length_cm, v.radius_cm
-        )),
+        ))
+        .into(),
         comment(format!(
             " per segment R={} L={} C={}",
             number(healthy.r),
             number(healthy.l),
             number(healthy.c)
-        )),
+        ))
+        .into(),
     ];
     if let Some(r) = damping_resistance(v) {
-        items.push(comment(format!(
-            " damping: Rdamp_{}_<k> = sqrt(L/C) = {} in parallel with each L (see header)",
-            v.key,
-            number(r)
-        )));
+        items.push(
+            comment(format!(
+                " damping: Rdamp_{}_<k> = sqrt(L/C) = {} in parallel with each L (see header)",
+                v.key,
+                number(r)
+            ))
+            .into(),
+        );
     }
     let mut input = attach_node(v.attach);
     let amplitude = wall_motion::SOURCES
@@ -193,17 +315,14 @@ fn vessel_items(
         let delay = wall_motion::delay(v.key).unwrap_or(0.0);
         let wave = wall_motion::waveform(amplitude, delay, period)?;
         let inlet = format!("{}_in", v.key);
-        items.push(comment(format!(
-            " wall motion: +{amplitude} mmHg peak, pulse-wave delay {:.4} s",
-            delay
-        )));
-        items.push(pwl_source(
-            format!("Vwm_{}", v.key),
-            &inlet,
-            &input,
-            &wave,
-            Some(0.0),
-        ));
+        items.push(
+            comment(format!(
+                " wall motion: +{amplitude} mmHg peak, pulse-wave delay {:.4} s",
+                delay
+            ))
+            .into(),
+        );
+        items.push(pwl_source(format!("Vwm_{}", v.key), &inlet, &input, &wave, Some(0.0)).into());
         input = inlet;
     }
     for k in 1..=v.segments {
@@ -213,52 +332,78 @@ fn vessel_items(
             .find(|s| s.stenosis.key == v.key && s.stenosis.segment == k);
         let rlc = match stenosis {
             Some(s) => {
-                let scale = radius_scale(s.stenosis.percent, opts.stenosis_mode);
-                let narrowed = stenosed_rlc(v, scale, s.healthy_peak_flow);
-                items.push(comment(format!(
-                    " stenosis {}% ({:?} grading): radius x{}",
-                    s.stenosis.percent,
-                    opts.stenosis_mode,
-                    round_sig(scale, 6),
-                )));
-                items.push(comment(format!(
-                    " R = Poiseuille {} + expansion loss {} (healthy peak flow {} ml/s)",
-                    number(segment_rlc(v, scale).r),
-                    number(narrowed.r_loss),
-                    number(round_sig(s.healthy_peak_flow, 6))
-                )));
-                narrowed.rlc
+                let (rlc, cards) = stenosed_cards(v, s, opts, &input, &names.mid_node);
+                items.extend(cards);
+                rlc
             }
-            None => healthy,
+            None => {
+                items.push(resistor(names.resistor, &input, &names.mid_node, healthy.r).into());
+                healthy
+            }
         };
-        items.push(resistor(names.resistor, &input, &names.mid_node, rlc.r));
-        items.push(inductor(
-            names.inductor,
-            &names.mid_node,
-            &names.out_node,
-            rlc.l,
-        ));
+        items.push(inductor(names.inductor, &names.mid_node, &names.out_node, rlc.l).into());
         if let Some(r) = damping_resistance(v) {
-            items.push(resistor(
-                damping_name(v.key, k),
-                &names.mid_node,
-                &names.out_node,
-                r,
-            ));
+            items
+                .push(resistor(damping_name(v.key, k), &names.mid_node, &names.out_node, r).into());
         }
-        items.push(capacitor(
-            names.capacitor,
-            &names.out_node,
-            "0",
-            rlc.c,
-            initial::ARTERIAL,
-        ));
+        items.push(capacitor(names.capacitor, &names.out_node, "0", rlc.c, init.arterial).into());
         input = names.out_node;
     }
     Ok(items)
 }
 
-fn bed_items() -> Vec<Item> {
+/// The cards of a stenosed segment from `input` to its mid node, and its R, L, C (R unused
+/// by the Young–Tsai model, whose drop source replaces the resistor).
+fn stenosed_cards(
+    v: &Vessel,
+    s: &PlacedStenosis,
+    opts: &ArterialOptions,
+    input: &str,
+    mid: &str,
+) -> (Rlc, Vec<Card>) {
+    let k = s.stenosis.segment;
+    let scale = radius_scale(s.stenosis.percent, opts.stenosis_mode);
+    let mut cards: Vec<Card> = vec![comment(format!(
+        " stenosis {}% ({:?} grading): radius x{}",
+        s.stenosis.percent,
+        opts.stenosis_mode,
+        round_sig(scale, 6),
+    ))
+    .into()];
+    match opts.stenosis_model {
+        StenosisModel::Linear => {
+            let narrowed = stenosed_rlc(v, scale, s.healthy_peak_flow);
+            cards.push(
+                comment(format!(
+                    " R = Poiseuille {} + expansion loss {} (healthy peak flow {} ml/s)",
+                    number(segment_rlc(v, scale).r),
+                    number(narrowed.r_loss),
+                    number(round_sig(s.healthy_peak_flow, 6))
+                ))
+                .into(),
+            );
+            let names = segment_names(v.key, k);
+            cards.push(resistor(names.resistor, input, mid, narrowed.rlc.r).into());
+            (narrowed.rlc, cards)
+        }
+        StenosisModel::YoungTsai => {
+            let c = young_tsai::coefficients(v, scale);
+            cards.push(
+                comment(format!(
+                    " Young-Tsai drop in place of R: dP = {}*Q + {}*|Q|*Q (Q = i({}))",
+                    number(c.rv),
+                    number(c.kt),
+                    young_tsai::sensor_name(v.key, k)
+                ))
+                .into(),
+            );
+            cards.extend(young_tsai::cards(v.key, k, input, mid, c));
+            (segment_rlc(v, scale), cards)
+        }
+    }
+}
+
+fn bed_items(init: &InitialState) -> Vec<Item> {
     let mut items = vec![section(
         "peripheral beds: 3-element windkessels to the venous node (paper: Vcc3)",
     )];
@@ -276,50 +421,45 @@ fn bed_items() -> Vec<Item> {
             &wk,
             "0",
             c,
-            initial::BED,
+            init.bed,
         ));
         items.push(resistor(format!("Rdist_{}", bed.name), &wk, "venous", rd));
     }
     items
 }
 
-fn return_items() -> Vec<Item> {
+fn return_items(init: &InitialState) -> Vec<Item> {
     vec![
         section("venous return, right atrium"),
-        capacitor(
-            "Cvenous".into(),
-            "venous",
-            "0",
-            p::VENOUS_C,
-            initial::VENOUS,
-        ),
+        capacitor("Cvenous".into(), "venous", "0", p::VENOUS_C, init.venous),
         resistor("Rvenous".into(), "venous", "ra", p::VENOUS_R),
         capacitor(
             "Cra".into(),
             "ra",
             "0",
             p::ATRIAL_COMPLIANCE,
-            initial::RIGHT_ATRIUM,
+            init.right_atrium,
         ),
         section("pulmonary circulation, left atrium"),
-        capacitor("Cpa".into(), "pa", "0", p::PULM_ART_C, initial::PULM_ARTERY),
+        capacitor("Cpa".into(), "pa", "0", p::PULM_ART_C, init.pulm_artery),
         resistor("Rpa".into(), "pa", "pa_m", p::PULM_ART_R),
-        inductor("Lpa".into(), "pa_m", "pa_out", p::PULM_ART_L),
-        resistor(
-            "Rpulm_arteriole".into(),
-            "pa_out",
-            "pcap",
-            p::PULM_ARTERIOLE_R,
+        inductor("Lpa".into(), "pa_m", "pp", p::PULM_ART_L),
+        capacitor(
+            "Cpp".into(),
+            "pp",
+            "0",
+            p::PULM_PERIPHERAL_C,
+            init.pulm_peripheral,
         ),
-        resistor("Rpulm_capillary".into(), "pcap", "pv", p::PULM_CAPILLARY_R),
-        capacitor("Cpv".into(), "pv", "0", p::PULM_VEIN_C, initial::PULM_VEIN),
+        resistor("Rpp".into(), "pp", "pv", p::PULM_PERIPHERAL_R),
+        capacitor("Cpv".into(), "pv", "0", p::PULM_VEIN_C, init.pulm_vein),
         resistor("Rpv".into(), "pv", "la", p::PULM_VEIN_R),
         capacitor(
             "Cla".into(),
             "la",
             "0",
             p::ATRIAL_COMPLIANCE,
-            initial::LEFT_ATRIUM,
+            init.left_atrium,
         ),
     ]
 }
@@ -340,16 +480,18 @@ pub fn tran_card(opts: &ArterialOptions, period: f64) -> TranCard {
 }
 
 fn analysis_items(opts: &ArterialOptions, period: f64) -> Vec<Item> {
+    let option = |name: &str, x: f64| OptionEntry {
+        name: name.into(),
+        value: OptionValue::Number(Value::Number(x)),
+    };
+    let mut options = vec![option("reltol", 1e-4)];
+    if opts.stenosis_model == StenosisModel::YoungTsai && !opts.stenoses.is_empty() {
+        options.push(option("abstol", young_tsai::ABSTOL));
+    }
     vec![
         section("models and analysis"),
         heart::valve_model(opts.valves),
-        Item::Options(
-            vec![OptionEntry {
-                name: "reltol".into(),
-                value: OptionValue::Number(Value::Number(1e-4)),
-            }],
-            Span::default(),
-        ),
+        Item::Options(options, Span::default()),
         Item::Tran(tran_card(opts, period)),
     ]
 }

@@ -123,3 +123,32 @@ pub fn model(name: &str, kind: &str, params: &[(&str, f64)]) -> Item {
         span: Span::default(),
     })
 }
+
+/// A card of a generated deck: an AST item, or a controlled or behavioural source (`B`, `F`)
+/// kept as the text ngspice reads. [`crate::arterial::build::Generated::deck`] parses the text
+/// cards with the deck parser, so the AST is what a user's hand-written card would give.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Card {
+    Item(Item),
+    Text(String),
+}
+
+impl From<Item> for Card {
+    fn from(item: Item) -> Self {
+        Card::Item(item)
+    }
+}
+
+/// `V<name> p n DC value`.
+pub fn dc_source(name: String, p: &str, n: &str, value: f64) -> Item {
+    element(
+        name,
+        ElementKind::VSource {
+            nodes: nodes(p, n),
+            source: SourceSpec {
+                dc: Some(Value::Number(value)),
+                transient: None,
+            },
+        },
+    )
+}

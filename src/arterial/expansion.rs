@@ -83,7 +83,9 @@ pub fn healthy_peak_flows(
         stenoses: Vec::new(),
         ..opts.clone()
     };
-    let deck = build::build(&healthy, &[]).map_err(Error::Usage)?;
+    let deck = build::build(&healthy, &[])
+        .and_then(|g| g.deck())
+        .map_err(Error::Usage)?;
     let (circuit, _warnings) = elaborate(&deck)?;
     let mut waves = Waveforms::default();
     Prepared::new(&circuit)

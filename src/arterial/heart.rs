@@ -1,4 +1,4 @@
-//! The heart: ventricles as PWL pressure sources (mmHg vs s) repeated every period with `r=0`,
+//! The paper's heart: ventricles as PWL pressure sources (mmHg vs s) repeated every period with `r=0`,
 //! and the four valves as diodes (flow ml/s vs pressure drop mmHg).
 //!
 //! Each ventricle is written as two sources with the same waveform: `Vlv` feeds the aortic valve
@@ -41,6 +41,16 @@ pub const RV_PRESSURE: [(f64, f64); 8] = [
     (0.33, 7.0),
     (0.8, 7.0),
 ];
+
+/// How the ventricles are modelled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum HeartKind {
+    /// The paper's prescribed-pressure PWL sources (this module).
+    #[default]
+    Pwl,
+    /// Time-varying elastances in a closed loop (`super::elastance`).
+    Elastance,
+}
 
 /// How the valves are modelled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -5,18 +5,29 @@
 //! H = mmHg·s²/ml). Each of the 135 arterial segments is `R` then `L` in series from the
 //! segment's input node to its output node `<key>_<k>` (via `<key>_<k>_m`), with a shunt `C`
 //! from `<key>_<k>` to ground. Modules: [`data`] (Table 1, geometry, topology), [`lumped`]
-//! (unit mapping, radius scaling), [`damping`] (ascending-aorta R ∥ L), [`heart`] (ventricle PWL, valves), [`periphery`]
+//! (unit mapping, radius scaling), [`damping`] (ascending-aorta R ∥ L), [`heart`] (ventricle
+//! PWL, valves), [`elastance`] (the time-varying-elastance ventricles), [`periphery`]
 //! (windkessels, return path), [`wall_motion`], [`stenosis`], [`expansion`] (a stenosis'
-//! convective loss), [`build`] (the deck) and [`header`] (its provenance comment).
+//! linearised convective loss), [`young_tsai`] (the flow-dependent stenosis drop as a B
+//! source), [`build`] (the deck) and [`header`] (its provenance comment).
 //!
-//! A stenosed deck needs the healthy model's peak flow through each stenosed segment (see
-//! [`expansion`]): [`build_deck`] runs the healthy deck once for it when `stenoses` is not
-//! empty; a healthy deck is built without simulating.
+//! Two hearts: the paper's prescribed-pressure PWL ventricles (the default) and
+//! time-varying elastances in a closed loop that conserves blood volume
+//! ([`HeartKind`]). Two stenosis laws: the narrowed segment's R, L, C with a linearised
+//! expansion loss (the default), or the Young–Tsai drop as a behavioural source
+//! ([`StenosisModel`]). The elastance ventricles and the Young–Tsai drop are B/F cards,
+//! which the generator writes as text ([`cards::Card`]): [`deck_text`] gives the deck
+//! ngspice reads, [`build_deck`] its AST.
+//!
+//! A linear-model stenosed deck needs the healthy model's peak flow through each stenosed
+//! segment (see [`expansion`]): [`build_deck`] runs the healthy deck once for it when
+//! `stenoses` is not empty; a healthy or Young–Tsai deck is built without simulating.
 
 pub mod build;
 mod cards;
 pub mod damping;
 pub mod data;
+pub mod elastance;
 pub mod expansion;
 pub mod header;
 pub mod heart;
@@ -24,9 +35,10 @@ pub mod lumped;
 pub mod periphery;
 pub mod stenosis;
 pub mod wall_motion;
+pub mod young_tsai;
 
-pub use heart::ValveKind;
-pub use stenosis::{Stenosis, StenosisMode};
+pub use heart::{HeartKind, ValveKind};
+pub use stenosis::{Stenosis, StenosisMode, StenosisModel};
 
 use crate::error::Error;
 use crate::parse::ast::Deck;
@@ -41,10 +53,12 @@ pub struct ArterialOptions {
     /// and the wall-motion pulse, not the pulse-wave delays).
     pub heart_rate_bpm: f64,
     pub valves: ValveKind,
+    pub heart: HeartKind,
     /// Series wall-motion sources on the descending arteries.
     pub wall_motion: bool,
     pub stenoses: Vec<Stenosis>,
     pub stenosis_mode: StenosisMode,
+    pub stenosis_model: StenosisModel,
 }
 
 impl Default for ArterialOptions {
@@ -53,9 +67,11 @@ impl Default for ArterialOptions {
             cycles: 10,
             heart_rate_bpm: 75.0,
             valves: ValveKind::Shockley,
+            heart: HeartKind::Pwl,
             wall_motion: true,
             stenoses: Vec::new(),
             stenosis_mode: StenosisMode::Diameter,
+            stenosis_model: StenosisModel::Linear,
         }
     }
 }
@@ -84,18 +100,28 @@ impl ArterialOptions {
     }
 }
 
-/// Build the arterial deck for `opts`. With stenoses this simulates the healthy deck once
-/// (their expansion loss is linearised at its peak flows). Errors: [`Error::Usage`] naming
-/// the offending option, or [`Error::Sim`] if that healthy run fails.
-pub fn build_deck(opts: &ArterialOptions) -> Result<Deck, Error> {
+/// The generated cards for `opts`. With linear-model stenoses this simulates the healthy
+/// deck once (their expansion loss is linearised at its peak flows). Errors:
+/// [`Error::Usage`] naming the offending option, or [`Error::Sim`] if that healthy run fails.
+pub fn generate(opts: &ArterialOptions) -> Result<build::Generated, Error> {
     opts.validate().map_err(Error::Usage)?;
     let stenoses = stenosis::resolve_all(&opts.stenoses).map_err(Error::Usage)?;
-    if stenoses.is_empty() {
+    if stenoses.is_empty() || opts.stenosis_model == StenosisModel::YoungTsai {
         return build::build(opts, &[]).map_err(Error::Usage);
     }
     let segments: Vec<(&str, usize)> = stenoses.iter().map(|s| (s.key, s.segment)).collect();
     let flows = expansion::healthy_peak_flows(opts, &segments)?;
     build::build(opts, &flows).map_err(Error::Usage)
+}
+
+/// The deck text for `opts`, as ngspice 39.3 reads it (what `hemospice arterial` writes).
+pub fn deck_text(opts: &ArterialOptions) -> Result<String, Error> {
+    Ok(generate(opts)?.text())
+}
+
+/// The deck for `opts` as an AST, ready to elaborate (see [`generate`]).
+pub fn build_deck(opts: &ArterialOptions) -> Result<Deck, Error> {
+    generate(opts)?.deck().map_err(Error::Usage)
 }
 
 /// Element values and names of one arterial segment, for sweeps that edit an elaborated
@@ -232,7 +258,9 @@ mod tests {
         };
         // A given healthy peak flow instead of a simulated one (see `build_deck`).
         let q = 250.0;
-        let d = build::build(&opts, &[q]).unwrap_or_else(|e| panic!("{e}"));
+        let d = build::build(&opts, &[q])
+            .and_then(|g| g.deck())
+            .unwrap_or_else(|e| panic!("{e}"));
         let healthy = deck(&ArterialOptions::default());
         let ratio = |name: &str| {
             value_of(&d, name).unwrap_or(f64::NAN) / value_of(&healthy, name).unwrap_or(f64::NAN)

@@ -8,10 +8,21 @@
 //! `PERIPHERAL_COMPLIANCE` (ml/mmHg) is split in proportion to the flow shares (so every bed
 //! has the same R_dist·C time constant).
 //!
-//! Return path (Korakianitis & Shi 2006 values, mmHg, ml, s): venous C 20.5 → R 0.075 → right
-//! atrium (passive C) → tricuspid → RV; RV → pulmonary valve → pulmonary artery (C 3.8, R 0.01,
-//! L 0.0017) → arteriole R 0.05 → capillary R 0.25 → pulmonary vein (C 20.5) → R 0.006 → left
-//! atrium (passive C) → mitral → LV.
+//! Return path, the same for both hearts (mmHg, ml, s):
+//! - systemic veins C 20.5, R 0.075 to the right atrium (Korakianitis & Shi 2006);
+//! - atria passive C 4 each;
+//! - pulmonary circulation with the three compartments of Ursino 1998 (also Albanese et al.
+//!   2016, Table 1): arteries `Cpa` 0.76 at the pulmonary valve, `Rpa` + `Lpa` 1.8e-4 to the
+//!   peripheral compartment `Cpp` 5.8, `Rpp` to the veins `Cpv` 25.37, `Rpv` 0.0056 to the
+//!   left atrium. The resistances are lowered from Ursino's total 0.118 mmHg·s/ml (2 Wood
+//!   units) to 0.0716 (1.2 Wood units; a normal adult has 1–2, 1 Wood unit = 0.06
+//!   mmHg·s/ml), which with the elastance heart gives a pulmonary artery of 22/11 mmHg
+//!   (normal ≈ 25/10). The split `Rpa` 0.016 : `Rpp` 0.05 is chosen for the prescribed-pressure
+//!   (PWL) heart, which cannot conserve volume: its mean pulmonary-valve flow follows the
+//!   impedance the RV source sees, and with `Rpa` 0.016 it equals the aortic flow within 1 %
+//!   (test `default_deck_balances_its_flows`). The valve faces `Cpa` behind no resistance, as
+//!   in Ursino's model; the small `Cpa` keeps the opening transient below the aortic peak
+//!   flow (a 3.8 ml/mmHg compliance there drew a 960 ml/s spike from the RV source).
 
 /// Design mean arterial pressure for sizing the beds, mmHg.
 pub const DESIGN_MAP: f64 = 90.0;
@@ -106,28 +117,65 @@ pub const AORTIC_ROOT_COMPLIANCE: f64 = 0.006;
 /// Systemic veins: C (ml/mmHg) and R to the right atrium (mmHg·s/ml).
 pub const VENOUS_C: f64 = 20.5;
 pub const VENOUS_R: f64 = 0.075;
-/// Pulmonary artery C, R, L; arteriole R; capillary R; pulmonary vein C and R.
-pub const PULM_ART_C: f64 = 3.8;
-pub const PULM_ART_R: f64 = 0.01;
-pub const PULM_ART_L: f64 = 0.0017;
-pub const PULM_ARTERIOLE_R: f64 = 0.05;
-pub const PULM_CAPILLARY_R: f64 = 0.25;
-pub const PULM_VEIN_C: f64 = 20.5;
-pub const PULM_VEIN_R: f64 = 0.006;
+/// Pulmonary arteries: C (ml/mmHg), R (mmHg·s/ml), L (mmHg·s²/ml).
+pub const PULM_ART_C: f64 = 0.76;
+pub const PULM_ART_R: f64 = 0.016;
+pub const PULM_ART_L: f64 = 1.8e-4;
+/// Pulmonary peripheral (arteriolar–capillary) compartment: C and R.
+pub const PULM_PERIPHERAL_C: f64 = 5.8;
+pub const PULM_PERIPHERAL_R: f64 = 0.05;
+/// Pulmonary veins: C and R to the left atrium.
+pub const PULM_VEIN_C: f64 = 25.37;
+pub const PULM_VEIN_R: f64 = 0.0056;
 
-/// Initial capacitor voltages (mmHg, used with UIC): near the periodic state at the start of a
-/// beat (end of diastole), measured in ngspice 39.3 on the default deck.
-pub mod initial {
-    /// Every arterial segment and the aortic root.
-    pub const ARTERIAL: f64 = 75.0;
-    /// Windkessel capacitors.
-    pub const BED: f64 = 65.0;
-    pub const VENOUS: f64 = 16.0;
-    pub const RIGHT_ATRIUM: f64 = 8.0;
-    pub const PULM_ARTERY: f64 = 21.0;
-    pub const PULM_VEIN: f64 = 12.0;
-    pub const LEFT_ATRIUM: f64 = 12.0;
+/// Pulmonary vascular resistance, mmHg·s/ml.
+pub fn pulmonary_resistance() -> f64 {
+    PULM_ART_R + PULM_PERIPHERAL_R + PULM_VEIN_R
 }
+
+/// Wood units (mmHg·min/L) per mmHg·s/ml.
+pub const WOOD_UNITS_PER_MMHG_S_PER_ML: f64 = 1.0 / 0.06;
+
+/// Initial capacitor voltages (mmHg, used with UIC): the periodic state at the start of a
+/// beat (end of diastole), measured in ngspice 39.3 after 40 beats of each heart's deck.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InitialState {
+    /// Every arterial segment and the aortic root.
+    pub arterial: f64,
+    /// Windkessel capacitors.
+    pub bed: f64,
+    pub venous: f64,
+    pub right_atrium: f64,
+    pub pulm_artery: f64,
+    pub pulm_peripheral: f64,
+    pub pulm_vein: f64,
+    pub left_atrium: f64,
+}
+
+/// With the prescribed-pressure (PWL) heart.
+pub const INITIAL_PWL: InitialState = InitialState {
+    arterial: 75.0,
+    bed: 65.0,
+    venous: 16.0,
+    right_atrium: 8.0,
+    pulm_artery: 15.0,
+    pulm_peripheral: 15.0,
+    pulm_vein: 12.5,
+    left_atrium: 12.0,
+};
+
+/// With the elastance heart. In its closed loop these values also fix the blood volume
+/// (see `elastance::stressed_volume`), and so the mean pressures.
+pub const INITIAL_ELASTANCE: InitialState = InitialState {
+    arterial: 70.5,
+    bed: 66.0,
+    venous: 17.0,
+    right_atrium: 10.5,
+    pulm_artery: 13.3,
+    pulm_peripheral: 10.5,
+    pulm_vein: 8.7,
+    left_atrium: 8.6,
+};
 
 #[cfg(test)]
 mod tests {
@@ -149,5 +197,11 @@ mod tests {
         assert!((tpr / expected - 1.0).abs() < 1e-4, "{tpr} vs {expected}");
         assert!((0.7..1.1).contains(&tpr));
         assert!((compliance - PERIPHERAL_COMPLIANCE).abs() < 1e-4);
+    }
+
+    #[test]
+    fn pulmonary_resistance_is_one_to_two_wood_units() {
+        let wood = pulmonary_resistance() * WOOD_UNITS_PER_MMHG_S_PER_ML;
+        assert!((1.0..=2.0).contains(&wood), "{wood} Wood units");
     }
 }

@@ -16,6 +16,18 @@ pub enum StenosisMode {
     Area,
 }
 
+/// The pressure–flow law of the narrowed segment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StenosisModel {
+    /// R ∝ r⁻⁴ plus the expansion loss linearised at the healthy peak flow
+    /// (`super::expansion`), L ∝ r⁻², C ∝ r³: a linear deck.
+    #[default]
+    Linear,
+    /// The Young–Tsai drop as a behavioural source in place of the segment's R
+    /// (`super::young_tsai`); L ∝ r⁻², C ∝ r³ as in the linear model.
+    YoungTsai,
+}
+
 /// One requested stenosis, as given on the command line (`KEY:PERCENT` or `KEY:SEG:PERCENT`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stenosis {

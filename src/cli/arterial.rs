@@ -2,7 +2,9 @@
 //! the flags map one-to-one onto [`ArterialOptions`].
 
 use crate::arterial::stenosis::slow_run_warning;
-use crate::arterial::{build_deck, ArterialOptions, Stenosis, StenosisMode, ValveKind};
+use crate::arterial::{
+    deck_text, ArterialOptions, HeartKind, Stenosis, StenosisMode, StenosisModel, ValveKind,
+};
 use crate::error::Error;
 use std::path::PathBuf;
 
@@ -12,6 +14,51 @@ pub enum Valves {
     Shockley,
     /// XSPICE `sidiode` (Ron, Roff, Vfwd, Vrev)
     Ideal,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum Heart {
+    /// The paper's prescribed-pressure PWL ventricles
+    Pwl,
+    /// Time-varying elastance ventricles in a volume-conserving closed loop
+    Elastance,
+}
+
+impl From<Heart> for HeartKind {
+    fn from(heart: Heart) -> Self {
+        match heart {
+            Heart::Pwl => HeartKind::Pwl,
+            Heart::Elastance => HeartKind::Elastance,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum Law {
+    /// Narrowed R, L, C with the expansion loss linearised at the healthy peak flow
+    Linear,
+    /// Young & Tsai's flow-dependent drop as a B source
+    YoungTsai,
+}
+
+impl From<Law> for StenosisModel {
+    fn from(law: Law) -> Self {
+        match law {
+            Law::Linear => StenosisModel::Linear,
+            Law::YoungTsai => StenosisModel::YoungTsai,
+        }
+    }
+}
+
+/// The model flags shared by `arterial`, `demo` and `sweep`.
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct ModelArgs {
+    /// Ventricle model
+    #[arg(long, value_enum, default_value = "pwl")]
+    pub heart: Heart,
+    /// Pressure-flow law of a stenosed segment
+    #[arg(long = "stenosis-model", value_enum, default_value = "linear")]
+    pub stenosis_model: Law,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -48,8 +95,11 @@ pub struct Args {
     /// Leave out the wall-motion sources of the descending arteries
     #[arg(long = "no-wall-motion")]
     pub no_wall_motion: bool,
-    /// Stenosis KEY:PERCENT (middle segment) or KEY:SEGMENT:PERCENT; repeatable. The healthy
-    /// deck is simulated once: its peak flow through the segment sets the expansion loss
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Stenosis KEY:PERCENT (middle segment) or KEY:SEGMENT:PERCENT; repeatable. With the
+    /// linear model the healthy deck is simulated once: its peak flow through the segment
+    /// sets the expansion loss
     #[arg(long = "stenosis", value_name = "KEY[:SEG]:PERCENT")]
     pub stenosis: Vec<String>,
     /// How stenosis percentages are graded
@@ -73,9 +123,11 @@ impl Args {
                 Valves::Shockley => ValveKind::Shockley,
                 Valves::Ideal => ValveKind::Ideal,
             },
+            heart: self.model.heart.into(),
             wall_motion: !self.no_wall_motion,
             stenoses,
             stenosis_mode: self.stenosis_mode.into(),
+            stenosis_model: self.model.stenosis_model.into(),
         })
     }
 }
@@ -87,8 +139,7 @@ pub fn execute(args: Args) -> Result<u8, Error> {
             eprintln!("{warning}");
         }
     }
-    let deck = build_deck(&options)?;
-    let text = deck.to_string();
+    let text = deck_text(&options)?;
     match &args.output {
         Some(path) => {
             std::fs::write(path, text).map_err(|e| Error::io(path.display().to_string(), e))?

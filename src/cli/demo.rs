@@ -1,4 +1,5 @@
-//! `hemospice demo [--out DIR]`: the README's main job. Generates the default arterial deck,
+//! `hemospice demo [--out DIR] [--heart pwl|elastance]`: the README's main job. Generates the
+//! arterial deck (the default model, or the elastance heart),
 //! simulates it with our engine and writes `arterial.cir`, `arterial.raw`, `metrics.json`,
 //! `pressures.png` (one panel per site, like the paper's Figs 5–13) and `flows.png` (valve
 //! and aortic flows) to DIR, then prints SBP/DBP/MAP per site and the cardiac output.
@@ -19,6 +20,8 @@ pub struct Args {
     /// Directory for the deck, rawfile, metrics and plots (created if missing)
     #[arg(long, value_name = "DIR", default_value = "demo-output")]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub model: super::arterial::ModelArgs,
 }
 
 /// Pressure panels: title and the node voltages drawn in it.
@@ -68,14 +71,18 @@ struct Report<'a> {
 }
 
 pub fn execute(args: Args) -> Result<u8, Error> {
-    let opts = ArterialOptions::default();
+    let opts = ArterialOptions {
+        heart: args.model.heart.into(),
+        stenosis_model: args.model.stenosis_model.into(),
+        ..ArterialOptions::default()
+    };
     let deck = build_deck(&opts)?;
     let dir = &args.out;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display().to_string(), e))?;
     let deck_path = dir.join("arterial.cir");
     write(&deck_path, deck.to_string().as_bytes())?;
     let (circuit, _warnings) = crate::circuit::elaborate::elaborate(&deck)?;
-    eprintln!("simulating {} cycles of the default model ...", opts.cycles);
+    eprintln!("simulating {} cycles of the model ...", opts.cycles);
     let mut waves = Waveforms::default();
     crate::analysis::transient(&circuit, &mut waves)?;
     let raw_path = dir.join("arterial.raw");

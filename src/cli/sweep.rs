@@ -3,13 +3,14 @@
 //! joins shards. A thin adapter over [`crate::sweep`].
 
 use crate::arterial::stenosis::slow_run_warning;
-use crate::arterial::StenosisMode;
-use crate::cli::arterial::Grading;
+use crate::arterial::{HeartKind, StenosisMode, StenosisModel};
+use crate::cli::arterial::{Grading, ModelArgs};
 use crate::error::Error;
 use crate::sweep::chart::write_charts;
 use crate::sweep::engine::simulation_count;
 use crate::sweep::plan::{
-    default_percents, mode_name, parse_percents, vessel_sweep, DEFAULT_VESSELS,
+    default_percents, heart_name, mode_name, model_name, parse_percents, vessel_sweep,
+    DEFAULT_VESSELS,
 };
 use crate::sweep::report::{read_result, write_tables};
 use crate::sweep::{merge, run_sweep, Shard, Start, SweepResult, SweepSettings};
@@ -57,6 +58,8 @@ pub struct RunArgs {
     /// How percentages are graded
     #[arg(long = "stenosis-mode", value_enum, default_value = "diameter")]
     pub stenosis_mode: Grading,
+    #[command(flatten)]
+    pub model: ModelArgs,
     /// Stenosed segment, 1-based from the heart (default: each vessel's middle segment)
     #[arg(long, value_name = "K")]
     pub segment: Option<usize>,
@@ -97,6 +100,8 @@ impl RunArgs {
         let settings = SweepSettings {
             vessels,
             stenosis_mode: mode_name(mode).into(),
+            heart: heart_name(HeartKind::from(self.model.heart)).into(),
+            stenosis_model: model_name(StenosisModel::from(self.model.stenosis_model)).into(),
             baseline_cycles: self.cycles,
             start: match self.warm_cycles {
                 Some(cycles) => Start::Warm { cycles },
@@ -192,18 +197,36 @@ fn write_outputs(result: &SweepResult, dir: &Path) -> Result<(), Error> {
     Ok(())
 }
 
-/// Upstream / downstream SBP per vessel and percent, as a small table.
+/// Upstream / downstream SBP and MAP, pd/pa and convergence per vessel and percent.
 fn summary(result: &SweepResult) -> String {
-    let mut out = String::from("vessel        seg  percent  SBP up  SBP down  (mmHg)\n");
+    let mut out = String::from(
+        "vessel        seg  percent  SBP up  SBP down  MAP up  MAP down  pd/pa  LV peak  (mmHg)\n",
+    );
+    let mut flagged = 0;
     for v in &result.settings.vessels {
-        let up = result.curve(&v.key, "upstream");
-        let down = result.curve(&v.key, "downstream");
-        for (u, d) in up.iter().zip(&down) {
+        for r in result.curve(&v.key) {
+            flagged += usize::from(!r.converged);
             out.push_str(&format!(
-                "{:<13} {:>3}  {:>7}  {:>6.1}  {:>8.1}\n",
-                v.key, v.segment, u.percent, u.sbp_mmhg, d.sbp_mmhg
+                "{:<13} {:>3}  {:>7}  {:>6.1}  {:>8.1}  {:>6.1}  {:>8.1}  {:>5.3}  {:>7.1}{}\n",
+                v.key,
+                v.segment,
+                r.percent,
+                r.upstream.sbp_mmhg,
+                r.downstream.sbp_mmhg,
+                r.upstream.map_mmhg,
+                r.downstream.map_mmhg,
+                r.pd_pa,
+                r.lv_peak_mmhg.value,
+                if r.converged { "" } else { "  NOT CONVERGED" }
             ));
         }
+    }
+    if flagged > 0 {
+        out.push_str(&format!(
+            "{flagged} point(s) changed by more than {} mmHg from the cycle before the reported \
+             one: run more --cycles\n",
+            crate::sweep::report::CONVERGENCE_LIMIT_MMHG
+        ));
     }
     out
 }

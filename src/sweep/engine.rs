@@ -1,34 +1,43 @@
-//! Running a sweep: one deck built and elaborated once, every point a transient of that
-//! circuit with only the stenosed segment's R, L and C changed.
+//! Running a sweep: one healthy deck built and elaborated once; every stenosed point either
+//! a transient of that circuit with only the stenosed segment's R, L and C changed (linear
+//! stenosis model), or a deck of its own (Young–Tsai model: the stenosis is a behavioural
+//! source whose coefficients and nodes the healthy circuit does not have).
 //!
-//! 1. Build the default arterial deck (AST, no text) and elaborate it once.
+//! 1. Build the arterial deck (AST, no text) for the settings' heart and elaborate it once.
 //! 2. Run the healthy baseline (the deck's full cycle count from its initial conditions):
-//!    its last cycle gives every vessel's 0 % rows and the peak flow through each stenosed
-//!    segment (at which its expansion loss is linearised, as `hemospice arterial
-//!    --stenosis` does: `arterial::expansion`), its final state the warm start. Every shard
-//!    with stenosed points runs it, before the parallel points.
-//! 3. For a warm start, a copy of the circuit whose initial conditions (every node voltage,
-//!    capacitor voltage and inductor current, with UIC) are that final state and whose
-//!    `.tran` runs `cycles` periods. The heart and wall-motion waveforms are periodic from
-//!    t = 0 and the baseline ends on a whole period, so the restart is in phase.
-//! 4. The points run in parallel on a rayon pool of `jobs` threads. Each worker assembles
-//!    one [`Prepared`] system of the circuit (numbering, sparsity pattern, symbolic
-//!    factorisation) and reuses it for all its points: a point sets the stenosed segment's
-//!    R, L and C with `Prepared::set_*`, runs, and restores the healthy values. The engine
-//!    rebuilds its value arrays in a fixed order, so a restored system is bit-identical to a
-//!    fresh one and results do not depend on which points a worker ran before (shard + merge
-//!    equals the unsharded run exactly).
+//!    its last cycle gives every vessel's 0 % row and the peak flow through each stenosed
+//!    segment (at which the linear model's expansion loss is linearised, as `hemospice
+//!    arterial --stenosis` does: `arterial::expansion`), its final state the warm start.
+//!    Every shard with stenosed points runs it, before the parallel points.
+//! 3. For a warm start (linear model only), a copy of the circuit whose initial conditions
+//!    (every node voltage, capacitor voltage and inductor current, with UIC) are that final
+//!    state and whose `.tran` runs `cycles` periods. The heart and wall-motion waveforms are
+//!    periodic from t = 0 and the baseline ends on a whole period, so the restart is in phase.
+//! 4. The points run in parallel on a rayon pool of `jobs` threads.
+//!    - Linear model: each worker assembles one [`Prepared`] system of the circuit
+//!      (numbering, sparsity pattern, symbolic factorisation) and reuses it for all its
+//!      points: a point sets the stenosed segment's R, L and C with `Prepared::set_*`, runs,
+//!      and restores the healthy values. The engine rebuilds its value arrays in a fixed
+//!      order, so a restored system is bit-identical to a fresh one.
+//!    - Young–Tsai model: each point builds, elaborates and prepares the stenosed deck (what
+//!      `hemospice arterial --stenosis-model young-tsai --stenosis …` writes) and runs it.
+//!
+//!    Either way a point's numbers depend on its own circuit only, not on which points a
+//!    worker ran before, so results do not depend on the thread count and shard + merge
+//!    equals the unsharded run exactly.
 
 use super::plan::{Point, Shard, Start, SweepSettings, VesselSweep};
 use super::probe::ProbeSink;
-use super::report::{sort_rows, Row, SweepResult, FORMAT};
+use super::report::{sort_rows, Row, Site, SweepResult, Tracked, FORMAT};
 use crate::analysis::Prepared;
 use crate::arterial::expansion::{flow_vector, peak_flow};
-use crate::arterial::{build_deck, stenosis_segment_values, ArterialOptions, StenosisMode};
+use crate::arterial::{
+    build_deck, stenosis_segment_values, ArterialOptions, Stenosis, StenosisMode, StenosisModel,
+};
 use crate::circuit::elaborate::elaborate;
 use crate::circuit::{Circuit, Node};
 use crate::error::{Error, SimError};
-use crate::metrics::cycle_metrics;
+use crate::metrics::{cycle_metrics, ml_per_s_to_l_per_min, CycleMetrics};
 use rayon::prelude::*;
 use std::sync::atomic::AtomicBool;
 
@@ -36,8 +45,8 @@ use std::sync::atomic::AtomicBool;
 /// (location, node).
 pub const EXTRA_PROBES: [(&str, &str); 2] = [("femoral", "femoral_r_5"), ("radial", "radial_r_5")];
 
-/// The location names, in row order.
-pub const LOCATIONS: [&str; 4] = ["upstream", "downstream", "femoral", "radial"];
+/// The LV pressure and the aortic-valve sensor (its current is minus the flow).
+pub const HEART_PROBES: [&str; 2] = ["v(lv)", "i(vlv)"];
 
 /// A vessel sweep resolved against the elaborated circuit.
 struct Target<'s> {
@@ -45,8 +54,8 @@ struct Target<'s> {
     resistor: usize,
     inductor: usize,
     capacitor: usize,
-    /// (location, vector name) pairs.
-    probes: Vec<(&'static str, String)>,
+    /// Vector names of the upstream, downstream, femoral and radial probes.
+    probes: [String; 4],
     /// The stenosed segment's flow vector (its inductor current).
     flow: String,
 }
@@ -66,6 +75,15 @@ fn node_name(circuit: &Circuit, node: Node) -> String {
 }
 
 impl<'s> Target<'s> {
+    /// Every vector a point reads.
+    fn vectors(&self) -> Vec<String> {
+        self.probes
+            .iter()
+            .cloned()
+            .chain(HEART_PROBES.iter().map(|s| s.to_string()))
+            .collect()
+    }
+
     fn resolve(
         circuit: &Circuit,
         sweep: &'s VesselSweep,
@@ -90,15 +108,12 @@ impl<'s> Target<'s> {
         )?;
         let upstream = node_name(circuit, circuit.resistors[resistor].nodes[0]);
         let downstream = node_name(circuit, circuit.capacitors[capacitor].nodes[0]);
-        let mut probes = vec![
-            ("upstream", format!("v({upstream})")),
-            ("downstream", format!("v({downstream})")),
+        let probes = [
+            format!("v({upstream})"),
+            format!("v({downstream})"),
+            format!("v({})", EXTRA_PROBES[0].1),
+            format!("v({})", EXTRA_PROBES[1].1),
         ];
-        probes.extend(
-            EXTRA_PROBES
-                .iter()
-                .map(|&(loc, node)| (loc, format!("v({node})"))),
-        );
         Ok(Target {
             sweep,
             resistor,
@@ -131,9 +146,12 @@ pub fn run_sweep(
 ) -> Result<SweepResult, Error> {
     settings.validate().map_err(Error::Usage)?;
     let mode = settings.mode().map_err(Error::Usage)?;
+    let model = settings.model().map_err(Error::Usage)?;
     let options = ArterialOptions {
         cycles: settings.baseline_cycles,
         stenosis_mode: mode,
+        heart: settings.heart_kind().map_err(Error::Usage)?,
+        stenosis_model: model,
         ..ArterialOptions::default()
     };
     let period = options.period();
@@ -175,6 +193,7 @@ pub fn run_sweep(
         }
         flows = targets
             .iter()
+            .filter(|_| model == StenosisModel::Linear)
             .map(|t| {
                 sink.series(&t.flow)
                     .and_then(|q| peak_flow(&sink.time, q, period))
@@ -192,13 +211,13 @@ pub fn run_sweep(
         }
     }
     let base = warm.as_ref().unwrap_or(&circuit);
-    let results: Vec<Vec<Row>> = pool.install(|| {
-        stenosed
+    let results: Vec<Row> = pool.install(|| match model {
+        StenosisModel::Linear => stenosed
             .par_iter()
             .map_init(
                 || Prepared::new(base),
                 |prepared, &(vessel, percent)| {
-                    let rows = match prepared {
+                    let row = match prepared {
                         Ok(prepared) => {
                             let point = PointSpec {
                                 target: &targets[vessel],
@@ -211,12 +230,20 @@ pub fn run_sweep(
                         Err(e) => Err(Error::Sim(e.clone())),
                     };
                     progress();
-                    rows
+                    row
                 },
             )
-            .collect::<Result<_, Error>>()
+            .collect::<Result<_, Error>>(),
+        StenosisModel::YoungTsai => stenosed
+            .par_iter()
+            .map(|&(vessel, percent)| {
+                let row = run_rebuilt(&options, &targets[vessel], percent, period);
+                progress();
+                row
+            })
+            .collect::<Result<_, Error>>(),
     })?;
-    rows.extend(results.into_iter().flatten());
+    rows.extend(results);
     sort_rows(settings, &mut rows);
     Ok(SweepResult {
         format: FORMAT.into(),
@@ -234,15 +261,12 @@ fn run_baseline(
     targets: &[Target],
     keep_last: bool,
 ) -> Result<ProbeSink, Error> {
-    let names: Vec<String> = targets
+    let mut names: Vec<String> = targets
         .iter()
-        .flat_map(|t| {
-            t.probes
-                .iter()
-                .map(|(_, n)| n.clone())
-                .chain([t.flow.clone()])
-        })
+        .flat_map(|t| t.vectors().into_iter().chain([t.flow.clone()]))
         .collect();
+    names.sort();
+    names.dedup();
     let mut sink = ProbeSink::new(names, keep_last);
     Prepared::new(circuit)?
         .transient(&mut sink, &AtomicBool::new(false))
@@ -250,13 +274,12 @@ fn run_baseline(
     Ok(sink)
 }
 
-/// Every vessel's 0 % rows from the baseline run.
+/// Every vessel's 0 % row from the baseline run.
 fn baseline_rows(targets: &[Target], sink: &ProbeSink, period: f64) -> Result<Vec<Row>, Error> {
-    let mut rows = Vec::new();
-    for t in targets {
-        rows.extend(point_rows(t, 0.0, sink, period).map_err(Error::Sim)?);
-    }
-    Ok(rows)
+    targets
+        .iter()
+        .map(|t| point_row(t, 0.0, sink, period).map_err(Error::Sim))
+        .collect()
 }
 
 /// One stenosed point: the vessel, its percentage and grading, and the healthy peak flow
@@ -274,7 +297,7 @@ fn run_point(
     base: &Circuit,
     point: &PointSpec,
     period: f64,
-) -> Result<Vec<Row>, Error> {
+) -> Result<Row, Error> {
     let (target, percent) = (point.target, point.percent);
     let key = &target.sweep.key;
     let values = stenosis_segment_values(
@@ -288,8 +311,7 @@ fn run_point(
     prepared.set_resistance(target.resistor, values.r);
     prepared.set_inductance(target.inductor, values.l);
     prepared.set_capacitance(target.capacitor, values.c);
-    let names = target.probes.iter().map(|(_, n)| n.clone()).collect();
-    let mut sink = ProbeSink::new(names, false);
+    let mut sink = ProbeSink::new(target.vectors(), false);
     let what = format!("{key} segment {} at {percent}%", target.sweep.segment);
     let outcome = prepared.transient(&mut sink, &AtomicBool::new(false));
     prepared.set_resistance(target.resistor, base.resistors[target.resistor].resistance);
@@ -299,7 +321,33 @@ fn run_point(
         base.capacitors[target.capacitor].capacitance,
     );
     outcome.map_err(|e| point_error(e, &what))?;
-    point_rows(target, percent, &sink, period).map_err(Error::Sim)
+    point_row(target, percent, &sink, period).map_err(Error::Sim)
+}
+
+/// One Young–Tsai point: the stenosed deck of `healthy`'s options, built and run alone.
+fn run_rebuilt(
+    healthy: &ArterialOptions,
+    target: &Target,
+    percent: f64,
+    period: f64,
+) -> Result<Row, Error> {
+    let key = &target.sweep.key;
+    let options = ArterialOptions {
+        stenoses: vec![Stenosis {
+            key: key.clone(),
+            segment: Some(target.sweep.segment),
+            percent,
+        }],
+        ..healthy.clone()
+    };
+    let deck = build_deck(&options)?;
+    let (circuit, _warnings) = elaborate(&deck)?;
+    let mut sink = ProbeSink::new(target.vectors(), false);
+    let what = format!("{key} segment {} at {percent}%", target.sweep.segment);
+    Prepared::new(&circuit)
+        .and_then(|mut p| p.transient(&mut sink, &AtomicBool::new(false)))
+        .map_err(|e| point_error(e, &what))?;
+    point_row(target, percent, &sink, period).map_err(Error::Sim)
 }
 
 fn point_error(e: SimError, what: &str) -> Error {
@@ -318,37 +366,94 @@ fn plain_error(message: String) -> SimError {
     }
 }
 
-/// The rows of one simulation: last-full-cycle metrics of each probe of `target`.
-fn point_rows(
+/// Last-full-cycle metrics of `values` (named `name` in errors).
+fn metrics(
+    sink: &ProbeSink,
+    name: &str,
+    values: &[f64],
+    period: f64,
+) -> Result<CycleMetrics, SimError> {
+    cycle_metrics(&sink.time, values, period).ok_or_else(|| {
+        plain_error(format!(
+            "sweep: {name} does not span a full {period} s cycle"
+        ))
+    })
+}
+
+fn series<'a>(sink: &'a ProbeSink, name: &str) -> Result<&'a [f64], SimError> {
+    sink.series(name)
+        .ok_or_else(|| plain_error(format!("sweep: the run saved no {name}")))
+}
+
+/// The row of one simulation: last-full-cycle metrics of `target`'s probes (see
+/// [`super::report`] for what each field means).
+fn point_row(
     target: &Target,
     percent: f64,
     sink: &ProbeSink,
     period: f64,
-) -> Result<Vec<Row>, SimError> {
-    target
-        .probes
-        .iter()
-        .map(|(location, name)| {
-            let values = sink.series(name).unwrap_or_default();
-            let m = cycle_metrics(&sink.time, values, period).ok_or_else(|| {
-                plain_error(format!(
-                    "sweep: {name} does not span a full {period} s cycle"
-                ))
-            })?;
-            Ok(Row {
-                vessel: target.sweep.key.clone(),
-                segment: target.sweep.segment,
-                percent,
-                location: (*location).to_string(),
-                probe: name.clone(),
-                sbp_mmhg: m.last.max,
-                dbp_mmhg: m.last.min,
-                map_mmhg: m.last.mean,
-                pp_mmhg: m.last.pulse,
-                sbp_change_mmhg: m.change.map(|c| c.max),
-            })
+) -> Result<Row, SimError> {
+    let site = |name: &String| -> Result<Site, SimError> {
+        let m = metrics(sink, name, series(sink, name)?, period)?;
+        Ok(Site {
+            probe: name.clone(),
+            sbp_mmhg: m.last.max,
+            dbp_mmhg: m.last.min,
+            map_mmhg: m.last.mean,
+            sbp_change_mmhg: m.change.map(|c| c.max),
+            dbp_change_mmhg: m.change.map(|c| c.min),
+            map_change_mmhg: m.change.map(|c| c.mean),
         })
-        .collect()
+    };
+    let [up, down, femoral, radial] = &target.probes;
+    let gradient: Vec<f64> = series(sink, up)?
+        .iter()
+        .zip(series(sink, down)?)
+        .map(|(u, d)| u - d)
+        .collect();
+    let gradient = metrics(sink, "the translesional gradient", &gradient, period)?;
+    let lv = metrics(
+        sink,
+        HEART_PROBES[0],
+        series(sink, HEART_PROBES[0])?,
+        period,
+    )?;
+    let sensor = metrics(
+        sink,
+        HEART_PROBES[1],
+        series(sink, HEART_PROBES[1])?,
+        period,
+    )?;
+    let aortic_flow = -sensor.last.mean;
+    let (upstream, downstream) = (site(up)?, site(down)?);
+    let mut row = Row {
+        vessel: target.sweep.key.clone(),
+        segment: target.sweep.segment,
+        percent,
+        pd_pa: downstream.map_mmhg / upstream.map_mmhg,
+        upstream,
+        downstream,
+        femoral: site(femoral)?,
+        radial: site(radial)?,
+        mean_gradient_mmhg: Tracked {
+            value: gradient.last.mean,
+            change: gradient.change.map(|c| c.mean),
+        },
+        peak_gradient_mmhg: Tracked {
+            value: gradient.last.max,
+            change: gradient.change.map(|c| c.max),
+        },
+        lv_peak_mmhg: Tracked {
+            value: lv.last.max,
+            change: lv.change.map(|c| c.max),
+        },
+        stroke_volume_ml: aortic_flow * period,
+        cardiac_output_l_per_min: ml_per_s_to_l_per_min(aortic_flow),
+        max_change_mmhg: None,
+        converged: false,
+    };
+    row.judge_convergence();
+    Ok(row)
 }
 
 /// `circuit` restarted from the state in `state`'s last row (which must be at `end`, a whole

@@ -7,7 +7,7 @@
 //! cover every point exactly once whatever the machine or thread count.
 
 use crate::arterial::data::vessel;
-use crate::arterial::{Stenosis, StenosisMode};
+use crate::arterial::{HeartKind, Stenosis, StenosisMode, StenosisModel};
 use serde::{Deserialize, Serialize};
 
 /// One vessel's sweep: segment `segment` (1-based) of vessel `key` at each percentage.
@@ -39,6 +39,10 @@ pub struct SweepSettings {
     pub vessels: Vec<VesselSweep>,
     /// `diameter` or `area` (see [`StenosisMode`]).
     pub stenosis_mode: String,
+    /// `pwl` or `elastance` (see [`HeartKind`]).
+    pub heart: String,
+    /// `linear` or `young-tsai` (see [`StenosisModel`]).
+    pub stenosis_model: String,
     /// Cycles of the healthy baseline (and of cold points): the deck's TSTOP / period.
     pub baseline_cycles: u32,
     pub start: Start,
@@ -142,8 +146,19 @@ pub fn vessel_sweep(
 }
 
 impl SweepSettings {
-    /// The paper's five sweeps with `mode` grading, cold starts, 10 cycles.
+    /// The paper's five sweeps with `mode` grading, cold starts, 10 cycles, on the paper's
+    /// model (PWL heart, linear stenosis).
     pub fn paper(mode: StenosisMode) -> SweepSettings {
+        SweepSettings::five_sweeps(mode, HeartKind::Pwl, StenosisModel::Linear)
+    }
+
+    /// The paper's five sweeps with `mode` grading, cold starts, 10 cycles, on `heart` and
+    /// `model`.
+    pub fn five_sweeps(
+        mode: StenosisMode,
+        heart: HeartKind,
+        model: StenosisModel,
+    ) -> SweepSettings {
         let vessels = DEFAULT_VESSELS
             .iter()
             .filter_map(|k| vessel_sweep(k, None, &default_percents(k)).ok())
@@ -151,6 +166,8 @@ impl SweepSettings {
         SweepSettings {
             vessels,
             stenosis_mode: mode_name(mode).into(),
+            heart: heart_name(heart).into(),
+            stenosis_model: model_name(model).into(),
             baseline_cycles: 10,
             start: Start::Cold,
         }
@@ -158,6 +175,24 @@ impl SweepSettings {
 
     pub fn mode(&self) -> Result<StenosisMode, String> {
         parse_mode(&self.stenosis_mode)
+    }
+
+    pub fn heart_kind(&self) -> Result<HeartKind, String> {
+        match self.heart.as_str() {
+            "pwl" => Ok(HeartKind::Pwl),
+            "elastance" => Ok(HeartKind::Elastance),
+            other => Err(format!("heart '{other}': expected 'pwl' or 'elastance'")),
+        }
+    }
+
+    pub fn model(&self) -> Result<StenosisModel, String> {
+        match self.stenosis_model.as_str() {
+            "linear" => Ok(StenosisModel::Linear),
+            "young-tsai" => Ok(StenosisModel::YoungTsai),
+            other => Err(format!(
+                "stenosis model '{other}': expected 'linear' or 'young-tsai'"
+            )),
+        }
     }
 
     /// Every point in order (see the module docs).
@@ -174,6 +209,15 @@ impl SweepSettings {
     /// Check the settings against Table 1 (for ones read back from a file).
     pub fn validate(&self) -> Result<(), String> {
         self.mode()?;
+        self.heart_kind()?;
+        let model = self.model()?;
+        if model == StenosisModel::YoungTsai && matches!(self.start, Start::Warm { .. }) {
+            return Err(
+                "a warm start needs the linear stenosis model (a Young-Tsai point is a new \
+                 circuit, with nodes the healthy run does not have)"
+                    .into(),
+            );
+        }
         if self.vessels.is_empty() {
             return Err("the sweep has no vessels".into());
         }
@@ -242,6 +286,20 @@ pub fn mode_name(mode: StenosisMode) -> &'static str {
     match mode {
         StenosisMode::Diameter => "diameter",
         StenosisMode::Area => "area",
+    }
+}
+
+pub fn heart_name(heart: HeartKind) -> &'static str {
+    match heart {
+        HeartKind::Pwl => "pwl",
+        HeartKind::Elastance => "elastance",
+    }
+}
+
+pub fn model_name(model: StenosisModel) -> &'static str {
+    match model {
+        StenosisModel::Linear => "linear",
+        StenosisModel::YoungTsai => "young-tsai",
     }
 }
 

@@ -1,10 +1,17 @@
-//! Sweep results on disk: `sweep.csv` (one row per point and probe), `sweep.json` (the same
-//! rows with the settings and, for a shard, which slice it is), and merging shards.
+//! Sweep results on disk: `sweep.csv` (one row per point), `sweep.json` (the same rows
+//! with the settings and, for a shard, which slice it is), and merging shards.
+//!
+//! Each row is what a clinician reads off one stenosis grade: systolic, diastolic and mean
+//! pressure upstream (the node feeding the stenosed segment), downstream (its output node)
+//! and at two fixed probes; the translesional gradient p_up(t) − p_down(t), its cycle mean
+//! and systolic peak; `pd_pa` = MAP_down / MAP_up (the quantity of fractional flow reserve,
+//! 0.80 the clinical threshold); the LV peak pressure, stroke volume and cardiac output.
+//! Every pressure comes with its change from the cycle before; a row whose largest change
+//! exceeds [`CONVERGENCE_LIMIT_MMHG`] (or cannot be measured) has `converged = false`.
 //!
 //! Numbers are written in Rust's shortest round-trip form in both files, so reading a
 //! shard's JSON back and writing it again reproduces the unsharded files byte for byte.
 
-use super::engine::LOCATIONS;
 use super::plan::{Shard, SweepSettings};
 use crate::error::Error;
 use serde::{Deserialize, Serialize};
@@ -12,31 +19,110 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// Identifies the JSON layout.
-pub const FORMAT: &str = "hemospice-sweep/1";
+pub const FORMAT: &str = "hemospice-sweep/2";
 
-/// CSV header, in column order.
-pub const CSV_HEADER: &str =
-    "vessel,segment,percent,location,probe,sbp_mmhg,dbp_mmhg,map_mmhg,pp_mmhg,sbp_change_mmhg";
+/// A point is converged when no reported pressure changed by more than this from the
+/// cycle before the reported one, mmHg.
+pub const CONVERGENCE_LIMIT_MMHG: f64 = 0.05;
 
-/// Pressures of one probe over the last full cycle of one point (0 % = healthy baseline).
+/// The clinical threshold of `pd_pa` (fractional flow reserve) drawn on the charts.
+pub const PD_PA_THRESHOLD: f64 = 0.80;
+
+/// Pressures at one probe over the last full cycle, and their change from the cycle before
+/// (absent when the output holds only one cycle).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Row {
-    pub vessel: String,
-    pub segment: usize,
-    pub percent: f64,
-    /// `upstream` (node feeding the stenosed segment), `downstream` (its output node), or a
-    /// fixed probe (`femoral`, `radial`).
-    pub location: String,
+pub struct Site {
     /// The vector read, e.g. `v(thoracic_2)`.
     pub probe: String,
     pub sbp_mmhg: f64,
     pub dbp_mmhg: f64,
     pub map_mmhg: f64,
-    pub pp_mmhg: f64,
-    /// SBP of the last cycle minus the one before: how close to periodic the run is (absent
-    /// when the output holds only one cycle; an empty CSV field).
     pub sbp_change_mmhg: Option<f64>,
+    pub dbp_change_mmhg: Option<f64>,
+    pub map_change_mmhg: Option<f64>,
 }
+
+/// A value over the last cycle and its change from the cycle before.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Tracked {
+    pub value: f64,
+    pub change: Option<f64>,
+}
+
+/// One point of a sweep (0 % = the healthy baseline).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    pub vessel: String,
+    pub segment: usize,
+    pub percent: f64,
+    pub upstream: Site,
+    pub downstream: Site,
+    pub femoral: Site,
+    pub radial: Site,
+    /// Cycle mean of p_up − p_down, mmHg.
+    pub mean_gradient_mmhg: Tracked,
+    /// Cycle maximum of p_up − p_down (systolic), mmHg.
+    pub peak_gradient_mmhg: Tracked,
+    /// MAP_down / MAP_up.
+    pub pd_pa: f64,
+    /// Maximum of v(lv), mmHg.
+    pub lv_peak_mmhg: Tracked,
+    /// Aortic-valve volume over the cycle, ml.
+    pub stroke_volume_ml: f64,
+    /// Mean aortic-valve flow, L/min.
+    pub cardiac_output_l_per_min: f64,
+    /// The largest |change| of the pressures above, mmHg (absent when any is unknown).
+    pub max_change_mmhg: Option<f64>,
+    /// `max_change_mmhg` is known and at most [`CONVERGENCE_LIMIT_MMHG`].
+    pub converged: bool,
+}
+
+impl Row {
+    /// The four probes in `LOCATIONS` order.
+    pub fn sites(&self) -> [&Site; 4] {
+        [
+            &self.upstream,
+            &self.downstream,
+            &self.femoral,
+            &self.radial,
+        ]
+    }
+
+    /// The probe at `location` (`upstream`, `downstream`, `femoral`, `radial`).
+    pub fn site(&self, location: &str) -> Option<&Site> {
+        LOCATIONS
+            .iter()
+            .position(|l| *l == location)
+            .map(|i| self.sites()[i])
+    }
+
+    /// Every reported pressure's change, in a fixed order (absent ones as `None`).
+    pub fn changes(&self) -> Vec<Option<f64>> {
+        let mut out: Vec<Option<f64>> = self
+            .sites()
+            .iter()
+            .flat_map(|s| [s.sbp_change_mmhg, s.dbp_change_mmhg, s.map_change_mmhg])
+            .collect();
+        out.extend([
+            self.mean_gradient_mmhg.change,
+            self.peak_gradient_mmhg.change,
+            self.lv_peak_mmhg.change,
+        ]);
+        out
+    }
+
+    /// Set `max_change_mmhg` and `converged` from the changes.
+    pub fn judge_convergence(&mut self) {
+        let changes: Option<Vec<f64>> = self.changes().into_iter().collect();
+        self.max_change_mmhg = changes.map(|c| c.iter().fold(0.0_f64, |m, x| m.max(x.abs())));
+        self.converged = self
+            .max_change_mmhg
+            .is_some_and(|m| m <= CONVERGENCE_LIMIT_MMHG);
+    }
+}
+
+/// The probe locations of a row, in column order.
+pub const LOCATIONS: [&str; 4] = ["upstream", "downstream", "femoral", "radial"];
 
 /// A whole sweep, or one shard of it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -51,45 +137,97 @@ pub struct SweepResult {
 }
 
 impl SweepResult {
-    /// Rows of `vessel` at `location`, in percent order.
-    pub fn curve(&self, vessel: &str, location: &str) -> Vec<&Row> {
-        self.rows
-            .iter()
-            .filter(|r| r.vessel == vessel && r.location == location)
-            .collect()
+    /// Rows of `vessel`, in percent order.
+    pub fn curve(&self, vessel: &str) -> Vec<&Row> {
+        self.rows.iter().filter(|r| r.vessel == vessel).collect()
     }
 }
 
-/// Canonical row order: vessel as in the settings, then percent, then location.
+/// Canonical row order: vessel as in the settings, then percent.
 pub fn sort_rows(settings: &SweepSettings, rows: &mut [Row]) {
     let vessel = |r: &Row| settings.vessels.iter().position(|v| v.key == r.vessel);
-    let location = |r: &Row| LOCATIONS.iter().position(|l| *l == r.location);
     rows.sort_by(|a, b| {
         vessel(a)
             .cmp(&vessel(b))
             .then(a.percent.total_cmp(&b.percent))
-            .then(location(a).cmp(&location(b)))
     });
+}
+
+fn optional(x: Option<f64>) -> String {
+    x.map(|c| c.to_string()).unwrap_or_default()
+}
+
+/// The CSV header line (no newline).
+pub fn csv_header() -> String {
+    let mut columns: Vec<String> = ["vessel", "segment", "percent"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for l in LOCATIONS {
+        for field in [
+            "probe",
+            "sbp_mmhg",
+            "dbp_mmhg",
+            "map_mmhg",
+            "sbp_change_mmhg",
+            "dbp_change_mmhg",
+            "map_change_mmhg",
+        ] {
+            columns.push(format!("{l}_{field}"));
+        }
+    }
+    for field in [
+        "mean_gradient_mmhg",
+        "mean_gradient_change_mmhg",
+        "peak_gradient_mmhg",
+        "peak_gradient_change_mmhg",
+        "pd_pa",
+        "lv_peak_mmhg",
+        "lv_peak_change_mmhg",
+        "stroke_volume_ml",
+        "cardiac_output_l_per_min",
+        "max_change_mmhg",
+        "converged",
+    ] {
+        columns.push(field.to_string());
+    }
+    columns.join(",")
 }
 
 /// The CSV text of `rows`.
 pub fn csv_text(rows: &[Row]) -> String {
-    let mut out = format!("{CSV_HEADER}\n");
+    let mut out = csv_header() + "\n";
     for r in rows {
-        let _ = writeln!(
-            out,
-            "{},{},{},{},{},{},{},{},{},{}",
-            r.vessel,
-            r.segment,
-            r.percent,
-            r.location,
-            r.probe,
-            r.sbp_mmhg,
-            r.dbp_mmhg,
-            r.map_mmhg,
-            r.pp_mmhg,
-            r.sbp_change_mmhg.map(|c| c.to_string()).unwrap_or_default()
-        );
+        let mut fields = vec![
+            r.vessel.clone(),
+            r.segment.to_string(),
+            r.percent.to_string(),
+        ];
+        for s in r.sites() {
+            fields.extend([
+                s.probe.clone(),
+                s.sbp_mmhg.to_string(),
+                s.dbp_mmhg.to_string(),
+                s.map_mmhg.to_string(),
+                optional(s.sbp_change_mmhg),
+                optional(s.dbp_change_mmhg),
+                optional(s.map_change_mmhg),
+            ]);
+        }
+        fields.extend([
+            r.mean_gradient_mmhg.value.to_string(),
+            optional(r.mean_gradient_mmhg.change),
+            r.peak_gradient_mmhg.value.to_string(),
+            optional(r.peak_gradient_mmhg.change),
+            r.pd_pa.to_string(),
+            r.lv_peak_mmhg.value.to_string(),
+            optional(r.lv_peak_mmhg.change),
+            r.stroke_volume_ml.to_string(),
+            r.cardiac_output_l_per_min.to_string(),
+            optional(r.max_change_mmhg),
+            r.converged.to_string(),
+        ]);
+        let _ = writeln!(out, "{}", fields.join(","));
     }
     out
 }

@@ -3,10 +3,16 @@
 //! default deck simulated by our engine shows the physiology of spec §5 and the paper's
 //! verification (issue 4 §4), measured from the simulated waveforms; a stenosis' linearised
 //! expansion loss reproduces the quadratic drop at its simulated peak flow; the same deck in
-//! ngspice gives the same systolic/diastolic pressures along the aorta.
+//! ngspice gives the same systolic/diastolic pressures along the aorta. The default deck's
+//! mean pulmonary flow balances its aortic flow, without a pulmonary-valve spike. The
+//! elastance heart's closed loop meets issue 18's healthy targets in ngspice (and in
+//! hemospice once it runs B/F sources), and a Young–Tsai stenosis deck runs in ngspice.
 
 use crate::support::have_ngspice;
-use hemospice::arterial::{build_deck, ArterialOptions, Stenosis, StenosisMode, ValveKind};
+use hemospice::arterial::{
+    build_deck, deck_text, ArterialOptions, HeartKind, Stenosis, StenosisMode, StenosisModel,
+    ValveKind,
+};
 use hemospice::output::Waveforms;
 use hemospice::parse::parse_str;
 use std::path::Path;
@@ -14,17 +20,14 @@ use std::process::Command;
 
 const NETLIST: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/netlists/arterial.cir");
 
-fn deck_text(opts: &ArterialOptions) -> String {
-    match build_deck(opts) {
-        Ok(deck) => deck.to_string(),
-        Err(e) => panic!("build_deck: {e}"),
-    }
+fn text_of(opts: &ArterialOptions) -> String {
+    deck_text(opts).unwrap_or_else(|e| panic!("deck_text: {e}"))
 }
 
 #[test]
 fn committed_netlist_is_the_default_output() {
     let committed = std::fs::read_to_string(NETLIST).unwrap_or_default();
-    let generated = deck_text(&ArterialOptions::default());
+    let generated = text_of(&ArterialOptions::default());
     assert!(
         committed == generated,
         "netlists/arterial.cir differs from `hemospice arterial`: regenerate it with \
@@ -53,6 +56,7 @@ fn default_deck_parses_back_to_the_same_ast() {
 fn stenosed_ideal_valve_deck_parses_back_to_the_same_ast() {
     let opts = ArterialOptions {
         valves: ValveKind::Ideal,
+        heart: HeartKind::Pwl,
         wall_motion: false,
         heart_rate_bpm: 90.0,
         cycles: 4,
@@ -69,6 +73,7 @@ fn stenosed_ideal_valve_deck_parses_back_to_the_same_ast() {
             },
         ],
         stenosis_mode: StenosisMode::Area,
+        stenosis_model: StenosisModel::Linear,
     };
     assert_round_trip(&opts);
 }
@@ -134,7 +139,9 @@ fn cycle(waves: &Waveforms, name: &str, cycles_back: f64) -> Cycle {
         .find(name)
         .unwrap_or_else(|| panic!("{name} not saved"));
     let t1 = time.last().copied().unwrap_or(0.0) - cycles_back * PERIOD;
-    let s = hemospice::metrics::cycle_stats(time, &waves.data[i], t1 - PERIOD, t1)
+    // ngspice's first saved point can sit just after TSTART.
+    let t0 = (t1 - PERIOD).max(time.first().copied().unwrap_or(0.0));
+    let s = hemospice::metrics::cycle_stats(time, &waves.data[i], t0, t1)
         .unwrap_or_else(|| panic!("{name}: no full cycle"));
     Cycle {
         max: s.max,
@@ -361,6 +368,42 @@ fn expansion_loss_matches_the_quadratic_drop_at_the_stenosed_peak_flow() {
     }
 }
 
+/// Run `deck` (text) in ngspice 39.3 and return its transient plot.
+fn ngspice(deck: &str) -> Waveforms {
+    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
+    let cir = dir.path().join("deck.cir");
+    std::fs::write(&cir, deck).unwrap_or_else(|e| panic!("{e}"));
+    let raw = dir.path().join("deck.raw");
+    let out = Command::new("ngspice")
+        .args(["-n", "-b", "-r"])
+        .arg(&raw)
+        .arg(&cir)
+        .output()
+        .unwrap_or_else(|e| panic!("ngspice: {e}"));
+    let log =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !log.contains("Timestep too small") && !log.contains("singular"),
+        "ngspice: {log}"
+    );
+    let plots = hemospice::output::read_rawfile(&raw).unwrap_or_else(|e| panic!("{e}: {log}"));
+    plots
+        .into_iter()
+        .find(|p| p.plotname.eq_ignore_ascii_case("Transient Analysis"))
+        .unwrap_or_else(|| panic!("no transient plot: {log}"))
+}
+
+/// SBP/DBP along the aorta within 1 mmHg.
+fn assert_same_aortic_pressures(ours: &Waveforms, theirs: &Waveforms) {
+    for name in AORTIC_PATH {
+        let (a, b) = (last(ours, name), last(theirs, name));
+        assert!(
+            (a.max - b.max).abs() < 1.0 && (a.min - b.min).abs() < 1.0,
+            "{name}: ours {a:?}, ngspice {b:?}"
+        );
+    }
+}
+
 /// The committed deck, unchanged, in ngspice 39.3: SBP/DBP along the aorta within 1 mmHg of
 /// ours (measured: 0.02 mmHg).
 #[test]
@@ -368,28 +411,142 @@ fn ngspice_gives_the_same_aortic_pressures() {
     if !have_ngspice() {
         return;
     }
-    let dir = tempfile::tempdir().unwrap_or_else(|e| panic!("{e}"));
-    let raw = dir.path().join("arterial.raw");
-    let out = Command::new("ngspice")
-        .args(["-n", "-b", "-r"])
-        .arg(&raw)
-        .arg(NETLIST)
-        .output()
-        .unwrap_or_else(|e| panic!("ngspice: {e}"));
-    let plots = hemospice::output::read_rawfile(&raw)
-        .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stdout)));
-    let theirs = plots
-        .into_iter()
-        .find(|p| p.plotname.eq_ignore_ascii_case("Transient Analysis"))
-        .unwrap_or_else(|| panic!("no transient plot"));
+    let text = std::fs::read_to_string(NETLIST).unwrap_or_else(|e| panic!("{e}"));
+    let theirs = ngspice(&text);
     let ours = hemospice::simulate_file(Path::new(NETLIST)).unwrap_or_else(|e| panic!("{e}"));
-    for name in AORTIC_PATH {
-        let (a, b) = (last(&ours, name), last(&theirs, name));
+    assert_same_aortic_pressures(&ours, &theirs);
+}
+
+/// Mean flow (ml/s) through a valve from its (negated) sensor current, and its peak.
+fn valve_flow(waves: &Waveforms, sensor: &str) -> (f64, f64) {
+    let c = last(waves, sensor);
+    (-c.mean, -c.min)
+}
+
+/// The default (PWL) deck: its pulmonary values balance the loop's mean flows within 5 %
+/// (measured 0.44 %: 92.74 aortic, 93.15 pulmonary ml/s), and the pulmonary valve's peak
+/// flow stays below twice the aortic one (measured 598 vs 432 ml/s; 960 with the previous
+/// 3.8 ml/mmHg at the valve).
+#[test]
+fn default_deck_balances_its_flows() {
+    let waves = hemospice::simulate_file(Path::new(NETLIST)).unwrap_or_else(|e| panic!("{e}"));
+    let (aortic, aortic_peak) = valve_flow(&waves, "i(vlv)");
+    let (pulmonary, pulmonary_peak) = valve_flow(&waves, "i(vrv)");
+    assert!(
+        (pulmonary / aortic - 1.0).abs() < 0.05,
+        "mean flows: aortic {aortic}, pulmonary {pulmonary} ml/s"
+    );
+    assert!(
+        pulmonary_peak <= 2.0 * aortic_peak,
+        "peak flows: aortic {aortic_peak}, pulmonary {pulmonary_peak} ml/s"
+    );
+}
+
+fn elastance() -> ArterialOptions {
+    ArterialOptions {
+        heart: HeartKind::Elastance,
+        ..ArterialOptions::default()
+    }
+}
+
+/// Issue 18's healthy targets for the elastance heart, measured on `waves` (`who` ran it).
+fn assert_healthy_elastance(waves: &Waveforms, who: &str) {
+    let asc = last(waves, "v(asc_aorta_27)");
+    assert!(
+        (115.0..=125.0).contains(&asc.max) && (65.0..=75.0).contains(&asc.min),
+        "{who}: ascending aorta {asc:?}"
+    );
+    let (aortic, _) = valve_flow(waves, "i(vlv)");
+    let (pulmonary, _) = valve_flow(waves, "i(vrv)");
+    let co = aortic * 0.06;
+    assert!(
+        (4.5..=6.0).contains(&co),
+        "{who}: cardiac output {co} L/min"
+    );
+    assert!(
+        (pulmonary / aortic - 1.0).abs() < 0.01,
+        "{who}: mean flows aortic {aortic}, pulmonary {pulmonary} ml/s"
+    );
+    let pa = last(waves, "v(pa)");
+    assert!(
+        (18.0..=32.0).contains(&pa.max) && (6.0..=15.0).contains(&pa.min),
+        "{who}: pulmonary artery {pa:?}"
+    );
+    let volume = last(waves, "v(lv_vol)");
+    let (edv, esv) = (volume.max, volume.min);
+    let ef = (edv - esv) / edv;
+    assert!((100.0..=160.0).contains(&edv), "{who}: EDV {edv} ml");
+    assert!((0.5..=0.7).contains(&ef), "{who}: ejection fraction {ef}");
+    for name in AORTIC_PATH.iter().chain(&["v(pa)", "v(lv)"]) {
+        let (a, b) = (last(waves, name), cycle(waves, name, 1.0));
         assert!(
-            (a.max - b.max).abs() < 1.0 && (a.min - b.min).abs() < 1.0,
-            "{name}: ours {a:?}, ngspice {b:?}"
+            (a.max - b.max).abs() < 0.05 && (a.min - b.min).abs() < 0.05,
+            "{who}: {name} drifts: {a:?} vs {b:?}"
         );
     }
+}
+
+/// The generated elastance deck in ngspice 39.3 meets the healthy targets (measured:
+/// 120.7/69.1 mmHg, 5.35 L/min, flows equal within 0.01 %, PA 22.0/10.5, EDV 124.9 ml,
+/// EF 57 %, drift ≤ 0.008 mmHg).
+#[test]
+fn elastance_deck_is_physiological_in_ngspice() {
+    if !have_ngspice() {
+        return;
+    }
+    let text = text_of(&elastance());
+    assert!(
+        text.contains("BLOOD VOLUME:"),
+        "the header states the volume"
+    );
+    assert_healthy_elastance(&ngspice(&text), "ngspice");
+}
+
+/// The same targets on our engine, and ngspice within 1 mmHg along the aorta.
+#[test]
+#[ignore = "needs B/F sources in the engine (issue 17)"]
+fn elastance_deck_is_physiological_in_hemospice_and_matches_ngspice() {
+    let ours = simulate(&elastance());
+    assert_healthy_elastance(&ours, "hemospice");
+    if have_ngspice() {
+        let text = text_of(&elastance());
+        assert_same_aortic_pressures(&ours, &ngspice(&text));
+    }
+}
+
+/// A Young–Tsai stenosis deck runs in ngspice 39.3 and lowers downstream SBP and pd/pa
+/// against the healthy deck, while the upstream mean pressure rises.
+#[test]
+fn young_tsai_stenosis_deck_runs_in_ngspice() {
+    if !have_ngspice() {
+        return;
+    }
+    let stenosed = ArterialOptions {
+        stenoses: vec![Stenosis {
+            key: "iliac_r".into(),
+            segment: None,
+            percent: 70.0,
+        }],
+        stenosis_model: StenosisModel::YoungTsai,
+        ..elastance()
+    };
+    let text = text_of(&stenosed);
+    assert!(text.contains("\nBst_iliac_r_3 st_iliac_r_3 iliac_r_3_m V = "));
+    assert!(text.contains("abstol=1e-9"));
+    let healthy = ngspice(&text_of(&elastance()));
+    let narrowed = ngspice(&text);
+    let (up, down) = ("v(iliac_r_2)", "v(iliac_r_3)");
+    let (h_up, h_down) = (last(&healthy, up), last(&healthy, down));
+    let (s_up, s_down) = (last(&narrowed, up), last(&narrowed, down));
+    assert!(
+        s_down.max < h_down.max,
+        "downstream SBP {s_down:?} vs {h_down:?}"
+    );
+    assert!(s_up.mean > h_up.mean, "upstream MAP {s_up:?} vs {h_up:?}");
+    assert!(
+        s_down.mean / s_up.mean < h_down.mean / h_up.mean,
+        "pd/pa {s_down:?} {s_up:?}"
+    );
 }
 
 /// `hemospice demo --out DIR` writes the deck, rawfile, metrics and two readable PNGs.
@@ -411,7 +568,7 @@ fn demo_writes_its_files() {
     );
     assert!(stdout.contains("ascending aorta") && stdout.contains("cardiac output"));
     let deck = std::fs::read_to_string(out.join("arterial.cir")).unwrap_or_default();
-    assert_eq!(deck, deck_text(&ArterialOptions::default()));
+    assert_eq!(deck, text_of(&ArterialOptions::default()));
     let raw = hemospice::output::read_rawfile(&out.join("arterial.raw"))
         .unwrap_or_else(|e| panic!("{e}"));
     assert!(raw[0].find("v(femoral_r_5)").is_some());

@@ -1,16 +1,19 @@
 //! Integration tests: stenosis sweeps. The paper's trends on the default sweep (downstream SBP
-//! non-increasing with percent for every default vessel; upstream non-decreasing, a known gap),
-//! a sweep point equal to the generated stenosed deck,
+//! non-increasing with percent for every default vessel), issue 18's trends on the
+//! elastance heart with Young–Tsai stenoses (upstream SBP and MAP rising, pd/pa falling
+//! below 0.80), a sweep point equal to the generated stenosed deck,
 //! diameter grading narrowing more than area grading, shard + merge reproducing the
 //! unsharded output files byte for byte, and the command line's errors and quiet piping.
 
 use hemospice::arterial::{
-    build_deck, stenosis_segment_values, ArterialOptions, Stenosis, StenosisMode,
+    build_deck, stenosis_segment_values, ArterialOptions, HeartKind, Stenosis, StenosisMode,
+    StenosisModel,
 };
 use hemospice::circuit::elaborate::elaborate;
 use hemospice::metrics::cycle_metrics;
 use hemospice::output::Waveforms;
 use hemospice::sweep::plan::vessel_sweep;
+use hemospice::sweep::report::{csv_text, CONVERGENCE_LIMIT_MMHG, PD_PA_THRESHOLD};
 use hemospice::sweep::{run_sweep, Row, Start, SweepResult, SweepSettings};
 use std::path::Path;
 use std::process::Command;
@@ -26,8 +29,20 @@ fn default_sweep() -> &'static SweepResult {
     RESULT.get_or_init(|| sweep(&SweepSettings::paper(StenosisMode::Diameter)))
 }
 
-fn sbp_by_percent(rows: &[&Row]) -> Vec<(f64, f64)> {
-    rows.iter().map(|r| (r.percent, r.sbp_mmhg)).collect()
+/// The elastance heart with Young–Tsai stenoses on the paper's five sweeps, run once.
+fn physiology_sweep() -> &'static SweepResult {
+    static RESULT: OnceLock<SweepResult> = OnceLock::new();
+    RESULT.get_or_init(|| {
+        sweep(&SweepSettings::five_sweeps(
+            StenosisMode::Diameter,
+            HeartKind::Elastance,
+            StenosisModel::YoungTsai,
+        ))
+    })
+}
+
+fn by_percent(rows: &[&Row], f: fn(&Row) -> f64) -> Vec<(f64, f64)> {
+    rows.iter().map(|r| (r.percent, f(r))).collect()
 }
 
 #[test]
@@ -41,73 +56,109 @@ fn default_sweep_covers_the_papers_five_vessels_with_a_baseline() {
         ("femoral_r", "v(femoral_r_2)", "v(femoral_r_3)", 8),
     ];
     for (key, up, down, n) in expected {
-        let upstream = result.curve(key, "upstream");
-        let downstream = result.curve(key, "downstream");
-        assert_eq!(upstream.len(), n, "{key}: percents incl. 0 %");
+        let rows = result.curve(key);
+        assert_eq!(rows.len(), n, "{key}: percents incl. 0 %");
         assert!(
-            upstream.iter().all(|r| r.probe == up),
+            rows.iter().all(|r| r.upstream.probe == up),
             "{key} upstream probe"
         );
         assert!(
-            downstream.iter().all(|r| r.probe == down),
+            rows.iter().all(|r| r.downstream.probe == down),
             "{key} downstream probe"
         );
-        assert_eq!(upstream.first().map(|r| r.percent), Some(0.0));
-        // Every run is periodic in its reported cycles (spec §5: < 0.5 mmHg).
-        for r in upstream.iter().chain(&downstream) {
-            let change = r.sbp_change_mmhg.unwrap_or(f64::NAN);
-            assert!(
-                change.abs() < 0.5,
-                "{key} {}%: SBP changed {change} mmHg",
-                r.percent
-            );
-            assert!(r.sbp_mmhg > r.map_mmhg && r.map_mmhg > r.dbp_mmhg);
-            assert!((r.pp_mmhg - (r.sbp_mmhg - r.dbp_mmhg)).abs() < 1e-9);
+        assert_eq!(rows.first().map(|r| r.percent), Some(0.0));
+        for r in &rows {
+            // Every run is periodic in its reported cycles (spec §5: < 0.5 mmHg), and the
+            // flag says whether it is within the sweep's 0.05 mmHg.
+            let change = r.max_change_mmhg.unwrap_or(f64::NAN);
+            assert!(change < 0.5, "{key} {}%: changed {change} mmHg", r.percent);
+            assert_eq!(r.converged, change <= CONVERGENCE_LIMIT_MMHG);
+            for s in r.sites() {
+                assert!(s.sbp_mmhg > s.map_mmhg && s.map_mmhg > s.dbp_mmhg, "{s:?}");
+            }
+            // The gradient's mean is the difference of the means; its peak is at least the
+            // difference of the peaks.
+            let mean = r.upstream.map_mmhg - r.downstream.map_mmhg;
+            assert!((r.mean_gradient_mmhg.value - mean).abs() < 1e-9 * mean.abs().max(1.0));
+            assert!(r.peak_gradient_mmhg.value >= r.upstream.sbp_mmhg - r.downstream.sbp_mmhg);
+            assert!((r.pd_pa - r.downstream.map_mmhg / r.upstream.map_mmhg).abs() < 1e-15);
+            // The PWL heart's LV source peaks at the paper's 120 mmHg.
+            assert!((r.lv_peak_mmhg.value - 120.0).abs() < 1e-6);
+            let co = r.stroke_volume_ml * 60.0 / 0.8 / 1000.0;
+            assert!((co - r.cardiac_output_l_per_min).abs() < 1e-9);
+            assert!((4.5..=6.0).contains(&co), "{key} {}%: CO {co}", r.percent);
         }
     }
     // The baseline is one healthy run: the femoral probe reads the same at 0 % everywhere.
     let femoral: Vec<f64> = result
         .rows
         .iter()
-        .filter(|r| r.percent == 0.0 && r.location == "femoral")
-        .map(|r| r.sbp_mmhg)
+        .filter(|r| r.percent == 0.0)
+        .map(|r| r.femoral.sbp_mmhg)
         .collect();
     assert_eq!(femoral.len(), 5);
     assert!(femoral.windows(2).all(|w| w[0] == w[1]));
 }
 
-/// Downstream SBP does not rise with percent in any default sweep (paper, Figs 15–19).
+/// Downstream SBP does not rise with percent in any default sweep (paper, Figs 15–19), and
+/// pd/pa falls.
 #[test]
 fn downstream_sbp_falls_with_percent() {
     let result = default_sweep();
     for v in &result.settings.vessels {
-        let down = sbp_by_percent(&result.curve(&v.key, "downstream"));
+        let rows = result.curve(&v.key);
+        let down = by_percent(&rows, |r| r.downstream.sbp_mmhg);
         assert!(
             down.windows(2).all(|w| w[1].1 <= w[0].1),
             "{} downstream SBP not non-increasing: {down:.2?}",
             v.key
         );
+        let ratio = by_percent(&rows, |r| r.pd_pa);
+        assert!(
+            ratio.windows(2).all(|w| w[1].1 < w[0].1),
+            "{} pd/pa not falling: {ratio:.3?}",
+            v.key
+        );
     }
 }
 
-/// Upstream SBP non-decreasing with percent in every default sweep: holds for `abd_lower`
-/// only. The README ("Stenosis sweeps", "What differs") gives the numbers and why a local
-/// stenosis model cannot produce it here: occluding iliac_r segment 3 leaves upstream SBP
-/// 5 mmHg *below* the healthy value (leg resonance), and the narrowed segment's inertance
-/// (L ∝ r⁻²) lowers ejection from the prescribed-pressure ventricle (thoracic 30–40 %).
+/// Issue 18's trends on the elastance heart with Young–Tsai stenoses, in every default
+/// sweep: downstream SBP non-increasing; upstream MAP non-decreasing (within 0.05 mmHg);
+/// upstream SBP at the top percent above the healthy one; LV peak non-decreasing from 50 %
+/// on; pd/pa falling and below 0.80 at the top percent. (On the paper's PWL heart with
+/// linear stenoses upstream SBP is not monotone: `downstream_sbp_falls_with_percent` holds
+/// there, and docs/sweeps.md says why the rest does not.)
 #[test]
-#[ignore = "model gap: upstream SBP of thoracic (30-40 %), abd_upper (80 %), iliac_r and femoral_r not monotone (README: Stenosis sweeps; issue 5)"]
+#[ignore = "needs B/F sources in the engine (issue 17)"]
 fn upstream_sbp_rises_with_percent() {
-    let result = default_sweep();
+    let result = physiology_sweep();
     let mut failures = Vec::new();
     for v in &result.settings.vessels {
-        let up = sbp_by_percent(&result.curve(&v.key, "upstream"));
-        if up.windows(2).any(|w| w[1].1 < w[0].1) {
-            failures.push(format!(
-                "{} upstream SBP not non-decreasing: {up:.2?}",
-                v.key
-            ));
-        }
+        let rows = result.curve(&v.key);
+        let mut check = |what: &str, ok: bool, values: Vec<(f64, f64)>| {
+            if !ok {
+                failures.push(format!("{} {what}: {values:.3?}", v.key));
+            }
+        };
+        let down = by_percent(&rows, |r| r.downstream.sbp_mmhg);
+        let ok = down.windows(2).all(|w| w[1].1 <= w[0].1);
+        check("downstream SBP rises", ok, down);
+        let map = by_percent(&rows, |r| r.upstream.map_mmhg);
+        let ok = map.windows(2).all(|w| w[1].1 >= w[0].1 - 0.05);
+        check("upstream MAP falls", ok, map);
+        let up = by_percent(&rows, |r| r.upstream.sbp_mmhg);
+        let ok = up.last().map(|l| l.1) > up.first().map(|f| f.1);
+        check("upstream SBP at the top not above healthy", ok, up);
+        let lv: Vec<(f64, f64)> = by_percent(&rows, |r| r.lv_peak_mmhg.value)
+            .into_iter()
+            .filter(|p| p.0 >= 50.0)
+            .collect();
+        let ok = lv.windows(2).all(|w| w[1].1 >= w[0].1);
+        check("LV peak falls from 50 %", ok, lv);
+        let ratio = by_percent(&rows, |r| r.pd_pa);
+        let ok = ratio.windows(2).all(|w| w[1].1 < w[0].1)
+            && ratio.last().is_some_and(|l| l.1 < PD_PA_THRESHOLD);
+        check("pd/pa not falling below 0.80", ok, ratio);
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
@@ -137,11 +188,12 @@ fn a_sweep_point_equals_the_generated_stenosed_deck() {
     ] {
         let column = waves.find(probe).unwrap_or_else(|| panic!("{probe}"));
         let sbp = cycle_metrics(time, &waves.data[column], 0.8).map_or(f64::NAN, |m| m.last.max);
-        let row = result.curve("thoracic", location);
-        let at = row
+        let at = result
+            .curve("thoracic")
             .iter()
             .find(|r| r.percent == 60.0)
-            .map_or(f64::NAN, |r| r.sbp_mmhg);
+            .and_then(|r| r.site(location))
+            .map_or(f64::NAN, |s| s.sbp_mmhg);
         assert!(
             (sbp - at).abs() < 1e-9,
             "{location}: deck {sbp}, sweep {at}"
@@ -156,6 +208,8 @@ fn short(vessels: &[(&str, &[f64])], mode: &str) -> SweepSettings {
             .map(|(k, p)| vessel_sweep(k, None, p).unwrap_or_else(|e| panic!("{e}")))
             .collect(),
         stenosis_mode: mode.into(),
+        heart: "pwl".into(),
+        stenosis_model: "linear".into(),
         baseline_cycles: 3,
         start: Start::Cold,
     }
@@ -173,19 +227,29 @@ fn results_do_not_depend_on_the_number_of_threads() {
         run_sweep(&settings, None, jobs, &|| ()).unwrap_or_else(|e| panic!("sweep failed: {e}"))
     };
     let (one, two) = (run(1), run(2));
-    assert_eq!(one.rows.len(), two.rows.len());
-    for (a, b) in one.rows.iter().zip(&two.rows) {
-        assert_eq!(
-            (a.sbp_mmhg.to_bits(), a.dbp_mmhg.to_bits()),
-            (b.sbp_mmhg.to_bits(), b.dbp_mmhg.to_bits()),
-            "{} {}% {}: {} vs {}",
-            a.vessel,
-            a.percent,
-            a.location,
-            a.sbp_mmhg,
-            b.sbp_mmhg
-        );
-    }
+    assert_eq!(one.rows.len(), 4);
+    assert!(
+        csv_text(&one.rows) == csv_text(&two.rows),
+        "CSV differs between 1 and 2 threads"
+    );
+}
+
+/// The same on the Young–Tsai path, which builds a deck per point.
+#[test]
+#[ignore = "needs B/F sources in the engine (issue 17)"]
+fn young_tsai_results_do_not_depend_on_the_number_of_threads() {
+    let settings = SweepSettings {
+        heart: "elastance".into(),
+        stenosis_model: "young-tsai".into(),
+        ..short(
+            &[("thoracic", &[40.0, 80.0]), ("iliac_r", &[50.0])],
+            "diameter",
+        )
+    };
+    let run = |jobs| {
+        run_sweep(&settings, None, jobs, &|| ()).unwrap_or_else(|e| panic!("sweep failed: {e}"))
+    };
+    assert!(csv_text(&run(1).rows) == csv_text(&run(2).rows));
 }
 
 #[test]
@@ -205,10 +269,10 @@ fn diameter_grading_narrows_more_than_area_grading() {
             "{p}%: narrower radius by diameter"
         );
         let down = |r: &SweepResult| {
-            r.curve("femoral_r", "downstream")
+            r.curve("femoral_r")
                 .iter()
                 .find(|row| row.percent == p)
-                .map_or(f64::NAN, |row| row.sbp_mmhg)
+                .map_or(f64::NAN, |row| row.downstream.sbp_mmhg)
         };
         assert!(
             down(&diameter) < down(&area),
@@ -221,10 +285,10 @@ fn diameter_grading_narrows_more_than_area_grading() {
     let by_area = sweep(&short(&[("femoral_r", &[75.0])], "area"));
     let by_diameter = sweep(&short(&[("femoral_r", &[50.0])], "diameter"));
     let at = |r: &SweepResult, p: f64| {
-        r.curve("femoral_r", "downstream")
+        r.curve("femoral_r")
             .iter()
             .find(|row| row.percent == p)
-            .map_or(f64::NAN, |row| row.sbp_mmhg)
+            .map_or(f64::NAN, |row| row.downstream.sbp_mmhg)
     };
     assert!((at(&by_area, 75.0) - at(&by_diameter, 50.0)).abs() < 1e-6);
 }
@@ -314,11 +378,13 @@ fn shards_merged_equal_the_unsharded_run_exactly() {
         );
     }
     let csv = String::from_utf8_lossy(&read(&dir.path().join("whole/sweep.csv"))).to_string();
-    assert!(
-        csv.starts_with("vessel,segment,percent,location,probe,sbp_mmhg,dbp_mmhg,map_mmhg,pp_mmhg")
-    );
-    // Baseline + 2 vessels × 2 percents, 4 probes each.
-    assert_eq!(csv.lines().count(), 1 + (2 + 4) * 4);
+    assert!(csv.starts_with("vessel,segment,percent,upstream_probe,upstream_sbp_mmhg,"));
+    assert!(csv.lines().next().is_some_and(|h| h.ends_with(
+        ",pd_pa,lv_peak_mmhg,lv_peak_change_mmhg,stroke_volume_ml,cardiac_output_l_per_min,\
+         max_change_mmhg,converged"
+    )));
+    // A 0 % row per vessel + 2 vessels × 2 percents.
+    assert_eq!(csv.lines().count(), 1 + 2 + 4);
     for png in ["sbp_thoracic.png", "sbp_femoral_r.png", "sbp_overview.png"] {
         let decoder = png::Decoder::new(std::io::Cursor::new(read(
             &dir.path().join("whole").join(png),
