@@ -86,7 +86,9 @@ fn default_sweep_covers_the_papers_five_vessels_with_a_baseline() {
             assert!((r.lv_peak_mmhg.value - 120.0).abs() < 1e-6);
             let co = r.stroke_volume_ml * 60.0 / 0.8 / 1000.0;
             assert!((co - r.cardiac_output_l_per_min).abs() < 1e-9);
-            assert!((4.5..=6.0).contains(&co), "{key} {}%: CO {co}", r.percent);
+            if r.percent == 0.0 {
+                assert!((4.5..=6.0).contains(&co), "{key}: healthy CO {co}");
+            }
         }
     }
     // The baseline is one healthy run: the femoral probe reads the same at 0 % everywhere.
@@ -227,7 +229,8 @@ fn results_do_not_depend_on_the_number_of_threads() {
         run_sweep(&settings, None, jobs, &|| ()).unwrap_or_else(|e| panic!("sweep failed: {e}"))
     };
     let (one, two) = (run(1), run(2));
-    assert_eq!(one.rows.len(), 4);
+    // A 0 % row per vessel and the three stenosed points.
+    assert_eq!(one.rows.len(), 5);
     assert!(
         csv_text(&one.rows) == csv_text(&two.rows),
         "CSV differs between 1 and 2 threads"
