@@ -8,16 +8,20 @@ gradient p_up - p_down (mean and peak), the LV peak pressure and the cardiac out
 
 It serves two jobs: the reference numbers for docs/sweeps.md while hemospice cannot run
 B sources, and the ngspice side of the sweep speed comparison (it prints the wall time of
-the ngspice runs alone, and the sum of their per-run times).
+the ngspice runs alone, and the sum of their per-run times). With --json DIR it also writes
+DIR/sweep.json in hemospice's sweep format, so `hemospice sweep merge DIR --out OUT` draws
+the same charts from ngspice's numbers.
 
     python3 golden/research/ngspice_sweep.py --hemospice target/release/hemospice \
-        --heart elastance --stenosis-model young-tsai --jobs 2 --out sweep-ngspice.csv
+        --heart elastance --stenosis-model young-tsai --jobs 2 --out sweep-ngspice.csv \
+        --json ngspice-sweep
 
 Needs python3 (standard library) and ngspice on PATH.
 """
 
 import argparse
 import concurrent.futures
+import json
 import os
 import subprocess
 import sys
@@ -28,6 +32,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 from ngraw import read_rawfile  # noqa: E402
 
 PERIOD = 0.8
+FIXED_PROBES = (("femoral", "femoral_r_5"), ("radial", "radial_r_5"))
+CONVERGENCE_LIMIT_MMHG = 0.05
 # vessel: (stenosed segment, upstream node, downstream node, percents)
 SWEEPS = {
     "thoracic": (3, "thoracic_2", "thoracic_3", range(30, 81, 10)),
@@ -97,20 +103,50 @@ def reduce(plot, seconds, vessel, percent):
     t = data[0]
     col = lambda n: data[names.index(n)]
     row = {"vessel": vessel, "segment": seg, "percent": percent, "ngspice_s": seconds}
-    changes = []
-    for where, node in (("up", up), ("down", down)):
+    changes, sites = [], {}
+    for where, node in (("up", up), ("down", down)) + FIXED_PROBES:
         (s, d_, m), (ps, pd, pm) = last_two(t, col(f"v({node})"))
         row.update({f"{where}_sbp": s, f"{where}_dbp": d_, f"{where}_map": m})
         changes += [s - ps, d_ - pd, m - pm]
+        sites[where] = {"probe": f"v({node})", "sbp_mmhg": s, "dbp_mmhg": d_, "map_mmhg": m,
+                        "sbp_change_mmhg": s - ps, "dbp_change_mmhg": d_ - pd,
+                        "map_change_mmhg": m - pm}
     gradient = [a - b for a, b in zip(col(f"v({up})"), col(f"v({down})"))]
     (gmax, _, gmean), (pgmax, _, pgmean) = last_two(t, gradient)
     (lv, _, _), (plv, _, _) = last_two(t, col("v(lv)"))
     (_, _, qmean), _ = last_two(t, col("i(vlv)"))
-    changes += [gmax - pgmax, gmean - pgmean, lv - plv]
+    changes += [gmean - pgmean, gmax - pgmax, lv - plv]
+    max_change = max(abs(c) for c in changes)
     row.update({"pd_pa": row["down_map"] / row["up_map"], "mean_gradient": gmean,
                 "peak_gradient": gmax, "lv_peak": lv, "co_l_min": -qmean * 0.06,
-                "max_change": max(abs(c) for c in changes)})
+                "max_change": max_change})
+    row["json"] = {
+        "vessel": vessel, "segment": seg, "percent": float(percent),
+        "upstream": sites["up"], "downstream": sites["down"],
+        "femoral": sites["femoral"], "radial": sites["radial"],
+        "mean_gradient_mmhg": {"value": gmean, "change": gmean - pgmean},
+        "peak_gradient_mmhg": {"value": gmax, "change": gmax - pgmax},
+        "pd_pa": row["pd_pa"], "lv_peak_mmhg": {"value": lv, "change": lv - plv},
+        "stroke_volume_ml": -qmean * PERIOD, "cardiac_output_l_per_min": -qmean * 0.06,
+        "max_change_mmhg": max_change, "converged": max_change <= CONVERGENCE_LIMIT_MMHG,
+    }
     return row
+
+
+def write_json(args, table, points_total):
+    settings = {
+        "vessels": [{"key": v, "segment": s[0], "percents": [float(p) for p in s[3]]}
+                    for v, s in SWEEPS.items()],
+        "stenosis_mode": "diameter", "heart": args.heart,
+        "stenosis_model": args.stenosis_model, "baseline_cycles": args.cycles,
+        "start": "cold",
+    }
+    result = {"format": "hemospice-sweep/2", "settings": settings, "shard": None,
+              "points_total": points_total, "rows": [r["json"] for r in table]}
+    os.makedirs(args.json, exist_ok=True)
+    with open(os.path.join(args.json, "sweep.json"), "w") as f:
+        json.dump(result, f, indent=2)
+        f.write("\n")
 
 
 def main():
@@ -121,6 +157,7 @@ def main():
     ap.add_argument("--cycles", type=int, default=10)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default="sweep-ngspice.csv")
+    ap.add_argument("--json", metavar="DIR", help="also write DIR/sweep.json")
     args = ap.parse_args()
     points = [("thoracic", 0)] + [(v, p) for v, s in SWEEPS.items() for p in s[3]]
     began = time.monotonic()
@@ -136,7 +173,9 @@ def main():
                 rows.append(reduce(plot, s, v, p))
                 table.append(rows[-1])
     rows.append(table[0])
-    keys = list(table[0].keys())
+    if args.json:
+        write_json(args, table, len(points))
+    keys = [k for k in table[0].keys() if k != "json"]
     with open(args.out, "w") as f:
         f.write(",".join(keys) + "\n")
         for r in table:

@@ -34,9 +34,11 @@ pub const VISCOSITY_POISE: f64 = 0.035;
 pub const DENSITY_G_PER_CM3: f64 = 1.06;
 /// dyn/cm² per mmHg.
 pub const DYN_PER_CM2_PER_MMHG: f64 = 1333.22;
-/// `.options abstol` (ml/s) of a deck with a Young–Tsai source: ngspice 39.3 stopped with
-/// "timestep too small" near t = 1e-5 s on some sweep decks at its default 1e-12.
-pub const ABSTOL: f64 = 1e-9;
+/// `.options abstol` (ml/s) of a deck with a Young–Tsai source: ngspice 39.3 stops with
+/// "timestep too small" near t = 1e-5 s on the thoracic 30 % deck at its default 1e-12 and
+/// at 1e-9 or 1e-8; at 1e-6 every default sweep deck runs (`golden/research/ngspice_sweep.py`),
+/// and the healthy deck's pressures move by ≤ 0.003 mmHg (a millionth of the ~100 ml/s flows).
+pub const ABSTOL: f64 = 1e-6;
 
 /// `ΔP = rv·Q + kt·|Q|·Q` of one stenosed segment.
 #[derive(Debug, Clone, Copy, PartialEq)]

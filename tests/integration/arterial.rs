@@ -532,7 +532,7 @@ fn young_tsai_stenosis_deck_runs_in_ngspice() {
     };
     let text = text_of(&stenosed);
     assert!(text.contains("\nBst_iliac_r_3 st_iliac_r_3 iliac_r_3_m V = "));
-    assert!(text.contains("abstol=1e-9"));
+    assert!(text.contains("abstol=1e-6"));
     let healthy = ngspice(&text_of(&elastance()));
     let narrowed = ngspice(&text);
     let (up, down) = ("v(iliac_r_2)", "v(iliac_r_3)");
