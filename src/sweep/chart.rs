@@ -18,11 +18,18 @@ const DOWNSTREAM: RGBColor = RGBColor(0, 114, 178);
 const RATIO: RGBColor = RGBColor(0, 158, 115);
 const FLAG: RGBColor = RGBColor(204, 0, 0);
 
+/// One pressure curve: label, colour, dashed, (percent, mmHg) points.
+struct Pressure {
+    label: String,
+    colour: RGBColor,
+    dashed: bool,
+    points: Vec<(f64, f64)>,
+}
+
 /// One vessel's curves.
 struct Curves {
     title: String,
-    /// (label, colour, dashed, points)
-    pressures: Vec<(String, RGBColor, bool, Vec<(f64, f64)>)>,
+    pressures: Vec<Pressure>,
     pd_pa: Vec<(f64, f64)>,
     /// Percent of each point that is not converged.
     flagged: Vec<f64>,
@@ -41,30 +48,30 @@ fn curves(result: &SweepResult) -> Vec<Curves> {
             Curves {
                 title: format!("{} segment {}", v.key, v.segment),
                 pressures: vec![
-                    (
-                        format!("SBP upstream {up}"),
-                        UPSTREAM,
-                        false,
-                        line(|r| r.upstream.sbp_mmhg),
-                    ),
-                    (
-                        format!("SBP downstream {down}"),
-                        DOWNSTREAM,
-                        false,
-                        line(|r| r.downstream.sbp_mmhg),
-                    ),
-                    (
-                        "MAP upstream".into(),
-                        UPSTREAM,
-                        true,
-                        line(|r| r.upstream.map_mmhg),
-                    ),
-                    (
-                        "MAP downstream".into(),
-                        DOWNSTREAM,
-                        true,
-                        line(|r| r.downstream.map_mmhg),
-                    ),
+                    Pressure {
+                        label: format!("SBP upstream {up}"),
+                        colour: UPSTREAM,
+                        dashed: false,
+                        points: line(|r| r.upstream.sbp_mmhg),
+                    },
+                    Pressure {
+                        label: format!("SBP downstream {down}"),
+                        colour: DOWNSTREAM,
+                        dashed: false,
+                        points: line(|r| r.downstream.sbp_mmhg),
+                    },
+                    Pressure {
+                        label: "MAP upstream".into(),
+                        colour: UPSTREAM,
+                        dashed: true,
+                        points: line(|r| r.upstream.map_mmhg),
+                    },
+                    Pressure {
+                        label: "MAP downstream".into(),
+                        colour: DOWNSTREAM,
+                        dashed: true,
+                        points: line(|r| r.downstream.map_mmhg),
+                    },
                 ],
                 pd_pa: line(|r| r.pd_pa),
                 flagged: rows
@@ -150,7 +157,9 @@ fn draw<DB: DrawingBackend>(
     let area = area.titled(title, ("sans-serif", title_size))?;
     let (top, bottom) = area.split_vertically(area.relative_to_height(0.62));
     let (lo, hi) = range(
-        c.pressures.iter().flat_map(|p| p.3.iter().map(|q| q.1)),
+        c.pressures
+            .iter()
+            .flat_map(|p| p.points.iter().map(|q| q.1)),
         1.0,
     );
     let mut chart = ChartBuilder::on(&top)
@@ -164,7 +173,13 @@ fn draw<DB: DrawingBackend>(
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
         .draw()?;
-    for (label, colour, dashed, points) in &c.pressures {
+    for Pressure {
+        label,
+        colour,
+        dashed,
+        points,
+    } in &c.pressures
+    {
         let colour = *colour;
         if let Some(&(_, healthy)) = points.iter().find(|(p, _)| *p == 0.0) {
             chart.draw_series(LineSeries::new(

@@ -132,7 +132,7 @@ fn downstream_sbp_falls_with_percent() {
 /// sweep: downstream SBP non-increasing; upstream MAP non-decreasing; upstream SBP at the top
 /// percent above the healthy one; LV peak non-decreasing at severe grades; pd/pa falling and
 /// below 0.80 at the top percent. Two tolerances differ from the issue's, at the
-/// mild-grade effects docs/sweeps.md explains (measured on the same decks in ngspice 39.3,
+/// mild-grade effects docs/physiology.md explains (measured on the same decks in ngspice 39.3,
 /// `golden/research/ngspice_sweep.py`): upstream MAP may dip by [`MILD_MAP_DIP_MMHG`]
 /// (abd_upper 0 → 30 %: 91.93 → 91.81, cardiac output −0.8 %), and the LV peak is
 /// non-decreasing from 60 % on (iliac_r 50 → 60 %: 122.74 → 122.61). On the paper's PWL
