@@ -297,6 +297,58 @@ mod tests {
     }
 
     #[test]
+    fn elastance_and_young_tsai_cards_are_written_as_documented() {
+        let opts = ArterialOptions {
+            heart: HeartKind::Elastance,
+            stenoses: vec![Stenosis {
+                key: "iliac_r".into(),
+                segment: None,
+                percent: 80.0,
+            }],
+            stenosis_model: StenosisModel::YoungTsai,
+            ..ArterialOptions::default()
+        };
+        // A Young–Tsai deck needs no healthy run (an elastance one could not run here yet).
+        let generated = generate(&opts).unwrap_or_else(|e| panic!("{e}"));
+        let text = generated.text();
+        for card in [
+            "\nVlv lv lv_p DC 0\n",
+            "\nVlv_fill lv_fill lv_p DC 0\n",
+            "\nFlv_out 0 lv_vol Vlv 1\n",
+            "\nFrv_in 0 rv_vol Vrv_fill 1\n",
+            "\nDaortic lv aortic_root valve\n",
+            "\nVst_iliac_r_3 iliac_r_2 st_iliac_r_3 DC 0\n",
+        ] {
+            assert!(text.contains(card), "missing {card:?}");
+        }
+        assert!(
+            !text.contains("\nRiliac_r_3 "),
+            "the drop source replaces R"
+        );
+        let iliac = data::vessel("iliac_r").unwrap_or_else(|| panic!("iliac_r"));
+        let c = young_tsai::coefficients(iliac, 0.2);
+        let drop = format!(
+            "\nBst_iliac_r_3 st_iliac_r_3 iliac_r_3_m V = {}*i(Vst_iliac_r_3)+{}*abs(",
+            crate::parse::emit::number(c.rv),
+            crate::parse::emit::number(c.kt)
+        );
+        assert!(text.contains(&drop), "{drop}");
+        let narrowed = lumped::segment_rlc(iliac, 0.2);
+        let inductor = format!(
+            "\nLiliac_r_3 iliac_r_3_m iliac_r_3 {}\n",
+            crate::parse::emit::number(narrowed.l)
+        );
+        assert!(text.contains(&inductor));
+        let volume = elastance::circuit_volume(&generated.cards);
+        assert!(text.contains(&format!("BLOOD VOLUME: {volume:.1} ml")));
+        assert!(text.contains(".options reltol=1e-4 abstol=1e-6"));
+        // Without text cards the text is the AST's emission.
+        let pwl = generate(&ArterialOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        let deck = pwl.deck().unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(pwl.text(), deck.to_string());
+    }
+
+    #[test]
     fn invalid_options_are_rejected_with_the_reason() {
         let with = |f: &dyn Fn(&mut ArterialOptions)| {
             let mut o = ArterialOptions::default();

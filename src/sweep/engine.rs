@@ -385,6 +385,11 @@ fn series<'a>(sink: &'a ProbeSink, name: &str) -> Result<&'a [f64], SimError> {
         .ok_or_else(|| plain_error(format!("sweep: the run saved no {name}")))
 }
 
+/// Last-full-cycle metrics of the saved vector `name`.
+fn probe_metrics(sink: &ProbeSink, name: &str, period: f64) -> Result<CycleMetrics, SimError> {
+    metrics(sink, name, series(sink, name)?, period)
+}
+
 /// The row of one simulation: last-full-cycle metrics of `target`'s probes (see
 /// [`super::report`] for what each field means).
 fn point_row(
@@ -394,7 +399,7 @@ fn point_row(
     period: f64,
 ) -> Result<Row, SimError> {
     let site = |name: &String| -> Result<Site, SimError> {
-        let m = metrics(sink, name, series(sink, name)?, period)?;
+        let m = probe_metrics(sink, name, period)?;
         Ok(Site {
             probe: name.clone(),
             sbp_mmhg: m.last.max,
@@ -412,18 +417,8 @@ fn point_row(
         .map(|(u, d)| u - d)
         .collect();
     let gradient = metrics(sink, "the translesional gradient", &gradient, period)?;
-    let lv = metrics(
-        sink,
-        HEART_PROBES[0],
-        series(sink, HEART_PROBES[0])?,
-        period,
-    )?;
-    let sensor = metrics(
-        sink,
-        HEART_PROBES[1],
-        series(sink, HEART_PROBES[1])?,
-        period,
-    )?;
+    let lv = probe_metrics(sink, HEART_PROBES[0], period)?;
+    let sensor = probe_metrics(sink, HEART_PROBES[1], period)?;
     let aortic_flow = -sensor.last.mean;
     let (upstream, downstream) = (site(up)?, site(down)?);
     let mut row = Row {

@@ -325,3 +325,78 @@ pub fn merge(parts: &[(String, SweepResult)]) -> Result<SweepResult, Error> {
         rows,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn site(change: Option<f64>) -> Site {
+        Site {
+            probe: "v(a)".into(),
+            sbp_mmhg: 120.0,
+            dbp_mmhg: 70.0,
+            map_mmhg: 90.0,
+            sbp_change_mmhg: change,
+            dbp_change_mmhg: change.map(|c| -c / 2.0),
+            map_change_mmhg: Some(0.0),
+        }
+    }
+
+    fn row(change: Option<f64>, lv_change: Option<f64>) -> Row {
+        let tracked = |c| Tracked {
+            value: 1.0,
+            change: c,
+        };
+        let mut r = Row {
+            vessel: "thoracic".into(),
+            segment: 3,
+            percent: 50.0,
+            upstream: site(change),
+            downstream: site(Some(0.01)),
+            femoral: site(Some(0.0)),
+            radial: site(Some(0.0)),
+            mean_gradient_mmhg: tracked(Some(0.0)),
+            peak_gradient_mmhg: tracked(Some(0.0)),
+            pd_pa: 1.0,
+            lv_peak_mmhg: tracked(lv_change),
+            stroke_volume_ml: 70.0,
+            cardiac_output_l_per_min: 5.25,
+            max_change_mmhg: None,
+            converged: false,
+        };
+        r.judge_convergence();
+        r
+    }
+
+    #[test]
+    fn a_point_is_converged_only_when_every_change_is_known_and_small() {
+        let small = row(Some(-0.04), Some(0.02));
+        assert_eq!(small.max_change_mmhg, Some(0.04));
+        assert!(small.converged);
+        let large = row(Some(0.03), Some(-0.06));
+        assert_eq!(large.max_change_mmhg, Some(0.06));
+        assert!(!large.converged);
+        let unknown = row(None, Some(0.0));
+        assert_eq!(unknown.max_change_mmhg, None);
+        assert!(!unknown.converged);
+    }
+
+    #[test]
+    fn csv_rows_have_one_field_per_header_column() {
+        let text = csv_text(&[row(Some(0.01), None), row(None, Some(0.2))]);
+        let columns = csv_header().split(',').count();
+        assert_eq!(text.lines().count(), 3);
+        assert!(text.lines().all(|l| l.split(',').count() == columns));
+        let header = csv_header();
+        let line = text.lines().nth(1).unwrap_or_default();
+        let field = |name: &str| {
+            header
+                .split(',')
+                .position(|h| h == name)
+                .and_then(|i| line.split(',').nth(i))
+        };
+        assert_eq!(field("upstream_sbp_change_mmhg"), Some("0.01"));
+        assert_eq!(field("lv_peak_change_mmhg"), Some(""));
+        assert_eq!(field("converged"), Some("false"));
+    }
+}
