@@ -20,8 +20,9 @@ pub struct Args {
     /// Directory for the deck, rawfile, metrics and plots (created if missing)
     #[arg(long, value_name = "DIR", default_value = "demo-output")]
     pub out: PathBuf,
-    #[command(flatten)]
-    pub model: super::arterial::ModelArgs,
+    /// Ventricle model
+    #[arg(long, value_enum, default_value = "pwl")]
+    pub heart: super::arterial::Heart,
 }
 
 /// Pressure panels: title and the node voltages drawn in it.
@@ -72,8 +73,7 @@ struct Report<'a> {
 
 pub fn execute(args: Args) -> Result<u8, Error> {
     let opts = ArterialOptions {
-        heart: args.model.heart.into(),
-        stenosis_model: args.model.stenosis_model.into(),
+        heart: args.heart.into(),
         ..ArterialOptions::default()
     };
     let deck = build_deck(&opts)?;
