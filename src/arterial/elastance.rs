@@ -34,7 +34,7 @@
 //! other, so the blood volume `Σ C·v(0)` ([`circuit_volume`]) is conserved and, with the
 //! initial state (`periphery::INITIAL_ELASTANCE`), fixes the mean pressures.
 
-use super::cards::{capacitor, resistor, Card};
+use super::cards::{capacitor, dc_source, resistor, Card};
 use crate::parse::ast::{ElementKind, Item, Value};
 use crate::parse::emit::number;
 
@@ -82,16 +82,6 @@ pub fn t_max(period: f64) -> f64 {
     0.2 + 0.15 * period
 }
 
-/// The activation a(t) in [0, 1] (see the module docs).
-pub fn activation(t: f64, period: f64) -> f64 {
-    let shift = SHIFT_S * period / super::heart::BASE_PERIOD_S;
-    let tc = (t + shift).rem_euclid(period);
-    let tn = tc / t_max(period);
-    let g1 = (tn / CONTRACTION.0).powf(CONTRACTION.1);
-    let g2 = (tn / RELAXATION.0).powf(RELAXATION.1);
-    HILL_SCALE * g1 / (1.0 + g1) / (1.0 + g2)
-}
-
 fn n(x: f64) -> String {
     number(super::lumped::round_sig(x, 9))
 }
@@ -126,22 +116,23 @@ pub fn chamber_cards(c: &Chamber) -> Vec<Card> {
             n(c.emax - c.emin),
             n(c.v0)
         )),
-        Card::Item(zero_source(format!("V{name}"), name, &format!("{name}_p"))),
-        Card::Item(zero_source(
+        Card::Item(dc_source(
+            format!("V{name}"),
+            name,
+            &format!("{name}_p"),
+            0.0,
+        )),
+        Card::Item(dc_source(
             format!("V{name}_fill"),
             &format!("{name}_fill"),
             &format!("{name}_p"),
+            0.0,
         )),
         Card::Text(format!("F{name}_out 0 {vol} V{name} 1")),
         Card::Text(format!("F{name}_in 0 {vol} V{name}_fill 1")),
         capacitor(format!("C{vol}"), &vol, "0", 1.0, c.initial_volume).into(),
         resistor(format!("R{vol}"), &vol, "0", 1e12).into(),
     ]
-}
-
-/// A 0 V source `name a b` (a flow sensor: its current flows from `a` to `b`).
-pub fn zero_source(name: String, a: &str, b: &str) -> Item {
-    super::cards::dc_source(name, a, b, 0.0)
 }
 
 /// The blood volume the circuit holds, ml: Σ C·ic over every capacitor card (vessel stressed
@@ -166,6 +157,16 @@ pub fn circuit_volume(cards: &[Card]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The activation a(t) the `Bact` card computes, from the same constants.
+    fn activation(t: f64, period: f64) -> f64 {
+        let shift = SHIFT_S * period / crate::arterial::heart::BASE_PERIOD_S;
+        let tc = (t + shift).rem_euclid(period);
+        let tn = tc / t_max(period);
+        let g1 = (tn / CONTRACTION.0).powf(CONTRACTION.1);
+        let g2 = (tn / RELAXATION.0).powf(RELAXATION.1);
+        HILL_SCALE * g1 / (1.0 + g1) / (1.0 + g2)
+    }
 
     #[test]
     fn activation_peaks_at_one_near_tmax_and_relaxes_to_zero() {
