@@ -78,6 +78,22 @@ fn stenosed_ideal_valve_deck_parses_back_to_the_same_ast() {
     assert_round_trip(&opts);
 }
 
+/// The elastance heart's and a Young–Tsai stenosis' B/F cards survive parse(emit(ast)).
+#[test]
+#[ignore = "needs the B/E/F/G/H parser (issue 17)"]
+fn elastance_young_tsai_deck_parses_back_to_the_same_ast() {
+    assert_round_trip(&ArterialOptions {
+        heart: HeartKind::Elastance,
+        stenosis_model: StenosisModel::YoungTsai,
+        stenoses: vec![Stenosis {
+            key: "abd_lower".into(),
+            segment: None,
+            percent: 60.0,
+        }],
+        ..ArterialOptions::default()
+    });
+}
+
 #[test]
 fn committed_netlist_elaborates_with_the_interface_names() {
     let loaded = hemospice::load(Path::new(NETLIST)).unwrap_or_else(|e| panic!("{e}"));
