@@ -16,21 +16,23 @@
 //!   own error at the deck's settings against that run, floored at 1e-4 nrms / 1e-3 max
 //!   (nrms, and max |error| <= abstol + reltol * peak-to-peak).
 
+use hemospice::analysis::{transient_with, EngineOptions};
 use hemospice::output::compare::{compare, CompareOptions};
 use hemospice::output::{read_rawfile, Waveforms};
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
 #[derive(Debug, Deserialize)]
-struct Manifest {
-    cases: Vec<Case>,
+pub(crate) struct Manifest {
+    pub cases: Vec<Case>,
 }
 
 #[derive(Debug, Deserialize)]
-struct Case {
-    name: String,
-    netlist: String,
+pub(crate) struct Case {
+    pub name: String,
+    pub netlist: String,
     netlist_sha256: String,
     reference: String,
     /// The same deck run by ngspice at reltol 1e-6 and TMAX/10: the oracle for accuracy.
@@ -39,23 +41,23 @@ struct Case {
     vectors: Vec<String>,
     generator: String,
     command: String,
-    tolerances: Tolerances,
+    pub tolerances: Tolerances,
     reference_deck: Option<String>,
     reference_deck_sha256: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
-struct Tolerances {
-    reltol: f64,
-    abstol: f64,
-    nrms: f64,
+pub(crate) struct Tolerances {
+    pub reltol: f64,
+    pub abstol: f64,
+    pub nrms: f64,
 }
 
-fn root() -> PathBuf {
+pub(crate) fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn manifest() -> Manifest {
+pub(crate) fn manifest() -> Manifest {
     let path = root().join("golden/manifest.json");
     let text = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
@@ -163,13 +165,23 @@ fn pick_plot(plots: Vec<Waveforms>, plotname: &str) -> Option<Waveforms> {
         .find(|p| p.plotname.eq_ignore_ascii_case(plotname))
 }
 
-/// Compare one case; `Err` carries every disagreement found, each naming the case.
-fn check_case(case: &Case) -> Result<(), String> {
+/// Run a deck file with the engine's fast paths chosen by `engine`, in memory.
+pub(crate) fn simulate(netlist: &Path, engine: &EngineOptions) -> Result<Waveforms, String> {
+    let loaded = hemospice::load(netlist).map_err(|e| e.to_string())?;
+    let mut waves = Waveforms::default();
+    let stop = AtomicBool::new(false);
+    transient_with(&loaded.circuit, engine, &mut waves, &stop).map_err(|e| e.to_string())?;
+    Ok(waves)
+}
+
+/// Compare one case, run with `engine`: `Ok` is its line of the figures table (see
+/// [`summary`]), `Err` carries every disagreement found, each naming the case.
+pub(crate) fn check_case(case: &Case, engine: &EngineOptions) -> Result<String, String> {
     let netlist = root().join(&case.netlist);
-    let ours = hemospice::simulate_file(&netlist)
+    let ours = simulate(&netlist, engine)
         .map_err(|e| format!("{}: hemospice failed on {}: {e}", case.name, case.netlist))?;
     // Accuracy is judged against ngspice's tight run: our error must not exceed ngspice's own
-    // error at the deck's settings (the measured tolerances), as the engine issue asks.
+    // error at the deck's settings (the measured tolerances).
     let plots = read_rawfile(&root().join(&case.tight_reference))
         .map_err(|e| format!("{}: cannot read {}: {e}", case.name, case.tight_reference))?;
     let reference = pick_plot(plots, &case.plotname).ok_or_else(|| {
@@ -225,25 +237,77 @@ fn check_case(case: &Case) -> Result<(), String> {
         }
     }
     if problems.is_empty() {
-        Ok(())
+        Ok(summary(case, &report.vectors))
     } else {
         Err(problems.join("\n"))
     }
 }
 
-#[test]
-fn golden_cases_match_ngspice() {
-    let failures: Vec<String> = manifest()
-        .cases
+/// One case's figures: vectors compared, the worst nrms and the worst max |error| over
+/// peak-to-peak (each with its vector), and the case's tolerances.
+fn summary(case: &Case, vectors: &[hemospice::output::compare::VectorComparison]) -> String {
+    let max_rel = |v: &hemospice::output::compare::VectorComparison| {
+        if v.peak_to_peak > 0.0 {
+            v.max_abs_error / v.peak_to_peak
+        } else {
+            0.0
+        }
+    };
+    let worst_nrms = vectors
         .iter()
-        .filter_map(|case| check_case(case).err())
-        .collect();
+        .max_by(|a, b| a.normalized_rms.total_cmp(&b.normalized_rms));
+    let worst_max = vectors
+        .iter()
+        .max_by(|a, b| max_rel(a).total_cmp(&max_rel(b)));
+    match (worst_nrms, worst_max) {
+        (Some(n), Some(m)) => format!(
+            "{:30} {:3} {:.2e} ({}) {:.2e} ({}) tolerance {:.1e} / {:.1e}",
+            case.name,
+            vectors.len(),
+            n.normalized_rms,
+            n.name,
+            max_rel(m),
+            m.name,
+            case.tolerances.nrms,
+            case.tolerances.reltol
+        ),
+        _ => format!("{:30} no vectors", case.name),
+    }
+}
+
+/// Check every case run with `engine`, printing each one's figures (`-- --nocapture`).
+fn check_every_case(engine: &EngineOptions) {
+    let mut failures = Vec::new();
+    eprintln!("case  vectors  worst nrms  worst max/peak-to-peak  tolerance nrms / reltol");
+    for case in &manifest().cases {
+        match check_case(case, engine) {
+            Ok(line) => eprintln!("{line}"),
+            Err(problem) => failures.push(problem),
+        }
+    }
     assert!(
         failures.is_empty(),
-        "{} golden case(s) disagree with ngspice:\n{}",
+        "{} golden case(s) disagree with ngspice ({engine:?}):\n{}",
         failures.len(),
         failures.join("\n")
     );
+}
+
+#[test]
+fn golden_cases_match_ngspice() {
+    check_every_case(&EngineOptions::ALL);
+}
+
+/// The plain methods, with every fast path of the engine off but the accuracy guards
+/// (`engine_options::guards_are_needed_on_their_decks`), agree with ngspice too.
+#[test]
+fn golden_cases_match_ngspice_with_the_fast_paths_off() {
+    let plain = EngineOptions {
+        ringing_guard: true,
+        snap_guard: true,
+        ..EngineOptions::NONE
+    };
+    check_every_case(&plain);
 }
 
 /// Linear interpolation of `ys(ts)` at `t` (clamped at the ends).
