@@ -49,6 +49,13 @@ impl NewtonFailure {
     }
 }
 
+/// The fewest iterations any Newton solve is allowed: ngspice 39.3's `NIiter` raises every
+/// iteration limit below 100 to 100, so ITL1 and ITL4 (10 by default) set no lower limit
+/// there; a transient point that needs 11 iterations (an elastance heart started with UIC,
+/// `arterial::elastance_deck_is_physiological_in_hemospice_and_matches_ngspice`) converges in
+/// ngspice and must here too.
+pub const MIN_ITERATIONS: usize = 100;
+
 /// Working vectors of the iteration, allocated once per analysis.
 #[derive(Debug, Clone)]
 pub struct NewtonState {
@@ -88,7 +95,7 @@ pub fn solve(
     let mut ctx = *ctx;
     let linear = sys.is_linear() && !sys.ic_hold_active;
     let mut culprit = None;
-    for iteration in 0..max_iterations.max(1) {
+    for iteration in 0..max_iterations.max(MIN_ITERATIONS) {
         let limited = sys
             .load(
                 &state.x,

@@ -81,7 +81,6 @@ fn stenosed_ideal_valve_deck_parses_back_to_the_same_ast() {
 
 /// The elastance heart's and a Young–Tsai stenosis' B/F cards survive parse(emit(ast)).
 #[test]
-#[ignore = "needs the B/E/F/G/H parser (issue 17)"]
 fn elastance_young_tsai_deck_parses_back_to_the_same_ast() {
     assert_round_trip(&ArterialOptions {
         heart: HeartKind::Elastance,
@@ -521,7 +520,6 @@ fn elastance_deck_is_physiological_in_ngspice() {
 
 /// The same targets on our engine, and ngspice within 1 mmHg along the aorta.
 #[test]
-#[ignore = "needs B/F sources in the engine (issue 17)"]
 fn elastance_deck_is_physiological_in_hemospice_and_matches_ngspice() {
     let ours = simulate(&elastance());
     assert_healthy_elastance(&ours, "hemospice");

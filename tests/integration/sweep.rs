@@ -139,7 +139,6 @@ fn downstream_sbp_falls_with_percent() {
 /// heart with linear stenoses upstream SBP is not monotone: `downstream_sbp_falls_with_percent`
 /// holds there.
 #[test]
-#[ignore = "needs B/F sources in the engine (issue 17)"]
 fn upstream_sbp_rises_with_percent() {
     let result = physiology_sweep();
     let mut failures = Vec::new();
@@ -247,7 +246,6 @@ fn results_do_not_depend_on_the_number_of_threads() {
 
 /// The same on the Young–Tsai path, which builds a deck per point.
 #[test]
-#[ignore = "needs B/F sources in the engine (issue 17)"]
 fn young_tsai_results_do_not_depend_on_the_number_of_threads() {
     let settings = SweepSettings {
         heart: "elastance".into(),

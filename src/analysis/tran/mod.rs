@@ -4,7 +4,7 @@
 //! - Start: the operating point (or, with UIC, `.ic`/`ic=` values), first step
 //!   min(TSTEP, TSTOP/100)/10, order 1.
 //! - Each step: companion coefficients for the method and order, Newton (ITL4 iterations at
-//!   most). Non-convergence cuts the step ×1/8 and drops to order 1.
+//!   most, but never fewer than 100, as in ngspice). Non-convergence cuts the step ×1/8 and drops to order 1.
 //! - Accepted Newton: the truncation-error step `h'` over every charge/flux state
 //!   (`integrate`); the step is rejected when `h' < 0.9·h` and retried with `h'`. Accepted
 //!   steps double only when `h' ≥ 3·h` (hysteresis against grow-reject cycles) and never
@@ -403,7 +403,8 @@ impl<'s, 'c> Transient<'s, 'c> {
                 newton::solve(sys, state, &ctx, options, options.itl4)
             }
         };
-        let spent = iterations.as_ref().map_or(options.itl4, |&n| n);
+        let limit = options.itl4.max(newton::MIN_ITERATIONS);
+        let spent = iterations.as_ref().map_or(limit, |&n| n);
         self.stats.newton_iterations += spent;
         iterations.map(|_| ())
     }
