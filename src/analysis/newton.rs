@@ -105,16 +105,20 @@ pub fn solve(
                 &mut state.rhs,
             )
             .map_err(NewtonFailure::Domain)?;
+        let limited = limited.map(|k| sys.junctions.get(k).name().to_string());
         if let Err(unknown) = sys.solve(&mut state.rhs, &ctx) {
+            // A junction limited in this load is what drove the matrix singular.
             return Err(NewtonFailure::Singular {
-                culprit: unknown.map(|i| sys.unknown_name(i)),
+                culprit: limited.or_else(|| unknown.map(|i| sys.unknown_name(i))),
             });
         }
         if linear {
             std::mem::swap(&mut state.x, &mut state.rhs);
             return Ok(1);
         }
-        let failing = if iteration == 0 || limited {
+        let failing = if limited.is_some() {
+            Some(limited)
+        } else if iteration == 0 {
             Some(None)
         } else {
             first_unconverged(sys, &state.rhs, &state.x, &state.junctions, options)

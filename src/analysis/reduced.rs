@@ -1,41 +1,55 @@
-//! Newton on the junction voltages alone, for circuits that are linear apart from a few
-//! two-terminal junctions (diodes, ideal diodes) — the arterial deck's four valves among
-//! ~600 unknowns. A circuit with a behavioural source that reads the solution is left to
-//! full Newton ([`ReducedNewton::new`] declines it); sources of time alone are part of the
-//! linear right-hand side and stay.
+//! Newton on the few unknowns that nonlinear elements read, for circuits that are linear
+//! apart from them: two-terminal junctions (diodes, ideal diodes — the arterial deck's four
+//! valves among ~600 unknowns) and flow-controlled behavioural voltage sources (`V=` laws
+//! of branch currents only: a Young–Tsai stenosis drop `Rv·Q + Kt·|Q|·Q`).
 //!
-//! With the linear part `A` (resistors, sources, companion conductances) factored once per
-//! step size, and `U` the m incidence columns of the junctions (`e_a − e_b`), MNA reads
-//! `A·x = b − U·i(vd)` with `vd = Uᵀx`. Writing `y = A⁻¹b`, `Z = A⁻¹U`, `S = UᵀZ` (m×m) and
-//! `w = Uᵀy`, the junction voltages solve the small system
+//! A behavioural source that reads node voltages or outputs a current keeps the whole
+//! circuit on full Newton: on svZeroDSolver's chamber_elastance_inductor case (tanh valves
+//! `I=f(v, v)` beside an inductor, an elastance `V=f(v, v)`) the reduced solution differed
+//! from full Newton's by ~10⁻⁹ V at the valve nodes, within the Newton tolerance but enough
+//! for the truncation-error control to collapse the step at a valve closing (pinned by
+//! `reduced_newton_steps_aside_for_node_controlled_sources` in tests/integration/engine.rs
+//! and the zerod test `svzerod_cases_agree_with_their_references`).
+//!
+//! With the linear part `A` (resistors, sources, linear controlled sources, companion
+//! conductances) factored once per step size, every nonlinear element reads *controls*
+//! `c = Cᵀx` (a junction its voltage `x_a − x_b`, a behavioural source the unknowns of its
+//! `v(…)`/`i(…)`) and injects its *output* `o(c)` through a column `P` (`e_a − e_b` for a
+//! junction's current or a current output; `−e_j` for a voltage output on branch j), so MNA
+//! reads `A·x = b − P·o(c)`. Writing `y = A⁻¹b`, `Z = A⁻¹P`, `S = CᵀZ` (m controls × p
+//! outputs) and `w = Cᵀy`, the controls solve the small system
 //!
 //! ```text
-//! F(vd) = vd + S·i(vd) − w = 0,     J = I + S·diag(g(vd))
+//! F(c) = c + S·o(c) − w = 0,     J = I + S·D,   D = ∂o/∂c
 //! ```
 //!
-//! (dense, nalgebra), after which `x = y − Z·î` with î the junction currents linearised at the
-//! last load point — exactly the iterate full Newton would produce, at the cost of one sparse
-//! solve per time step instead of one factorisation per iteration. In a transient `y` and
-//! `x` are formed over the unknowns the linear part's solve produces only; the inductor
+//! (dense; `D` is diagonal for junctions, a junction's conductance, and holds a behavioural
+//! source's gradient in its row), after which `x = y − Z·ô` with ô the outputs linearised at
+//! the last evaluation — exactly the iterate full Newton would produce, at the cost of one
+//! sparse solve per time step instead of one factorisation per iteration. In a transient `y`
+//! and `x` are formed over the unknowns the linear part's solve produces only; the inductor
 //! branch currents and the series nodes are completed once, from `x`
 //! ([`System::complete_solution`]), not restored in `y` and carried through. Limiting and the
-//! convergence test are those of [`newton`](super::newton). When `A` alone is too
-//! ill-conditioned (a node held only by junctions and GMIN, visible as `|y| ≫ |x|`), or when
-//! the reconstructed `x` does not reproduce the solved junction voltages within the
-//! convergence tolerance (the rounding error of `y`, up to cond(A)·ε·|y|, survives the
-//! cancellation in `y − Z·î`: a node fed only by a large inductor and junctions, where a
+//! convergence test are those of [`newton`](super::newton): junction voltages limited and
+//! tested as there; a behavioural source's controls tested as unknowns (RELTOL, VNTOL or
+//! ABSTOL) and its value at the new controls within its tolerance of the last one. When `A`
+//! alone is too ill-conditioned (a node held only by junctions and GMIN, visible as
+//! `|y| ≫ |x|`), or when the reconstructed `x` does not reproduce the solved controls within
+//! the convergence tolerance (the rounding error of `y`, up to cond(A)·ε·|y|, survives the
+//! cancellation in `y − Z·ô`: a node fed only by a large inductor and junctions, where a
 //! short step makes `a0·L` huge, lost 2·10⁻⁵ V, which a diffusion capacitance `a0·C` of
 //! 10⁴ S turned into a spurious 0.3 A), the caller falls back to full Newton.
 
 use super::newton::{NewtonFailure, NewtonState};
+use super::stamps::behavioural::{BehaviouralStamp, Tolerances};
 use super::system::{LoadContext, System};
 use super::wide;
-use crate::circuit::SimOptions;
+use crate::circuit::{Output, SimOptions};
 use crate::mna::FactorKey;
 use nalgebra::{DMatrix, DVector};
 
-/// More junctions than this and the dense m×m work stops paying off.
-pub const MAX_JUNCTIONS: usize = 24;
+/// More controls than this and the dense m×m work stops paying off.
+pub const MAX_CONTROLS: usize = 24;
 
 /// Influence matrices kept, one per cached linear factorisation.
 const INFLUENCE_CACHE: usize = crate::mna::CACHED_FACTORS;
@@ -43,8 +57,8 @@ const INFLUENCE_CACHE: usize = crate::mna::CACHED_FACTORS;
 /// Iteration limit in the reduced space (each iteration costs microseconds).
 const REDUCED_ITERATIONS: usize = 50;
 
-/// Largest mismatch between the reconstructed and the solved junction voltages, as a
-/// fraction of the convergence tolerance.
+/// Largest mismatch between the reconstructed and the solved controls, as a fraction of the
+/// convergence tolerance.
 const RECONSTRUCT_FRACTION: f64 = 1e-3;
 
 /// Why the reduced solve gave up.
@@ -60,17 +74,39 @@ pub enum ReducedFailure {
 struct Influence {
     /// The factorisation's key (`None`: not computed, or left half-computed by a failure).
     key: Option<FactorKey>,
-    /// Z, column-major (size + 1) × m, ground entries 0.
+    /// Z, column-major (size + 1) × p, ground entries 0.
     z: Vec<f64>,
+    /// S, m × p.
     s: DMatrix<f64>,
     last_used: u64,
+}
+
+/// The behavioural sources' part of the reduced space: controls `junctions..m`, outputs
+/// `junctions..p`, in the order of `System::behavioural.nonlinear`.
+#[derive(Debug, Clone, Default)]
+struct Behavioural {
+    /// First control of each source (its controls are consecutive).
+    first: Vec<usize>,
+    /// The unknown each of their controls reads (ground = the system size).
+    unknowns: Vec<usize>,
+    /// Whether a control reads a branch current (ABSTOL) rather than a voltage (VNTOL).
+    reads_current: Vec<bool>,
+    /// Control values at the last evaluation, the values there, and the gradients (one
+    /// entry per control).
+    at: Vec<f64>,
+    value: Vec<f64>,
+    gradient: Vec<f64>,
 }
 
 /// Workspace of the reduced Newton, sized once.
 #[derive(Debug, Clone)]
 pub struct ReducedNewton {
+    /// Controls (rows of S): the junctions' first, then the behavioural sources'.
     m: usize,
-    /// Z = A⁻¹·U and S = UᵀZ per linear-part factorisation (at most as many as the LU
+    /// Outputs (columns of S and Z): one per junction, then one per behavioural source.
+    p: usize,
+    junctions: usize,
+    /// Z = A⁻¹·P and S = CᵀZ per linear-part factorisation (at most as many as the LU
     /// caches), each kept in place; `active` is the one the current step uses.
     influence: Vec<Influence>,
     active: usize,
@@ -84,28 +120,54 @@ pub struct ReducedNewton {
     conductance: Vec<f64>,
     static_conductance: Vec<f64>,
     /// The voltage `current`, `conductance` and `static_conductance` were evaluated at, per
-    /// junction (NaN: none yet). A static junction (see [`Junction::is_static`](super::stamps::junction::Junction::is_static))
-    /// asked again at the same voltage — every step's first iteration starts where the last
-    /// one's final load was — reuses them instead of evaluating its exponential again.
+    /// junction (NaN: none yet). A static junction (see
+    /// [`Junction::is_static`](super::stamps::junction::Junction::is_static)) asked again at
+    /// the same voltage — every step's first iteration starts where the last one's final
+    /// load was — reuses them instead of evaluating its exponential again.
     evaluated_at: Vec<f64>,
     is_static: Vec<bool>,
-    /// î: the junction currents linearised at the last load point, at the final voltages.
+    behavioural: Behavioural,
+    /// ô: the outputs linearised at the last evaluation, at the final controls.
     corrected: Vec<f64>,
     candidate: Vec<f64>,
 }
 
 impl ReducedNewton {
-    /// A workspace for `sys`, or `None` when the circuit has no junctions or too many.
+    /// A workspace for `sys`, or `None` when the circuit has no nonlinear element or too
+    /// many controls.
     pub fn new(sys: &System) -> Option<Self> {
-        let m = sys.junction_count();
-        // Behavioural sources that read the solution are not junctions: such a circuit is
-        // solved by full Newton.
-        if m == 0 || m > MAX_JUNCTIONS || !sys.behavioural.nonlinear.is_empty() {
+        let junctions = sys.junction_count();
+        let sources = &sys.behavioural.nonlinear;
+        let reads_current = |u: &usize| *u >= sys.branch_base && *u < sys.size;
+        let flow_controlled = |b: &BehaviouralStamp| {
+            b.output == Output::Voltage && b.control_unknowns().iter().all(reads_current)
+        };
+        if !sources.iter().all(flow_controlled) {
             return None;
         }
+        let mut behavioural = Behavioural::default();
+        for b in sources {
+            behavioural
+                .first
+                .push(junctions + behavioural.unknowns.len());
+            for &u in b.control_unknowns() {
+                behavioural.unknowns.push(u);
+                behavioural.reads_current.push(reads_current(&u));
+            }
+        }
+        let m = junctions + behavioural.unknowns.len();
+        let p = junctions + sources.len();
+        if p == 0 || m > MAX_CONTROLS {
+            return None;
+        }
+        behavioural.at = vec![0.0; m - junctions];
+        behavioural.gradient = vec![0.0; m - junctions];
+        behavioural.value = vec![0.0; sources.len()];
         let n = sys.size + 1;
         Some(ReducedNewton {
             m,
+            p,
+            junctions,
             influence: Vec::new(),
             active: 0,
             clock: 0,
@@ -113,14 +175,39 @@ impl ReducedNewton {
             w: DVector::zeros(m),
             jacobian: DMatrix::zeros(m, m),
             residual: DVector::zeros(m),
-            current: vec![0.0; m],
-            conductance: vec![0.0; m],
-            static_conductance: vec![0.0; m],
-            evaluated_at: vec![f64::NAN; m],
-            is_static: (0..m).map(|k| sys.junction(k).is_static()).collect(),
-            corrected: vec![0.0; m],
+            current: vec![0.0; junctions],
+            conductance: vec![0.0; junctions],
+            static_conductance: vec![0.0; junctions],
+            evaluated_at: vec![f64::NAN; junctions],
+            is_static: (0..junctions)
+                .map(|k| sys.junction(k).is_static())
+                .collect(),
+            behavioural,
+            corrected: vec![0.0; p],
             candidate: Vec::with_capacity(m),
         })
+    }
+
+    /// Control `c`'s pair of unknowns (`x_pos − x_neg`).
+    fn control(&self, sys: &System, c: usize) -> (usize, usize) {
+        match c.checked_sub(self.junctions) {
+            None => {
+                let t = sys.junction(c).terminals();
+                (t.a, t.b)
+            }
+            Some(i) => (self.behavioural.unknowns[i], sys.size),
+        }
+    }
+
+    /// Output `o`'s injection pair (`P` column `e_a − e_b`).
+    fn output(&self, sys: &System, o: usize) -> (usize, usize) {
+        match o.checked_sub(self.junctions) {
+            None => {
+                let t = sys.junction(o).terminals();
+                (t.a, t.b)
+            }
+            Some(e) => sys.behavioural.nonlinear[e].injection(sys.size),
+        }
     }
 
     /// Compute Z and S for the factorisation now active in the LU into entry `slot`
@@ -132,26 +219,26 @@ impl ReducedNewton {
         slot: usize,
     ) -> Result<(), ReducedFailure> {
         let n = sys.size + 1;
+        let pairs: Vec<(usize, usize)> = (0..self.p).map(|o| self.output(sys, o)).collect();
+        let controls: Vec<(usize, usize)> = (0..self.m).map(|c| self.control(sys, c)).collect();
         let entry = &mut self.influence[slot];
         // Not valid until the columns are all solved.
         entry.key = None;
-        entry.z.resize(n * self.m, 0.0);
-        for k in 0..self.m {
-            let t = sys.junction(k).terminals();
-            let column = &mut entry.z[k * n..(k + 1) * n];
+        entry.z.resize(n * self.p, 0.0);
+        for (o, &(a, b)) in pairs.iter().enumerate() {
+            let column = &mut entry.z[o * n..(o + 1) * n];
             column.iter_mut().for_each(|v| *v = 0.0);
-            column[t.a] += 1.0;
-            column[t.b] -= 1.0;
+            column[a] += 1.0;
+            column[b] -= 1.0;
             column[sys.size] = 0.0;
             // Only the entries the linear solve produces are read (`reconstruct`).
             sys.solve_linear_part(column)
                 .map_err(|_| ReducedFailure::Fallback)?;
         }
-        for j in 0..self.m {
-            let t = sys.junction(j).terminals();
-            for k in 0..self.m {
-                let column = &entry.z[k * n..(k + 1) * n];
-                entry.s[(j, k)] = column[t.a] - column[t.b];
+        for (c, &(pos, neg)) in controls.iter().enumerate() {
+            for o in 0..self.p {
+                let column = &entry.z[o * n..(o + 1) * n];
+                entry.s[(c, o)] = column[pos] - column[neg];
             }
         }
         entry.key = Some(key);
@@ -179,7 +266,7 @@ impl ReducedNewton {
                 self.influence.push(Influence {
                     key: None,
                     z: Vec::new(),
-                    s: DMatrix::zeros(self.m, self.m),
+                    s: DMatrix::zeros(self.m, self.p),
                     last_used: 0,
                 });
                 self.influence.len() - 1
@@ -216,26 +303,27 @@ impl ReducedNewton {
         self.select_influence(sys, key, refactored)?;
         sys.linear_rhs(ctx, &state.history, &mut self.y)
             .map_err(|fault| ReducedFailure::Newton(NewtonFailure::Domain(fault)))?;
-        // The junctions' terminals are coupled unknowns: the branch currents and series
-        // nodes are completed once, on the final solution. The reconstruction checks that
-        // the solution is finite (`sane_scale`).
+        // The controls are coupled unknowns: the branch currents and series nodes are
+        // completed once, on the final solution. The reconstruction checks that the
+        // solution is finite (`sane_scale`).
         sys.solve_linear_part_dense(&mut self.y)
             .map_err(|_| ReducedFailure::Fallback)?;
-        for k in 0..self.m {
-            let t = sys.junction(k).terminals();
-            self.w[k] = self.y[t.a] - self.y[t.b];
+        for c in 0..self.m {
+            let (pos, neg) = self.control(sys, c);
+            self.w[c] = self.y[pos] - self.y[neg];
         }
         let a0 = ctx.coefficients.a0;
+        let mj = self.junctions;
         let mut candidate = std::mem::take(&mut self.candidate);
         candidate.clear();
         candidate.extend_from_slice(&state.junctions.vd);
+        candidate.extend(self.behavioural.unknowns.iter().map(|&u| state.x[u]));
         let mut culprit = None;
         for iteration in 0..REDUCED_ITERATIONS {
             let mut limited = false;
-            for k in 0..self.m {
+            for k in 0..mj {
                 let (vd, was_limited) =
-                    sys.junction(k)
-                        .limit(candidate[k], state.junctions.vd[k], false);
+                    (sys.junction(k)).limit(candidate[k], state.junctions.vd[k], false);
                 limited |= was_limited && iteration > 0;
                 let known = self.is_static[k] && vd.to_bits() == self.evaluated_at[k].to_bits();
                 if !known {
@@ -250,28 +338,14 @@ impl ReducedNewton {
                 state.junctions.conductance[k] = self.conductance[k];
                 state.junctions.static_conductance[k] = self.static_conductance[k];
             }
-            // F = vd + S·i − w ; J = I + S·diag(g), over the column-major storage as plain
-            // slices (nalgebra's checked indexing through `self` reloaded every field on
-            // every entry).
-            let (m, s) = (self.m, self.influence[self.active].s.as_slice());
-            let (jacobian, residual) = (self.jacobian.as_mut_slice(), self.residual.as_mut_slice());
-            let (w, current, conductance) = (self.w.as_slice(), &self.current, &self.conductance);
-            for j in 0..m {
-                let mut f = state.junctions.vd[j] - w[j];
-                for k in 0..m {
-                    let s_jk = s[k * m + j];
-                    f += s_jk * current[k];
-                    jacobian[k * m + j] = s_jk * conductance[k];
-                }
-                jacobian[j * m + j] += 1.0;
-                residual[j] = -f;
-            }
-            if !solve_dense_in_place(jacobian, residual) {
+            self.evaluate_behavioural(sys, &candidate[mj..], ctx.time)?;
+            self.assemble(state);
+            if !solve_dense_in_place(self.jacobian.as_mut_slice(), self.residual.as_mut_slice()) {
                 return Err(ReducedFailure::Fallback);
             }
             let step = &self.residual;
             let mut converged = iteration > 0 && !limited;
-            for k in 0..self.m {
+            for k in 0..mj {
                 let old = state.junctions.vd[k];
                 let new = old + step[k];
                 candidate[k] = new;
@@ -284,11 +358,28 @@ impl ReducedNewton {
                         <= options.reltol * predicted.abs().max(id.abs()) + options.abstol;
                     if !(v_ok && i_ok) {
                         converged = false;
-                        culprit = Some(k);
+                        culprit = Some(sys.junction(k).name().to_string());
                     }
                 }
             }
+            for c in mj..self.m {
+                let old = self.behavioural.at[c - mj];
+                let new = old + step[c];
+                candidate[c] = new;
+                let floor = match self.behavioural.reads_current[c - mj] {
+                    true => options.abstol,
+                    false => options.vntol,
+                };
+                if converged && step[c].abs() > options.reltol * new.abs().max(old.abs()) + floor {
+                    converged = false;
+                }
+            }
             if converged {
+                if let Some(name) = self.unsettled_source(sys, &candidate[mj..], ctx.time, options)
+                {
+                    culprit = Some(name);
+                    continue;
+                }
                 let result = self.reconstruct(sys, state, &candidate, options);
                 self.candidate = candidate;
                 return result.map(|_| iteration + 1);
@@ -296,26 +387,120 @@ impl ReducedNewton {
         }
         self.candidate = candidate;
         Err(ReducedFailure::Newton(NewtonFailure::NoConvergence {
-            culprit: culprit.map(|k| sys.junction(k).name().to_string()),
+            culprit,
         }))
     }
 
-    /// x = y − Z·î, î linearised at the last load point and evaluated at the final `vd`;
+    /// Evaluate every behavioural source at the controls `at` (its values and gradients
+    /// into the workspace).
+    fn evaluate_behavioural(
+        &mut self,
+        sys: &mut System,
+        at: &[f64],
+        time: f64,
+    ) -> Result<(), ReducedFailure> {
+        let b = &mut self.behavioural;
+        b.at.copy_from_slice(at);
+        let mj = self.junctions;
+        let sources = sys.behavioural.nonlinear.iter_mut();
+        for (e, source) in sources.enumerate() {
+            let start = b.first[e] - mj;
+            let end = b.first.get(e + 1).map_or(b.at.len(), |&f| f - mj);
+            let value = source.eval_at(&b.at[start..end], time, &mut b.gradient[start..end]);
+            b.value[e] = value.map_err(|f| ReducedFailure::Newton(NewtonFailure::Domain(f)))?;
+        }
+        Ok(())
+    }
+
+    /// The Newton system `J·Δ = −F`, `F = c + S·o − w`, `J = I + S·D`, over the column-major
+    /// storage as plain slices (nalgebra's checked indexing through `self` reloaded every
+    /// field on every entry).
+    #[allow(clippy::needless_range_loop)]
+    fn assemble(&mut self, state: &NewtonState) {
+        let (m, mj) = (self.m, self.junctions);
+        let s = self.influence[self.active].s.as_slice();
+        let (jacobian, residual) = (self.jacobian.as_mut_slice(), self.residual.as_mut_slice());
+        let (w, current, conductance) = (self.w.as_slice(), &self.current, &self.conductance);
+        let b = &self.behavioural;
+        for j in 0..m {
+            let mut f = match j < mj {
+                true => state.junctions.vd[j],
+                false => b.at[j - mj],
+            } - w[j];
+            for k in 0..mj {
+                let s_jk = s[k * m + j];
+                f += s_jk * current[k];
+                jacobian[k * m + j] = s_jk * conductance[k];
+            }
+            for (e, &first) in b.first.iter().enumerate() {
+                let s_jo = s[(mj + e) * m + j];
+                f += s_jo * b.value[e];
+                let end = b.first.get(e + 1).copied().unwrap_or(m);
+                for c in first..end {
+                    jacobian[c * m + j] = s_jo * b.gradient[c - mj];
+                }
+            }
+            jacobian[j * m + j] += 1.0;
+            residual[j] = -f;
+        }
+    }
+
+    /// The first behavioural source whose value at the candidate controls `at` is not
+    /// within its tolerance of its value at the last evaluation (ngspice's test).
+    fn unsettled_source(
+        &self,
+        sys: &mut System,
+        at: &[f64],
+        time: f64,
+        options: &SimOptions,
+    ) -> Option<String> {
+        let tol = Tolerances {
+            reltol: options.reltol,
+            vntol: options.vntol,
+            abstol: options.abstol,
+        };
+        let (b, mj) = (&self.behavioural, self.junctions);
+        let sources = sys.behavioural.nonlinear.iter_mut();
+        for (e, source) in sources.enumerate() {
+            let start = b.first[e] - mj;
+            let end = b.first.get(e + 1).map_or(b.at.len(), |&f| f - mj);
+            let old = b.value[e];
+            let settled = match source.value_at(&at[start..end], time) {
+                Ok(new) => {
+                    (new - old).abs() <= tol.reltol * new.abs().max(old.abs()) + source.floor(&tol)
+                }
+                Err(_) => false,
+            };
+            if !settled {
+                return Some(source.name.clone());
+            }
+        }
+        None
+    }
+
+    /// x = y − Z·ô, ô linearised at the last evaluation and evaluated at the final controls;
     /// `Fallback` when `x` is not accurate enough (see the module docs).
     #[allow(clippy::needless_range_loop)]
     fn reconstruct(
         &mut self,
         sys: &System,
         state: &mut NewtonState,
-        vd_final: &[f64],
+        final_controls: &[f64],
         options: &SimOptions,
     ) -> Result<(), ReducedFailure> {
-        let m = self.m;
-        for k in 0..m {
+        let (mj, b) = (self.junctions, &self.behavioural);
+        for k in 0..mj {
             self.corrected[k] =
-                self.current[k] + self.conductance[k] * (vd_final[k] - state.junctions.vd[k]);
+                self.current[k] + self.conductance[k] * (final_controls[k] - state.junctions.vd[k]);
         }
-        // x = y − Σₖ zₖ·îₖ over what the linear solve produced (wide vectors where the
+        for (e, &first) in b.first.iter().enumerate() {
+            let end = b.first.get(e + 1).copied().unwrap_or(self.m);
+            let shift: f64 = (first..end)
+                .map(|c| b.gradient[c - mj] * (final_controls[c] - b.at[c - mj]))
+                .sum();
+            self.corrected[mj + e] = b.value[e] + shift;
+        }
+        // x = y − Σₒ zₒ·ôₒ over what the linear solve produced (wide vectors where the
         // processor has them), then the branch currents and series nodes from it.
         let (z, y, corrected) = (&self.influence[self.active].z, &self.y, &self.corrected);
         let solved = sys.solved_prefix();
@@ -332,13 +517,26 @@ impl ReducedNewton {
         if !sane {
             return Err(ReducedFailure::Fallback);
         }
-        for k in 0..self.m {
+        for k in 0..mj {
             let t = sys.junction(k).terminals();
-            let mismatch = state.x[t.a] - state.x[t.b] - vd_final[k];
-            let v_tol = RECONSTRUCT_FRACTION * (options.reltol * vd_final[k].abs() + options.vntol);
+            let mismatch = state.x[t.a] - state.x[t.b] - final_controls[k];
+            let v_tol =
+                RECONSTRUCT_FRACTION * (options.reltol * final_controls[k].abs() + options.vntol);
             let i_tol =
                 RECONSTRUCT_FRACTION * (options.reltol * self.current[k].abs() + options.abstol);
             if mismatch.abs() > v_tol || (self.conductance[k] * mismatch).abs() > i_tol {
+                return Err(ReducedFailure::Fallback);
+            }
+        }
+        for c in mj..self.m {
+            let i = c - mj;
+            let mismatch = state.x[b.unknowns[i]] - final_controls[c];
+            let floor = match b.reads_current[i] {
+                true => options.abstol,
+                false => options.vntol,
+            };
+            let tol = RECONSTRUCT_FRACTION * (options.reltol * final_controls[c].abs() + floor);
+            if mismatch.abs() > tol {
                 return Err(ReducedFailure::Fallback);
             }
         }

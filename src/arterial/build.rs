@@ -72,7 +72,7 @@ impl Generated {
         let mut items = Vec::with_capacity(self.cards.len());
         for card in &self.cards {
             match card {
-                Card::Item(item) => items.push(item.clone()),
+                Card::Item(item) => items.push((**item).clone()),
                 Card::Text(text) => items.push(
                     parsed
                         .next()

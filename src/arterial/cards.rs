@@ -129,13 +129,13 @@ pub fn model(name: &str, kind: &str, params: &[(&str, f64)]) -> Item {
 /// cards with the deck parser, so the AST is what a user's hand-written card would give.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Card {
-    Item(Item),
+    Item(Box<Item>),
     Text(String),
 }
 
 impl From<Item> for Card {
     fn from(item: Item) -> Self {
-        Card::Item(item)
+        Card::Item(Box::new(item))
     }
 }
 

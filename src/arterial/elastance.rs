@@ -116,13 +116,13 @@ pub fn chamber_cards(c: &Chamber) -> Vec<Card> {
             n(c.emax - c.emin),
             n(c.v0)
         )),
-        Card::Item(dc_source(
+        Card::from(dc_source(
             format!("V{name}"),
             name,
             &format!("{name}_p"),
             0.0,
         )),
-        Card::Item(dc_source(
+        Card::from(dc_source(
             format!("V{name}_fill"),
             &format!("{name}_fill"),
             &format!("{name}_p"),
@@ -141,14 +141,18 @@ pub fn circuit_volume(cards: &[Card]) -> f64 {
     cards
         .iter()
         .filter_map(|c| match c {
-            Card::Item(Item::Element(e)) => match &e.kind {
-                ElementKind::Capacitor {
-                    value: Value::Number(c),
-                    ic: Some(Value::Number(v)),
-                    ..
-                } => Some(c * v),
+            Card::Item(item) => match &**item {
+                Item::Element(e) => Some(e),
                 _ => None,
             },
+            Card::Text(_) => None,
+        })
+        .filter_map(|e| match &e.kind {
+            ElementKind::Capacitor {
+                value: Value::Number(c),
+                ic: Some(Value::Number(v)),
+                ..
+            } => Some(c * v),
             _ => None,
         })
         .sum()

@@ -76,7 +76,7 @@ pub fn cards(key: &str, k: usize, input: &str, output: &str, c: Coefficients) ->
     let node = format!("st_{key}_{k}");
     let q = format!("i({sensor})");
     vec![
-        Card::Item(super::cards::dc_source(sensor.clone(), input, &node, 0.0)),
+        super::cards::dc_source(sensor.clone(), input, &node, 0.0).into(),
         Card::Text(format!(
             "Bst_{key}_{k} {node} {output} V = {}*{q}+{}*abs({q})*{q}",
             number(c.rv),

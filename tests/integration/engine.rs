@@ -345,3 +345,116 @@ fn prepared_values_restore_exactly_and_seed_uic_charge() {
     let v = column(&got, "v(out)");
     assert!((v[1] - 1.0).abs() < 1e-2, "starts near 1 V: {}", v[1]);
 }
+
+/// A deck's circuit (the deck text given whole).
+fn deck(text: &str) -> Circuit {
+    let parsed = hemospice::parse::parse_str(text, "deck.cir").unwrap_or_else(|e| panic!("{e}"));
+    let (circuit, _) =
+        hemospice::circuit::elaborate::elaborate(&parsed.deck).unwrap_or_else(|e| panic!("{e}"));
+    circuit
+}
+
+/// Runs with the fast paths as given, and the stats.
+fn run_with(c: &Circuit, engine: &EngineOptions) -> (Waveforms, hemospice::analysis::TranStats) {
+    let mut w = Waveforms::default();
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let stats = transient_with(c, engine, &mut w, &stop).unwrap_or_else(|e| panic!("{e}"));
+    (w, stats)
+}
+
+fn worst_difference(a: &Waveforms, b: &Waveforms, name: &str) -> f64 {
+    assert_eq!(a.len(), b.len(), "{name}: the runs took different steps");
+    (column(a, name).iter().zip(column(b, name)))
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// A pulsed filling source, a diode valve, a B quadratic (stenosis-like) drop through a
+/// 0 V sensor, an RC load: junctions and a flow-controlled drop, all in the reduced space.
+const FLOW_CONTROLLED_DROP: &str = "flow-controlled drop in the junction-space Newton
+Vfill fill 0 PULSE(0 10 0 10m 10m 0.3 0.8)
+Din fill ch dv
+Rch ch 0 100
+Vmeter ch m 0
+Bdrop m load V = 0.01*i(vmeter) + 0.001*abs(i(vmeter))*i(vmeter)
+Rload load 0 1
+Cload load 0 1
+.model dv D(is=1e-6 n=2)
+.tran 1m 2.4
+.end
+";
+
+/// A pulsed elastance-like chamber: a B pressure source reading a volume node and a time
+/// law, diode valves, a B quadratic drop through a 0 V sensor, an RC load.
+const ELASTANCE_CHAMBER: &str = "node-controlled behavioural source beside junctions
+Vfill fill 0 10
+Din fill ch dv
+Bp ch 0 V = (0.05 + 2*(time - 0.8*floor(time/0.8) < 0.3 ? 1 : 0))*(v(vol) - 10)
+Vsense ch chs 0
+Fin 0 vol Vsense -1
+Cvol vol 0 1 ic=100
+Rleak vol 0 1e9
+Dout chs out dv
+Vmeter out m 0
+Bdrop m load V = 0.01*i(vmeter) + 0.001*abs(i(vmeter))*i(vmeter)
+Rload load 0 1
+Cload load 0 1
+.model dv D(is=1e-6 n=2)
+.tran 1m 2.4
+.end
+";
+
+/// Full Newton's options: the reduced Newton off.
+const FULL_NEWTON: EngineOptions = EngineOptions {
+    reduced_newton: false,
+    ..EngineOptions::ALL
+};
+
+/// The reduced Newton, taking junctions and a flow-controlled behavioural drop, solves most
+/// points and gives full Newton's waveforms.
+#[test]
+fn reduced_newton_takes_flow_controlled_drops_and_matches_full_newton() {
+    let c = deck(FLOW_CONTROLLED_DROP);
+    let (fast, fast_stats) = run_with(&c, &EngineOptions::ALL);
+    let (full, full_stats) = run_with(&c, &FULL_NEWTON);
+    assert!(
+        fast_stats.reduced_solves > fast_stats.accepted_steps / 2,
+        "{fast_stats:?}"
+    );
+    assert_eq!(full_stats.reduced_solves, 0);
+    for name in ["v(ch)", "v(load)", "i(vmeter)"] {
+        let scale = column(&full, name)
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = worst_difference(&fast, &full, name);
+        assert!(worst <= 1e-6 * scale.max(1.0), "{name}: {worst} of {scale}");
+    }
+}
+
+/// A behavioural source reading a node voltage keeps the circuit on full Newton (see
+/// `analysis::reduced`); full Newton solves it, and the chamber ejects: its volume falls.
+#[test]
+fn reduced_newton_steps_aside_for_node_controlled_sources() {
+    let (waves, stats) = run_with(&deck(ELASTANCE_CHAMBER), &EngineOptions::ALL);
+    assert_eq!(stats.reduced_solves, 0, "{stats:?}");
+    let volume = column(&waves, "v(vol)");
+    let (first, last) = (volume[0], volume[volume.len() - 1]);
+    assert!(last.is_finite() && last < first, "volume {first} -> {last}");
+}
+
+/// More controls than the dense reduced space takes: the reduced Newton steps aside, and
+/// full Newton solves every point.
+#[test]
+fn reduced_newton_steps_aside_for_too_many_controls() {
+    let mut text = String::from("many behavioural drops\nV1 n0 0 SIN(0 1 50)\n");
+    let count = hemospice::analysis::reduced::MAX_CONTROLS + 1;
+    for k in 0..count {
+        let (a, b) = (format!("n{k}"), format!("n{}", k + 1));
+        text += &format!("Vs{k} {a} s{k} 0\nB{k} s{k} {b} V = 0.1*i(vs{k}) + 0.01*i(vs{k})**3\n");
+        text += &format!("C{k} {b} 0 1m\n");
+    }
+    text += &format!("R n{count} 0 10\n.tran 1m 40m\n.end\n");
+    let (_, stats) = run_with(&deck(&text), &EngineOptions::ALL);
+    assert_eq!(stats.reduced_solves, 0, "{stats:?}");
+    assert!(stats.accepted_steps > 40, "{stats:?}");
+}

@@ -53,6 +53,48 @@ impl BehaviouralStamp {
         self.program.depends_on_controls()
     }
 
+    /// The unknowns its controls read (ground = the system size).
+    pub fn control_unknowns(&self) -> &[usize] {
+        &self.controls
+    }
+
+    /// Where its value `f` enters the equations, as the pair `(a, b)` with
+    /// `A·x = b − (e_a − e_b)·f`: its terminals for a current output, `(ground, j)` for a
+    /// voltage output on branch j.
+    pub fn injection(&self, ground: usize) -> (usize, usize) {
+        match self.output {
+            Output::Current => (self.terminals.a, self.terminals.b),
+            Output::Voltage => (ground, self.branch),
+        }
+    }
+
+    /// The value and, into `gradient`, its derivatives at the given control values.
+    pub fn eval_at(
+        &mut self,
+        controls: &[f64],
+        time: f64,
+        gradient: &mut [f64],
+    ) -> Result<f64, EvalFault> {
+        let result = self
+            .program
+            .eval(controls, time, &mut self.scratch, gradient);
+        result.map_err(|e| self.fault(e))
+    }
+
+    /// The value alone at the given control values.
+    pub fn value_at(&mut self, controls: &[f64], time: f64) -> Result<f64, EvalFault> {
+        let result = self.program.value(controls, time, &mut self.scratch);
+        result.map_err(|e| self.fault(e))
+    }
+
+    /// The convergence floor of its value: VNTOL for a voltage, ABSTOL for a current.
+    pub fn floor(&self, tol: &Tolerances) -> f64 {
+        match self.output {
+            Output::Voltage => tol.vntol,
+            Output::Current => tol.abstol,
+        }
+    }
+
     fn fault(&self, error: DomainError) -> EvalFault {
         EvalFault {
             element: self.name.clone(),
@@ -134,10 +176,7 @@ impl BehaviouralStamp {
         else {
             return false;
         };
-        let floor = match self.output {
-            Output::Voltage => tol.vntol,
-            Output::Current => tol.abstol,
-        };
+        let floor = self.floor(tol);
         (f - self.last).abs() <= tol.reltol * f.abs().max(self.last.abs()) + floor
     }
 }

@@ -387,9 +387,10 @@ impl<'c> System<'c> {
 
     /// Assemble matrix and right-hand side linearised at `x`; junction voltages are limited
     /// against `junctions.vd` (the previous load) and recorded there. `history[s]` is the
-    /// integration history of state `s` (capacitors, inductors, then diodes). Returns true
-    /// when some junction voltage was limited (the iterate cannot be final); an error when a
-    /// behavioural source's expression cannot be evaluated there.
+    /// integration history of state `s` (capacitors, inductors, then diodes). Returns the
+    /// last junction whose voltage was limited (the iterate cannot be final; ngspice blames
+    /// the last limited device too); an error when a behavioural source's expression cannot
+    /// be evaluated there.
     pub fn load(
         &mut self,
         x: &[f64],
@@ -397,19 +398,21 @@ impl<'c> System<'c> {
         history: &[f64],
         junctions: &mut JunctionState,
         rhs: &mut [f64],
-    ) -> Result<bool, EvalFault> {
+    ) -> Result<Option<usize>, EvalFault> {
         // A linear circuit whose factorisation is cached needs no values at all.
         if !(self.is_linear() && self.linear_factor_matches(ctx)) {
             self.assemble_linear_matrix(ctx);
         }
         self.linear_rhs(ctx, history, rhs)?;
-        let mut limited = false;
+        let mut limited = None;
         for k in 0..self.junction_count() {
             let junction = self.junctions.get(k);
             let t = junction.terminals();
             let (vd, was_limited) =
                 junction.limit(x[t.a] - x[t.b], junctions.vd[k], ctx.init_junctions);
-            limited |= was_limited;
+            if was_limited {
+                limited = Some(k);
+            }
             let j = self.junction_current(k, vd, ctx.coefficients.a0, history);
             junctions.vd[k] = vd;
             junctions.current[k] = j.current;
