@@ -1,13 +1,13 @@
 //! One compiled expression evaluated with its derivatives, as a Newton iteration does for
 //! every behavioural source: the Young–Tsai stenosis drop `Rv·Q + kt·|Q|·Q` (Q = i(vs)) and
-//! the double-Hill time-varying elastance of the elastance heart times (v(vol) − V0)
-//! (golden/../shared/physiology-notes.md's law, T = 0.8 s).
+//! the pressure of an elastance heart, E(t)·(v(vol) − V0), with the normalised double-Hill
+//! activation of Stergiopulos et al. (1996) for a 0.8 s cycle.
 //!
 //! Before the timings it counts the heap allocations made by 100 000 evaluations of each,
 //! with a counting global allocator, and prints them: they must be 0 (the evaluator works in
-//! a `Scratch` made once). Run with `cargo bench --bench expr`.
+//! a `Scratch` made once, before the count). Run with `cargo bench --bench expr`.
 
-use hemospice::expr::{compile, Context, Program};
+use hemospice::expr::{compile, Context, Program, Scratch};
 use hemospice::parse::{parse_expression, Grammar};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -62,15 +62,15 @@ fn program(text: &str) -> Program {
     compile(&expr, &Context::behavioural(&params)).expect("compiles")
 }
 
-/// Evaluate `n` times at varying controls and time; the sum keeps the work observable.
-fn run(p: &Program, n: usize) -> f64 {
-    let mut scratch = p.scratch();
+/// Evaluate `n` times at varying controls and time in `scratch`; the sum keeps the work
+/// observable.
+fn run(p: &Program, scratch: &mut Scratch, n: usize) -> f64 {
     let mut grad = [0.0; 1];
     let mut sum = 0.0;
     for k in 0..n {
         let x = 100.0 * ((k % 97) as f64 / 97.0 - 0.5);
         let t = k as f64 * 1e-4;
-        sum += p.eval(&[x], t, &mut scratch, &mut grad).unwrap_or(0.0) + grad[0];
+        sum += p.eval(&[x], t, scratch, &mut grad).unwrap_or(0.0) + grad[0];
     }
     sum
 }
@@ -78,15 +78,16 @@ fn run(p: &Program, n: usize) -> f64 {
 fn main() {
     for (name, text) in [("young_tsai", YOUNG_TSAI), ("elastance", ELASTANCE)] {
         let p = program(text);
+        let mut scratch = p.scratch();
         let evaluations = 100_000;
         let before = ALLOCATIONS.load(Ordering::Relaxed);
-        let sum = run(&p, evaluations);
+        let sum = run(&p, &mut scratch, evaluations);
         let made = ALLOCATIONS.load(Ordering::Relaxed) - before;
         println!(
-            "{name}: {} instructions, stack {}; {made} allocations in {evaluations} \
+            "{name}: {} instructions, {} registers; {made} allocations in {evaluations} \
              evaluations with derivatives (checksum {sum:e})",
             p.len(),
-            p.stack_size()
+            p.registers()
         );
     }
     divan::main();

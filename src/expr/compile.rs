@@ -1,17 +1,24 @@
-//! [`Expr`] → [`Program`]: names resolved (parameters folded to constants), constants folded,
-//! control slots assigned, breakpoints in time found, and the stack discipline of the result
-//! checked.
+//! [`Expr`] → [`Program`]: names resolved (parameters folded to constants), constants and
+//! linear parts folded, control slots assigned, breakpoints in time found, and the result
+//! checked (`verify`).
 //!
 //! The walk uses an explicit task stack, so a tree of any height (built by code rather than
 //! by the parser, which bounds it) compiles without recursion. Alongside the code it keeps a
-//! stack of what each pending value is: a constant not yet emitted, or a value on the run-time
-//! stack, and whether that value is affine in time (a·time + b), which is what breakpoints are
-//! found from. A constant operation whose value is a domain error is not folded but emitted,
-//! so it fails when (and only if) it runs.
+//! stack of pending values, each a linear form over registers ([`Lin`]: a constant, a
+//! register, or a combination not emitted yet), and for every register whether its value is
+//! affine in time (a·time + b), which is what breakpoints are found from. A constant
+//! operation whose value is a domain error is not folded but emitted, so it fails when (and
+//! only if) it runs.
+//!
+//! While compiling, a register is a work register (numbered from 0), a control
+//! (`CONTROL + k`) or `TIME`; they are renumbered into the file layout of `program` at the
+//! end, when the number of controls is known.
 
 use super::func::{Func, Lookup};
+use super::linear::Lin;
 use super::math::{Arith, Bin, Dialect, PwlTable};
-use super::program::{Control, ControlKind, Op, Program, TimeBreak};
+use super::program::{Control, ControlKind, Op, Output, Program, Reg, TimeBreak};
+use super::verify::verify;
 use crate::parse::ast::{BinOp, Expr, Span, UnaryOp};
 use std::fmt;
 
@@ -79,6 +86,11 @@ fn error(message: impl Into<String>, span: Option<Span>) -> CompileError {
     }
 }
 
+/// Compile-time register of control `k`: `CONTROL + k`.
+const CONTROL: Reg = 1 << 31;
+/// Compile-time register of `time`.
+const TIME: Reg = Reg::MAX;
+
 /// Compile an expression.
 pub fn compile(expr: &Expr, ctx: &Context<'_>) -> Result<Program, CompileError> {
     let arith = Arith {
@@ -97,26 +109,42 @@ pub fn compile(expr: &Expr, ctx: &Context<'_>) -> Result<Program, CompileError> 
         controls: Vec::new(),
         breaks: Vec::new(),
         values: Vec::new(),
-        depth: 0,
-        max_depth: 0,
+        work: Vec::new(),
         jumps: Vec::new(),
     };
     c.run(expr)?;
-    let Some(top) = c.values.pop() else {
-        return Err(error("internal error: expression left no value", None));
+    let top = c.pop()?;
+    let output = match top.as_const() {
+        Some(x) => Output::Const(x),
+        None => Output::Reg(c.materialize(top)?),
     };
-    if let Val::Const(x) = top.val {
-        c.emit_const(x);
+    let n = Reg::try_from(c.controls.len()).map_err(|_| error("too many controls", None))?;
+    let renumber = |r: Reg| match r {
+        TIME => n,
+        r if r >= CONTROL => r - CONTROL,
+        w => w + n + 1,
+    };
+    let mut code = c.code;
+    for op in &mut code {
+        op.renumber(renumber);
     }
-    let stack = c.max_depth.max(1);
-    verify(&c.code, stack)?;
+    let output = match output {
+        Output::Reg(r) => Output::Reg(renumber(r)),
+        constant => constant,
+    };
+    let registers = c.work.len() + c.controls.len() + 1;
+    verify(&code, registers, c.controls.len() + 1, output)
+        .map_err(|why| error(format!("internal error: bad program ({why})"), None))?;
     let mut breaks = c.breaks;
     breaks.sort_by(|x, y| match (x, y) {
         (TimeBreak::At(s), TimeBreak::At(t)) => s.total_cmp(t),
         (TimeBreak::At(_), TimeBreak::Every { .. }) => std::cmp::Ordering::Less,
         (TimeBreak::Every { .. }, TimeBreak::At(_)) => std::cmp::Ordering::Greater,
         (
-            TimeBreak::Every { first: f, period: p },
+            TimeBreak::Every {
+                first: f,
+                period: p,
+            },
             TimeBreak::Every {
                 first: g,
                 period: q,
@@ -125,49 +153,24 @@ pub fn compile(expr: &Expr, ctx: &Context<'_>) -> Result<Program, CompileError> 
     });
     breaks.dedup();
     Ok(Program {
-        code: c.code,
+        code,
         spans: c.spans,
         tables: c.tables,
         controls: c.controls,
         breaks,
-        stack,
+        registers,
+        output,
         arith,
     })
 }
 
-/// A pending value: a constant not emitted yet, or the top of the run-time stack.
+/// What is known of a work register.
 #[derive(Debug, Clone, Copy)]
-enum Val {
-    Const(f64),
-    Dynamic,
-}
-
-#[derive(Debug, Clone, Copy)]
-struct Entry {
-    val: Val,
-    /// `(a, b)` when the value is a·time + b.
+struct Work {
+    /// `(a, b)` when its value is a·time + b.
     affine: Option<(f64, f64)>,
-}
-
-impl Entry {
-    fn constant(x: f64) -> Self {
-        Entry {
-            val: Val::Const(x),
-            affine: Some((0.0, x)),
-        }
-    }
-
-    fn dynamic(affine: Option<(f64, f64)>) -> Self {
-        Entry {
-            val: Val::Dynamic,
-            affine,
-        }
-    }
-
-    /// The time-dependent affine form, when the value is one (a ≠ 0).
-    fn in_time(&self) -> Option<(f64, f64)> {
-        self.affine.filter(|&(a, b)| a != 0.0 && a.is_finite() && b.is_finite())
-    }
+    /// Written by both branches of a ternary (so its writer cannot be retargeted).
+    join: bool,
 }
 
 enum Task<'e> {
@@ -180,17 +183,22 @@ enum Task<'e> {
         then: &'e Expr,
         otherwise: &'e Expr,
     },
-    /// The then-branch is on top; `jump` is the condition's `JumpIfZero`.
+    /// The then-branch is on top; `jump` is the condition's `JumpIfZero`, `join` the result
+    /// register.
     Then {
         jump: usize,
+        join: Reg,
     },
     /// The else-branch is on top.
-    Else,
+    Else {
+        join: Reg,
+    },
     /// The discarded branch of a constant condition is on top: drop it and what it emitted.
     Dead {
         code: usize,
         tables: usize,
         breaks: usize,
+        work: usize,
     },
 }
 
@@ -202,10 +210,8 @@ struct Compiler<'c, 'a> {
     tables: Vec<PwlTable>,
     controls: Vec<Control>,
     breaks: Vec<TimeBreak>,
-    values: Vec<Entry>,
-    /// Values on the run-time stack now, and at most.
-    depth: usize,
-    max_depth: usize,
+    values: Vec<Lin>,
+    work: Vec<Work>,
     /// The `Jump`s of open ternaries, innermost last.
     jumps: Vec<usize>,
 }
@@ -239,67 +245,85 @@ impl Compiler<'_, '_> {
                 Task::Call(f, argc, span) => self.call(f, argc, span)?,
                 Task::Cond { then, otherwise } => {
                     let cond = self.pop()?;
-                    match cond.val {
-                        Val::Const(c) => {
-                            let (live, dead) = if c != 0.0 {
-                                (then, otherwise)
-                            } else {
-                                (otherwise, then)
-                            };
-                            tasks.push(Task::Visit(live));
-                            tasks.push(Task::Dead {
-                                code: self.code.len(),
-                                tables: self.tables.len(),
-                                breaks: self.breaks.len(),
-                            });
-                            tasks.push(Task::Visit(dead));
-                        }
-                        Val::Dynamic => {
-                            self.zero_crossing(cond);
-                            let jump = self.code.len();
-                            self.emit(Op::JumpIfZero(0), None);
-                            tasks.push(Task::Else);
-                            tasks.push(Task::Visit(otherwise));
-                            tasks.push(Task::Then { jump });
-                            tasks.push(Task::Visit(then));
-                        }
+                    if let Some(c) = cond.as_const() {
+                        let (live, dead) = if c != 0.0 {
+                            (then, otherwise)
+                        } else {
+                            (otherwise, then)
+                        };
+                        tasks.push(Task::Visit(live));
+                        tasks.push(Task::Dead {
+                            code: self.code.len(),
+                            tables: self.tables.len(),
+                            breaks: self.breaks.len(),
+                            work: self.work.len(),
+                        });
+                        tasks.push(Task::Visit(dead));
+                        continue;
                     }
+                    self.zero_crossing(&cond);
+                    let cond = self.materialize(cond)?;
+                    let jump = self.code.len();
+                    self.emit(Op::JumpIfZero { cond, target: 0 }, None);
+                    let join = self.new_reg(None)?;
+                    if let Some(w) = self.work.get_mut(join as usize) {
+                        w.join = true;
+                    }
+                    tasks.push(Task::Else { join });
+                    tasks.push(Task::Visit(otherwise));
+                    tasks.push(Task::Then { jump, join });
+                    tasks.push(Task::Visit(then));
                 }
-                Task::Then { jump } => {
-                    self.materialize_top()?;
-                    self.pop()?;
+                Task::Then { jump, join } => {
+                    self.deliver(join, jump + 1)?;
                     self.jumps.push(self.code.len());
-                    self.emit(Op::Jump(0), None);
+                    self.emit(Op::Jump { target: 0 }, None);
                     self.patch(jump)?;
                 }
-                Task::Else => {
-                    self.materialize_top()?;
-                    self.pop()?;
-                    self.push(Entry::dynamic(None));
-                    let jump = self.jumps.pop().ok_or_else(|| {
-                        error("internal error: ternary without its jump", None)
-                    })?;
+                Task::Else { join } => {
+                    let jump = self
+                        .jumps
+                        .pop()
+                        .ok_or_else(|| error("internal error: ternary without its jump", None))?;
+                    self.deliver(join, jump + 1)?;
                     self.patch(jump)?;
+                    self.values.push(Lin::reg(join));
                 }
                 Task::Dead {
                     code,
                     tables,
                     breaks,
+                    work,
                 } => {
                     self.pop()?;
                     self.code.truncate(code);
                     self.spans.truncate(code);
                     self.tables.truncate(tables);
                     self.breaks.truncate(breaks);
+                    self.work.truncate(work);
                 }
             }
         }
         Ok(())
     }
 
+    /// Put the branch result on top into `join`: by retargeting the instruction that
+    /// computed it when it is the branch's last (emitted at or after `start`), else by a copy.
+    fn deliver(&mut self, join: Reg, start: usize) -> Result<(), CompileError> {
+        let top = self.pop()?;
+        let r = self.materialize(top)?;
+        let own = r < CONTROL && !self.work.get(r as usize).is_some_and(|w| w.join);
+        let last = self.code.len().checked_sub(1).filter(|&i| i >= start);
+        match last.and_then(|i| self.code.get_mut(i)) {
+            Some(op) if own && op.dst() == Some(r) => op.set_dst(join),
+            _ => self.emit(Op::Copy { dst: join, a: r }, None),
+        }
+        Ok(())
+    }
+
     fn visit<'e>(&mut self, e: &'e Expr, tasks: &mut Vec<Task<'e>>) -> Result<(), CompileError> {
         match e {
-            Expr::Number(x) => self.push(Entry::constant(*x)),
+            Expr::Number(x) => self.values.push(Lin::constant(*x)),
             Expr::Name(name) => self.name(name)?,
             Expr::Unary(op, inner) => {
                 tasks.push(Task::Unary(*op));
@@ -321,7 +345,10 @@ impl Compiler<'_, '_> {
                 let func = match Func::lookup(name) {
                     Lookup::Known(f) => f,
                     Lookup::Unsupported(n) => {
-                        return Err(error(format!("function '{n}' is not supported"), Some(*span)))
+                        return Err(error(
+                            format!("function '{n}' is not supported"),
+                            Some(*span),
+                        ))
                     }
                     Lookup::Unknown => {
                         return Err(error(format!("unknown function '{name}'"), Some(*span)))
@@ -369,8 +396,7 @@ impl Compiler<'_, '_> {
         let lower = name.to_lowercase();
         let builtin = match (self.ctx.dialect, lower.as_str()) {
             (Dialect::Behavioural, "time") => {
-                self.emit(Op::Time, None);
-                self.push(Entry::dynamic(Some((1.0, 0.0))));
+                self.values.push(Lin::reg(TIME));
                 return Ok(());
             }
             (Dialect::Behavioural, "temper") => Some(self.ctx.temperature),
@@ -380,7 +406,7 @@ impl Compiler<'_, '_> {
             _ => None,
         };
         if let Some(x) = builtin.or_else(|| (self.ctx.params)(&lower)) {
-            self.push(Entry::constant(x));
+            self.values.push(Lin::constant(x));
             return Ok(());
         }
         if matches!(lower.as_str(), "time" | "temper" | "hertz") {
@@ -425,9 +451,11 @@ impl Compiler<'_, '_> {
                 self.controls.len() - 1
             }
         };
-        let slot = u32::try_from(slot).map_err(|_| error("too many controls", Some(span)))?;
-        self.emit(Op::Load(slot), None);
-        self.push(Entry::dynamic(None));
+        let slot = Reg::try_from(slot)
+            .ok()
+            .filter(|&k| k < TIME - CONTROL)
+            .ok_or_else(|| error("too many controls", Some(span)))?;
+        self.values.push(Lin::reg(CONTROL + slot));
         Ok(())
     }
 
@@ -436,151 +464,190 @@ impl Compiler<'_, '_> {
         self.spans.push(span);
     }
 
-    fn emit_const(&mut self, x: f64) {
-        self.emit(Op::Const(x), None);
-        self.depth += 1;
-        self.max_depth = self.max_depth.max(self.depth);
+    fn new_reg(&mut self, affine: Option<(f64, f64)>) -> Result<Reg, CompileError> {
+        let r = Reg::try_from(self.work.len())
+            .ok()
+            .filter(|&r| r < CONTROL)
+            .ok_or_else(|| error("expression too long", None))?;
+        self.work.push(Work {
+            affine,
+            join: false,
+        });
+        Ok(r)
     }
 
-    fn push(&mut self, entry: Entry) {
-        if let Val::Dynamic = entry.val {
-            self.depth += 1;
-            self.max_depth = self.max_depth.max(self.depth);
+    fn affine_of(&self, r: Reg) -> Option<(f64, f64)> {
+        match r {
+            TIME => Some((1.0, 0.0)),
+            r if r >= CONTROL => None,
+            w => self.work.get(w as usize).and_then(|w| w.affine),
         }
-        self.values.push(entry);
     }
 
-    fn pop(&mut self) -> Result<Entry, CompileError> {
-        let entry = self
-            .values
+    /// The affine form in time of a pending value.
+    fn affine(&self, x: &Lin) -> Option<(f64, f64)> {
+        x.affine(|r| self.affine_of(r))
+    }
+
+    /// The register holding a pending value, emitting what computes it.
+    fn materialize(&mut self, x: Lin) -> Result<Reg, CompileError> {
+        if let Some(r) = x.as_reg() {
+            return Ok(r);
+        }
+        let dst = self.new_reg(self.affine(&x))?;
+        let op = match *x.terms() {
+            [] => Op::Const { dst, c: x.k0 },
+            [(a, ka)] => Op::Lin1 {
+                dst,
+                a,
+                ka,
+                k0: x.k0,
+            },
+            [(a, ka), (b, kb)] => Op::Lin2 {
+                dst,
+                a,
+                ka,
+                b,
+                kb,
+                k0: x.k0,
+            },
+            _ => return Err(error("internal error: linear form too long", None)),
+        };
+        self.emit(op, None);
+        Ok(dst)
+    }
+
+    fn pop(&mut self) -> Result<Lin, CompileError> {
+        self.values
             .pop()
-            .ok_or_else(|| error("internal error: operand missing", None))?;
-        if let Val::Dynamic = entry.val {
-            self.depth = self.depth.saturating_sub(1);
-        }
-        Ok(entry)
-    }
-
-    /// Put a pending constant on top onto the run-time stack.
-    fn materialize_top(&mut self) -> Result<(), CompileError> {
-        let top = self.pop()?;
-        if let Val::Const(x) = top.val {
-            self.emit(Op::Const(x), None);
-        }
-        self.push(Entry::dynamic(top.affine));
-        Ok(())
+            .ok_or_else(|| error("internal error: operand missing", None))
     }
 
     fn patch(&mut self, at: usize) -> Result<(), CompileError> {
-        let target = u32::try_from(self.code.len())
-            .map_err(|_| error("expression too long", None))?;
+        let to = u32::try_from(self.code.len()).map_err(|_| error("expression too long", None))?;
         match self.code.get_mut(at) {
-            Some(Op::JumpIfZero(t) | Op::Jump(t)) => {
-                *t = target;
+            Some(Op::JumpIfZero { target, .. } | Op::Jump { target }) => {
+                *target = to;
                 Ok(())
             }
             _ => Err(error("internal error: jump lost", None)),
         }
     }
 
-    fn breakpoint_at_zero(&mut self, (a, b): (f64, f64), level: f64) {
+    fn breakpoint_at(&mut self, (a, b): (f64, f64), level: f64) {
         let t = (level - b) / a;
         if t.is_finite() && t >= 0.0 {
             self.breaks.push(TimeBreak::At(t));
         }
     }
 
+    /// The time-dependent affine form of a value (a ≠ 0), if it is one.
+    fn in_time(&self, x: &Lin) -> Option<(f64, f64)> {
+        self.affine(x)
+            .filter(|&(a, b)| a != 0.0 && a.is_finite() && b.is_finite())
+    }
+
     /// A breakpoint where an affine-in-time value crosses 0.
-    fn zero_crossing(&mut self, entry: Entry) {
-        if let Some(affine) = entry.in_time() {
-            self.breakpoint_at_zero(affine, 0.0);
+    fn zero_crossing(&mut self, x: &Lin) {
+        if let Some(affine) = self.in_time(x) {
+            self.breakpoint_at(affine, 0.0);
         }
     }
 
-    fn unary(&mut self, op: UnaryOp) -> Result<(), CompileError> {
-        match op {
-            UnaryOp::Neg => {
-                let x = self.pop()?;
-                let affine = x.affine.map(|(a, b)| (-a, -b));
-                self.apply_unary(x, Op::Neg, |v| -v, None, affine);
-            }
-            UnaryOp::Not => {
-                let x = self.pop()?;
-                self.zero_crossing(x);
-                self.apply_unary(x, Op::Not, |v| if v == 0.0 { 1.0 } else { 0.0 }, None, None);
+    /// Fold a one-operand operation of a constant, or emit `make(dst, operand)`.
+    fn apply_unary(
+        &mut self,
+        x: Lin,
+        value: impl Fn(f64) -> f64,
+        make: impl Fn(Reg, Reg) -> Op,
+        span: Option<Span>,
+    ) -> Result<(), CompileError> {
+        if let Some(c) = x.as_const() {
+            let r = value(c);
+            if !self.arith.is_error(r) {
+                self.values.push(Lin::constant(r));
+                return Ok(());
             }
         }
+        let a = self.materialize(x)?;
+        let dst = self.new_reg(None)?;
+        self.emit(make(dst, a), span);
+        self.values.push(Lin::reg(dst));
         Ok(())
     }
 
-    /// Fold a one-operand operation of a constant, or emit it.
-    fn apply_unary(
-        &mut self,
-        x: Entry,
-        op: Op,
-        value: impl Fn(f64) -> f64,
-        span: Option<Span>,
-        affine: Option<(f64, f64)>,
-    ) {
-        match x.val {
-            Val::Const(c) => {
-                let r = value(c);
-                if self.arith.is_error(r) {
-                    self.emit_on_constant(c, op, span);
-                } else {
-                    self.push(Entry::constant(r));
+    fn unary(&mut self, op: UnaryOp) -> Result<(), CompileError> {
+        let x = self.pop()?;
+        match op {
+            UnaryOp::Neg => match x.scaled(-1.0) {
+                Some(negated) => {
+                    self.values.push(negated);
+                    Ok(())
                 }
-            }
-            Val::Dynamic => {
-                self.emit(op, span);
-                self.push(Entry::dynamic(affine));
+                None => self.linear(x, -1.0),
+            },
+            UnaryOp::Not => {
+                self.zero_crossing(&x);
+                self.apply_unary(
+                    x,
+                    |v| if v == 0.0 { 1.0 } else { 0.0 },
+                    |dst, a| Op::Not { dst, a },
+                    None,
+                )
             }
         }
     }
 
-    /// Emit `Const(c)` and then `op`, which consumes it, and push the result: for an
-    /// operation on constants that is not folded because it fails.
-    fn emit_on_constant(&mut self, c: f64, op: Op, span: Option<Span>) {
-        self.emit(Op::Const(c), None);
-        self.emit(op, span);
-        self.push(Entry::dynamic(None));
+    /// `k·x` emitted (when the pending form cannot absorb the factor).
+    fn linear(&mut self, x: Lin, k: f64) -> Result<(), CompileError> {
+        let a = self.materialize(x)?;
+        let dst = self.new_reg(None)?;
+        self.emit(
+            Op::Lin1 {
+                dst,
+                a,
+                ka: k,
+                k0: 0.0,
+            },
+            None,
+        );
+        self.values.push(Lin::reg(dst));
+        Ok(())
     }
 
     fn call(&mut self, f: Func, argc: usize, span: Span) -> Result<(), CompileError> {
-        let two = |pow_abs_in: Dialect| -> Bin {
-            match (f, pow_abs_in) {
-                (Func::Pow, Dialect::Behavioural) | (Func::Pwr, Dialect::Param) => Bin::PowAbs,
-                (Func::Pow, Dialect::Param) => Bin::PowC,
-                (Func::Pwr, Dialect::Behavioural) => Bin::PowSigned,
-                (Func::Min, _) => Bin::Min,
-                _ => Bin::Max,
-            }
-        };
-        match f {
-            Func::Pow | Func::Pwr | Func::Min | Func::Max => {
-                self.binary(two(self.ctx.dialect), Some(span))
-            }
-            Func::Pwl => self.pwl(argc, span),
+        let bin = match (f, self.ctx.dialect) {
+            (Func::Pow, Dialect::Behavioural) | (Func::Pwr, Dialect::Param) => Bin::PowAbs,
+            (Func::Pow, Dialect::Param) => Bin::PowC,
+            (Func::Pwr, Dialect::Behavioural) => Bin::PowSigned,
+            (Func::Min, _) => Bin::Min,
+            (Func::Max, _) => Bin::Max,
+            (Func::Pwl, _) => return self.pwl(argc, span),
             _ => {
                 let x = self.pop()?;
-                self.function_breaks(f, x);
+                self.function_breaks(f, &x);
                 let arith = self.arith;
-                self.apply_unary(x, Op::Call(f), |v| arith.call(f, v), Some(span), None);
-                Ok(())
+                return self.apply_unary(
+                    x,
+                    |v| arith.call(f, v),
+                    |dst, a| Op::Call { dst, f, a },
+                    Some(span),
+                );
             }
-        }
+        };
+        self.binary(bin, Some(span))
     }
 
     /// Breakpoints of a one-argument function of an affine-in-time argument.
-    fn function_breaks(&mut self, f: Func, x: Entry) {
-        let Some((a, b)) = x.in_time() else {
+    fn function_breaks(&mut self, f: Func, x: &Lin) {
+        let Some((a, b)) = self.in_time(x) else {
             return;
         };
         match f {
-            Func::U | Func::Uramp | Func::Sgn | Func::Abs => self.breakpoint_at_zero((a, b), 0.0),
+            Func::U | Func::Uramp | Func::Sgn | Func::Abs => self.breakpoint_at((a, b), 0.0),
             Func::U2 => {
-                self.breakpoint_at_zero((a, b), 0.0);
-                self.breakpoint_at_zero((a, b), 1.0);
+                self.breakpoint_at((a, b), 0.0);
+                self.breakpoint_at((a, b), 1.0);
             }
             Func::Floor | Func::Ceil | Func::Int | Func::Nint => {
                 // Jumps where a·t + b crosses an integer (a half-integer for nint).
@@ -604,9 +671,9 @@ impl Compiler<'_, '_> {
     fn pwl(&mut self, argc: usize, span: Span) -> Result<(), CompileError> {
         let mut points = Vec::with_capacity(argc.saturating_sub(1));
         for _ in 1..argc {
-            match self.pop()?.val {
-                Val::Const(v) => points.push(v),
-                Val::Dynamic => {
+            match self.pop()?.as_const() {
+                Some(v) => points.push(v),
+                None => {
                     return Err(error(
                         "pwl(x, x0, y0, …): the points must be constants (numbers or \
                          parameters), only x may vary",
@@ -629,80 +696,159 @@ impl Compiler<'_, '_> {
         }
         let table = PwlTable { xs, ys };
         let x = self.pop()?;
-        if let Some(affine) = x.in_time() {
+        if let Some(affine) = self.in_time(&x) {
             for &corner in &table.xs {
-                self.breakpoint_at_zero(affine, corner);
+                self.breakpoint_at(affine, corner);
+            }
+        }
+        if let Some(c) = x.as_const() {
+            let r = table.eval(c).0;
+            if !self.arith.is_error(r) {
+                self.values.push(Lin::constant(r));
+                return Ok(());
             }
         }
         let index = u32::try_from(self.tables.len())
             .map_err(|_| error("too many pwl tables", Some(span)))?;
-        let folded = match x.val {
-            Val::Const(c) => Some(table.eval(c).0).filter(|r| !self.arith.is_error(*r)),
-            Val::Dynamic => None,
-        };
-        if let Some(r) = folded {
-            self.push(Entry::constant(r));
-            return Ok(());
-        }
         self.tables.push(table);
-        match x.val {
-            Val::Const(c) => self.emit_on_constant(c, Op::Pwl(index), Some(span)),
-            Val::Dynamic => {
-                self.emit(Op::Pwl(index), Some(span));
-                self.push(Entry::dynamic(None));
-            }
-        }
+        let a = self.materialize(x)?;
+        let dst = self.new_reg(None)?;
+        self.emit(
+            Op::Pwl {
+                dst,
+                a,
+                table: index,
+            },
+            Some(span),
+        );
+        self.values.push(Lin::reg(dst));
         Ok(())
     }
 
-    /// A binary operation on the top two values: folded, or emitted with a constant operand
-    /// inline.
+    /// `a + kb·b` (kb = ±1) of two pending forms: kept pending when it fits in one form,
+    /// else the operand with more terms is emitted first.
+    fn combine(&mut self, a: Lin, b: Lin, kb: f64) -> Result<(), CompileError> {
+        let mut a = a;
+        let mut b = b
+            .scaled(kb)
+            .ok_or_else(|| error("internal error: negation overflowed", None))?;
+        loop {
+            if let Some(sum) = a.plus(&b) {
+                self.values.push(sum);
+                return Ok(());
+            }
+            if a.as_reg().is_none() && a.terms().len() >= b.terms().len() {
+                a = Lin::reg(self.materialize(a)?);
+            } else if b.as_reg().is_none() {
+                b = Lin::reg(self.materialize(b)?);
+            } else {
+                return Err(error("internal error: registers do not combine", None));
+            }
+        }
+    }
+
+    /// A binary operation on the top two values: folded, kept linear, or emitted with a
+    /// constant operand inline.
     fn binary(&mut self, op: Bin, span: Option<Span>) -> Result<(), CompileError> {
         let b = self.pop()?;
         let a = self.pop()?;
-        let affine = self.affine(op, a, b);
-        let code = match (a.val, b.val) {
-            (Val::Const(x), Val::Const(y)) => {
-                let r = self.arith.binary(op, x, y);
-                if self.arith.is_error(r) {
-                    self.emit_on_constant(x, Op::BinR(op, y), span);
-                } else {
-                    self.push(Entry::constant(r));
-                }
+        if let (Some(x), Some(y)) = (a.as_const(), b.as_const()) {
+            let r = self.arith.binary(op, x, y);
+            if !self.arith.is_error(r) {
+                self.values.push(Lin::constant(r));
                 return Ok(());
             }
-            (Val::Dynamic, Val::Const(y)) => Op::BinR(op, y),
-            (Val::Const(x), Val::Dynamic) => Op::BinL(op, x),
-            (Val::Dynamic, Val::Dynamic) => Op::Bin(op),
+            let ra = self.materialize(a)?;
+            let dst = self.new_reg(None)?;
+            self.emit(
+                Op::BinR {
+                    dst,
+                    op,
+                    a: ra,
+                    c: y,
+                },
+                span,
+            );
+            self.values.push(Lin::reg(dst));
+            return Ok(());
+        }
+        match op {
+            Bin::Add => return self.combine(a, b, 1.0),
+            Bin::Sub => return self.combine(a, b, -1.0),
+            Bin::Mul => {
+                let scaled = match (a.as_const(), b.as_const()) {
+                    (Some(c), _) => b.scaled(c),
+                    (_, Some(c)) => a.scaled(c),
+                    _ => return self.product(a, b),
+                };
+                if let Some(product) = scaled {
+                    self.values.push(product);
+                    return Ok(());
+                }
+            }
+            Bin::Div => {
+                let inverse = b.as_const().map(|c| self.arith.div(1.0, c));
+                if let Some(quotient) = inverse.filter(|s| *s != 0.0).and_then(|s| a.scaled(s)) {
+                    self.values.push(quotient);
+                    return Ok(());
+                }
+            }
+            _ => {}
+        }
+        self.binary_breaks(op, &a, &b);
+        // Operands first, so the result register is the newest.
+        let left = match a.as_const() {
+            Some(x) => Err(x),
+            None => Ok(self.materialize(a)?),
         };
-        self.binary_breaks(op, a, b);
+        let right = match b.as_const() {
+            Some(y) => Err(y),
+            None => Ok(self.materialize(b)?),
+        };
+        let dst = self.new_reg(None)?;
+        let code = match (left, right) {
+            (Err(c), Ok(b)) => Op::BinL { dst, op, c, b },
+            (Ok(a), Err(c)) => Op::BinR { dst, op, a, c },
+            (Ok(a), Ok(b)) => Op::Bin { dst, op, a, b },
+            (Err(_), Err(_)) => return Err(error("internal error: constants not folded", None)),
+        };
         self.emit(code, span);
-        self.push(Entry::dynamic(affine));
+        self.values.push(Lin::reg(dst));
         Ok(())
     }
 
-    /// The affine form of `a op b`, where both are affine and the operation keeps it so.
-    fn affine(&self, op: Bin, a: Entry, b: Entry) -> Option<(f64, f64)> {
-        let ((a1, b1), (a2, b2)) = (a.affine?, b.affine?);
-        match op {
-            Bin::Add => Some((a1 + a2, b1 + b2)),
-            Bin::Sub => Some((a1 - a2, b1 - b2)),
-            Bin::Mul if a1 == 0.0 => Some((b1 * a2, b1 * b2)),
-            Bin::Mul if a2 == 0.0 => Some((a1 * b2, b1 * b2)),
-            Bin::Div if a2 == 0.0 => {
-                let scale = self.arith.div(1.0, b2);
-                Some((a1 * scale, b1 * scale))
-            }
+    /// `a · b` of two non-constant forms: one scaled product when both are single terms.
+    fn product(&mut self, a: Lin, b: Lin) -> Result<(), CompileError> {
+        let single = |x: &Lin| match *x.terms() {
+            [(r, c)] if x.k0 == 0.0 => Some((r, c)),
             _ => None,
-        }
+        };
+        let (ra, rb, k) = match (single(&a), single(&b)) {
+            (Some((ra, ka)), Some((rb, kb))) if (ka * kb).is_finite() => (ra, rb, ka * kb),
+            _ => (self.materialize(a)?, self.materialize(b)?, 1.0),
+        };
+        let dst = self.new_reg(None)?;
+        self.emit(
+            Op::Mul {
+                dst,
+                a: ra,
+                b: rb,
+                k,
+            },
+            None,
+        );
+        self.values.push(Lin::reg(dst));
+        Ok(())
     }
 
-    fn binary_breaks(&mut self, op: Bin, a: Entry, b: Entry) {
+    fn binary_breaks(&mut self, op: Bin, a: &Lin, b: &Lin) {
         match op {
             Bin::Eq | Bin::Ne | Bin::Lt | Bin::Le | Bin::Gt | Bin::Ge | Bin::Min | Bin::Max => {
-                if let (Some((a1, b1)), Some((a2, b2))) = (a.affine, b.affine) {
-                    let difference = Entry::dynamic(Some((a1 - a2, b1 - b2)));
-                    self.zero_crossing(difference);
+                if let (Some((a1, b1)), Some((a2, b2))) = (self.affine(a), self.affine(b)) {
+                    let (a, b) = (a1 - a2, b1 - b2);
+                    if a != 0.0 && a.is_finite() && b.is_finite() {
+                        self.breakpoint_at((a, b), 0.0);
+                    }
                 }
             }
             Bin::And | Bin::Or => {
@@ -711,54 +857,5 @@ impl Compiler<'_, '_> {
             }
             _ => {}
         }
-    }
-}
-
-/// Check the stack discipline of `code`: every instruction finds its operands, both ways
-/// into a jump target agree on the stack height, the stack never exceeds `stack`, and one
-/// value is left. Jumps only go forward.
-fn verify(code: &[Op], stack: usize) -> Result<(), CompileError> {
-    let bad = |why: &str| error(format!("internal error: bad program ({why})"), None);
-    let mut height: Vec<Option<usize>> = vec![None; code.len() + 1];
-    let set = |height: &mut Vec<Option<usize>>, at: usize, h: usize| match height.get(at) {
-        Some(Some(old)) if *old != h => Err(bad("stack heights differ at a join")),
-        Some(_) => {
-            height[at] = Some(h);
-            Ok(())
-        }
-        None => Err(bad("jump out of the program")),
-    };
-    set(&mut height, 0, 0)?;
-    for (pc, op) in code.iter().enumerate() {
-        let Some(h) = height[pc] else {
-            return Err(bad("unreachable instruction"));
-        };
-        let (needs, after) = match op {
-            Op::Const(_) | Op::Time | Op::Load(_) => (0, h + 1),
-            Op::Neg | Op::Not | Op::Call(_) | Op::BinL(..) | Op::BinR(..) | Op::Pwl(_) => (1, h),
-            Op::Bin(_) => (2, h.wrapping_sub(1)),
-            Op::JumpIfZero(_) => (1, h.wrapping_sub(1)),
-            Op::Jump(_) => (0, h),
-        };
-        if h < needs || after > stack {
-            return Err(bad("stack"));
-        }
-        match op {
-            Op::JumpIfZero(t) | Op::Jump(t) => {
-                let t = *t as usize;
-                if t <= pc {
-                    return Err(bad("backward jump"));
-                }
-                set(&mut height, t, after)?;
-                if let Op::JumpIfZero(_) = op {
-                    set(&mut height, pc + 1, after)?;
-                }
-            }
-            _ => set(&mut height, pc + 1, after)?,
-        }
-    }
-    match height[code.len()] {
-        Some(1) => Ok(()),
-        _ => Err(bad("result")),
     }
 }

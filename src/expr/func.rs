@@ -111,8 +111,8 @@ const TABLE: &[(&str, Func)] = &[
 /// ngspice functions refused with "… is not supported": time derivative and integral,
 /// statistical functions, and table look-ups of other simulators.
 const UNSUPPORTED: &[&str] = &[
-    "ddt", "idt", "sdt", "agauss", "gauss", "aunif", "unif", "limit", "rand", "table", "tbl",
-    "if", "stp", "buf", "inv", "uplim", "dnlim",
+    "ddt", "idt", "sdt", "agauss", "gauss", "aunif", "unif", "limit", "rand", "table", "tbl", "if",
+    "stp", "buf", "inv", "uplim", "dnlim",
 ];
 
 impl Func {

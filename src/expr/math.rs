@@ -129,6 +129,7 @@ impl Arith {
 
     /// `a / b`; in a B source the divisor is moved away from 0 by the fudge (so 1/0 is 1e32
     /// at the default gmin), and a divisor that stays 0 gives +∞ (ngspice's `HUGE`).
+    #[inline]
     pub fn div(self, a: f64, b: f64) -> f64 {
         if !self.behavioural() {
             return a / b;
@@ -209,6 +210,7 @@ impl Arith {
     }
 
     /// A one-argument function's value.
+    #[inline]
     pub fn call(self, f: Func, x: f64) -> f64 {
         match f {
             Func::Abs => x.abs(),
@@ -251,6 +253,7 @@ impl Arith {
     }
 
     /// d f(x) / dx of a one-argument function (ngspice's rule where it has one).
+    #[inline]
     pub fn call_derivative(self, f: Func, x: f64) -> f64 {
         let one_minus_sq = 1.0 - x * x;
         match f {
@@ -318,6 +321,7 @@ impl Arith {
     }
 
     /// A binary operation's value.
+    #[inline]
     pub fn binary(self, op: Bin, a: f64, b: f64) -> f64 {
         match op {
             Bin::Add => a + b,
@@ -356,6 +360,7 @@ impl Arith {
     /// The partial derivatives (∂/∂a, ∂/∂b) of a binary operation at (a, b), whose value is
     /// `value`. `a_const`/`b_const` say which operand is a compile-time constant: ngspice picks
     /// the rule for `^` by that (`c·pwr(a, c−1)` for a constant exponent).
+    #[inline]
     pub fn binary_partials(
         self,
         op: Bin,
@@ -387,10 +392,7 @@ impl Arith {
                     (value * b * self.div(1.0, a), value * self.ln(a.abs()))
                 }
             }
-            Bin::PowAbs => (
-                b * a.abs().powf(b - 1.0) * sgn(a),
-                value * a.abs().ln(),
-            ),
+            Bin::PowAbs => (b * a.abs().powf(b - 1.0) * sgn(a), value * a.abs().ln()),
             Bin::PowSigned => (b * a.abs().powf(b - 1.0), value * a.abs().ln()),
             Bin::PowC => (b * a.powf(b - 1.0), value * a.ln()),
             Bin::Min => {
@@ -415,12 +417,10 @@ impl Arith {
 
     /// Whether a result is a domain error: in a B source ngspice's `HUGE` (+∞) and NaN (which
     /// ngspice would carry into the matrix); in `.param` anything not finite.
+    #[inline(always)]
     pub fn is_error(self, x: f64) -> bool {
-        if self.behavioural() {
-            x == f64::INFINITY || x.is_nan()
-        } else {
-            !x.is_finite()
-        }
+        // One comparison decides for every finite value.
+        !(x.abs() < f64::INFINITY) && (x != f64::NEG_INFINITY || !self.behavioural())
     }
 }
 

@@ -72,8 +72,10 @@
 mod compile;
 mod eval;
 mod func;
+mod linear;
 mod math;
 mod program;
+mod verify;
 
 pub use compile::{compile, CompileError, Context};
 pub use eval::Scratch;

@@ -1,38 +1,183 @@
-//! The compiled form of an expression: bytecode for a value stack, its constants and `pwl`
+//! The compiled form of an expression: three-address code over a register file, its `pwl`
 //! tables, the control slots it reads, and what is known about it in time.
 //!
-//! Each instruction pops its operands from the stack and pushes its result; the stack never
-//! holds more than [`Program::stack_size`] values (checked when the program is built). An
-//! operator with one constant operand carries it inline (`BinL`: constant on the left, `BinR`:
-//! on the right) instead of pushing it.
+//! The register file is: one register per control (`0..n`, loaded from the caller's values),
+//! one for `time` (`n`), then one per instruction result. Every instruction writes a fresh
+//! register (except the two branches of a ternary, which both write its result register), so
+//! nothing is overwritten while it is still needed. Linear parts of an expression are fused
+//! into one instruction: `Rv*i(vs) + kt*abs(i(vs))*i(vs)` is `abs`, a scaled product and one
+//! two-term linear combination.
 
 use super::func::Func;
 use super::math::{Arith, Bin, PwlTable};
 use crate::parse::ast::Span;
 use std::fmt;
 
-/// One instruction.
+/// A register index.
+pub(crate) type Reg = u32;
+
+/// One instruction; `dst` is the register written.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Op {
+    Const {
+        dst: Reg,
+        c: f64,
+    },
+    Copy {
+        dst: Reg,
+        a: Reg,
+    },
+    /// ka·a + k0
+    Lin1 {
+        dst: Reg,
+        a: Reg,
+        ka: f64,
+        k0: f64,
+    },
+    /// ka·a + kb·b + k0
+    Lin2 {
+        dst: Reg,
+        a: Reg,
+        ka: f64,
+        b: Reg,
+        kb: f64,
+        k0: f64,
+    },
+    /// (k·a)·b
+    Mul {
+        dst: Reg,
+        a: Reg,
+        b: Reg,
+        k: f64,
+    },
+    Bin {
+        dst: Reg,
+        op: Bin,
+        a: Reg,
+        b: Reg,
+    },
+    /// c OP b
+    BinL {
+        dst: Reg,
+        op: Bin,
+        c: f64,
+        b: Reg,
+    },
+    /// a OP c
+    BinR {
+        dst: Reg,
+        op: Bin,
+        a: Reg,
+        c: f64,
+    },
+    Call {
+        dst: Reg,
+        f: Func,
+        a: Reg,
+    },
+    Not {
+        dst: Reg,
+        a: Reg,
+    },
+    Pwl {
+        dst: Reg,
+        a: Reg,
+        table: u32,
+    },
+    /// Jump to `target` when `cond` is 0.
+    JumpIfZero {
+        cond: Reg,
+        target: u32,
+    },
+    Jump {
+        target: u32,
+    },
+}
+
+impl Op {
+    /// The register written, if any.
+    pub(crate) fn dst(&self) -> Option<Reg> {
+        match *self {
+            Op::Const { dst, .. }
+            | Op::Copy { dst, .. }
+            | Op::Lin1 { dst, .. }
+            | Op::Lin2 { dst, .. }
+            | Op::Mul { dst, .. }
+            | Op::Bin { dst, .. }
+            | Op::BinL { dst, .. }
+            | Op::BinR { dst, .. }
+            | Op::Call { dst, .. }
+            | Op::Not { dst, .. }
+            | Op::Pwl { dst, .. } => Some(dst),
+            Op::JumpIfZero { .. } | Op::Jump { .. } => None,
+        }
+    }
+
+    pub(crate) fn set_dst(&mut self, to: Reg) {
+        match self {
+            Op::Const { dst, .. }
+            | Op::Copy { dst, .. }
+            | Op::Lin1 { dst, .. }
+            | Op::Lin2 { dst, .. }
+            | Op::Mul { dst, .. }
+            | Op::Bin { dst, .. }
+            | Op::BinL { dst, .. }
+            | Op::BinR { dst, .. }
+            | Op::Call { dst, .. }
+            | Op::Not { dst, .. }
+            | Op::Pwl { dst, .. } => *dst = to,
+            Op::JumpIfZero { .. } | Op::Jump { .. } => {}
+        }
+    }
+
+    /// Apply `f` to every register the instruction names.
+    pub(crate) fn renumber(&mut self, f: impl Fn(Reg) -> Reg) {
+        match self {
+            Op::Const { dst, .. } => *dst = f(*dst),
+            Op::Copy { dst, a }
+            | Op::Lin1 { dst, a, .. }
+            | Op::BinR { dst, a, .. }
+            | Op::Call { dst, a, .. }
+            | Op::Not { dst, a }
+            | Op::Pwl { dst, a, .. }
+            | Op::BinL { dst, b: a, .. } => {
+                *dst = f(*dst);
+                *a = f(*a);
+            }
+            Op::Lin2 { dst, a, b, .. } | Op::Mul { dst, a, b, .. } | Op::Bin { dst, a, b, .. } => {
+                *dst = f(*dst);
+                *a = f(*a);
+                *b = f(*b);
+            }
+            Op::JumpIfZero { cond, .. } => *cond = f(*cond),
+            Op::Jump { .. } => {}
+        }
+    }
+
+    /// The registers read (at most two).
+    pub(crate) fn reads(&self) -> [Option<Reg>; 2] {
+        match *self {
+            Op::Const { .. } | Op::Jump { .. } => [None, None],
+            Op::Copy { a, .. }
+            | Op::Lin1 { a, .. }
+            | Op::BinR { a, .. }
+            | Op::Call { a, .. }
+            | Op::Not { a, .. }
+            | Op::Pwl { a, .. } => [Some(a), None],
+            Op::BinL { b, .. } => [Some(b), None],
+            Op::Lin2 { a, b, .. } | Op::Mul { a, b, .. } | Op::Bin { a, b, .. } => {
+                [Some(a), Some(b)]
+            }
+            Op::JumpIfZero { cond, .. } => [Some(cond), None],
+        }
+    }
+}
+
+/// Where the result is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Output {
+    Reg(Reg),
     Const(f64),
-    Time,
-    /// Push control slot `k`.
-    Load(u32),
-    Neg,
-    Not,
-    /// A one-argument function.
-    Call(Func),
-    /// Both operands on the stack (`a` below `b`).
-    Bin(Bin),
-    /// `c OP top`.
-    BinL(Bin, f64),
-    /// `top OP c`.
-    BinR(Bin, f64),
-    /// `pwl` of the top with table `k`.
-    Pwl(u32),
-    /// Pop; jump to the target when the value is 0.
-    JumpIfZero(u32),
-    Jump(u32),
 }
 
 /// What a control slot reads.
@@ -66,13 +211,16 @@ impl Control {
 pub enum TimeBreak {
     At(f64),
     /// `first`, `first + period`, `first + 2·period`, … (from `floor`, `ceil`, `int`, `nint`).
-    Every { first: f64, period: f64 },
+    Every {
+        first: f64,
+        period: f64,
+    },
 }
 
 /// A value out of range during evaluation (ngspice: "… out of range for …").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DomainError {
-    /// The operator or function: `"/"`, `"sqrt"`, `"-"` (negation), …
+    /// The operator or function: `"/"`, `"sqrt"`, `"*"`, …
     pub op: &'static str,
     /// Its arguments (one or two).
     pub args: [f64; 2],
@@ -121,7 +269,9 @@ pub struct Program {
     pub(crate) tables: Vec<PwlTable>,
     pub(crate) controls: Vec<Control>,
     pub(crate) breaks: Vec<TimeBreak>,
-    pub(crate) stack: usize,
+    /// Size of the register file (controls, time, results).
+    pub(crate) registers: usize,
+    pub(crate) output: Output,
     pub(crate) arith: Arith,
 }
 
@@ -132,22 +282,42 @@ impl Program {
         &self.controls
     }
 
+    /// The register of `time`.
+    pub(crate) fn time_register(&self) -> Reg {
+        self.controls.len() as Reg
+    }
+
+    /// Whether register `r` is read by the code or is the result.
+    fn uses(&self, wanted: impl Fn(Reg) -> bool) -> bool {
+        self.code
+            .iter()
+            .flat_map(|op| op.reads())
+            .flatten()
+            .chain(match self.output {
+                Output::Reg(r) => Some(r),
+                Output::Const(_) => None,
+            })
+            .any(wanted)
+    }
+
     /// Whether the value depends on any control (after constant folding and dropping the
     /// branches of constant conditions).
     pub fn depends_on_controls(&self) -> bool {
-        self.code.iter().any(|op| matches!(op, Op::Load(_)))
+        let time = self.time_register();
+        self.uses(|r| r < time)
     }
 
     /// Whether the value depends on `time`.
     pub fn depends_on_time(&self) -> bool {
-        self.code.iter().any(|op| matches!(op, Op::Time))
+        let time = self.time_register();
+        self.uses(|r| r == time)
     }
 
     /// The value, when the program is a constant.
     pub fn constant(&self) -> Option<f64> {
-        match self.code.as_slice() {
-            [Op::Const(c)] => Some(*c),
-            _ => None,
+        match self.output {
+            Output::Const(c) => Some(c),
+            Output::Reg(_) => None,
         }
     }
 
@@ -157,9 +327,9 @@ impl Program {
         &self.breaks
     }
 
-    /// Values the evaluation stack holds at most.
-    pub fn stack_size(&self) -> usize {
-        self.stack
+    /// Size of the register file an evaluation uses.
+    pub fn registers(&self) -> usize {
+        self.registers
     }
 
     /// Number of instructions (for diagnostics and benchmarks).

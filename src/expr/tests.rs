@@ -69,11 +69,17 @@ fn values_match_rust_math() {
         ("min(v(a), 0.2) + max(v(a), 0.2)", 0.2 + x),
         ("uramp(v(a) - 0.5) + uramp(v(a))", x),
         ("u(v(a)) + 2*u(-v(a)) + sgn(-v(a))", 0.0),
-        ("floor(10*v(a)) + ceil(v(a)) + nint(2.5) + int(-2.7)", 3.0 + 1.0 + 2.0 - 2.0),
+        (
+            "floor(10*v(a)) + ceil(v(a)) + nint(2.5) + int(-2.7)",
+            3.0 + 1.0 + 2.0 - 2.0,
+        ),
         ("u2(v(a)) + u2(5)", x + 1.0),
         ("v(a) > 0.3 ? 10 : 20", 10.0),
         ("ternary_fcn(v(a) < 0.3, 10, 20)", 20.0),
-        ("!(v(a) == 0.37) + (v(a) != 1) + (v(a) <= 0.37) + (v(a) >= 1)", 2.0),
+        (
+            "!(v(a) == 0.37) + (v(a) != 1) + (v(a) <= 0.37) + (v(a) >= 1)",
+            2.0,
+        ),
         ("(v(a) > 0) && (v(a) < 1) || 0", 1.0),
         ("pwl(v(a), 0, 1, 1, 3)", 1.0 + 2.0 * x),
         ("rv*v(a) + kt*abs(v(a))*v(a)", 2.5 * x + 0.75 * x * x),
@@ -122,7 +128,10 @@ fn behavioural_domain_follows_ngspice() {
     }
     let e = at(&program("1 + sqrt(v(a))"), &[-1.0], 0.0).unwrap_err();
     assert_eq!(e.span.map(|s| s.col), Some(5));
-    assert_eq!(e.to_string(), "sqrt(-1) is out of range (the result is inf)");
+    assert_eq!(
+        e.to_string(),
+        "sqrt(-1) is out of range (the result is inf)"
+    );
 }
 
 #[test]
@@ -140,7 +149,13 @@ fn param_dialect_follows_numparam() {
     assert_eq!(v("sqr(3) + int(-2.5)"), Ok(7.0));
     assert_eq!(v("t * 2"), Ok(1.6));
     assert_eq!(param_program("t*2").map(|p| p.constant()), Ok(Some(1.6)));
-    for text in ["1/zero", "sqrt(-4)", "ln(zero)", "pow(-8, 1/3)", "exp(1000)"] {
+    for text in [
+        "1/zero",
+        "sqrt(-4)",
+        "ln(zero)",
+        "pow(-8, 1/3)",
+        "exp(1000)",
+    ] {
         assert!(v(text).is_err(), "{text}");
     }
     assert!(v("1/zero").is_err_and(|e| e.is_division_by_zero()));
@@ -191,7 +206,7 @@ fn only_the_branch_taken_runs_and_constant_conditions_fold() {
     assert_eq!((v, g[0]), (2.0, 0.25));
     // A constant condition keeps only its branch (the dead one's failure never happens).
     let folded = program("rv > 1 ? 2*v(a) : sqrt(-1)");
-    assert_eq!(folded.len(), 2);
+    assert_eq!(folded.len(), 1);
     assert_eq!(at(&folded, &[3.0], 0.0).map(|r| r.0), Ok(6.0));
     assert_eq!(program("zero ? v(a) : 5").constant(), Some(5.0));
     // A failing constant operation is kept, to fail when it runs.
@@ -231,11 +246,7 @@ fn time_breakpoints() {
     assert_eq!(b("u(time-1m)"), [TimeBreak::At(1e-3)]);
     assert_eq!(
         b("pwl(time, 0, 0, 1m, 1, 2m, 0)"),
-        [
-            TimeBreak::At(0.0),
-            TimeBreak::At(1e-3),
-            TimeBreak::At(2e-3)
-        ]
+        [TimeBreak::At(0.0), TimeBreak::At(1e-3), TimeBreak::At(2e-3)]
     );
     assert_eq!(
         b("floor(time/0.8)"),
@@ -256,7 +267,10 @@ fn time_breakpoints() {
         [TimeBreak::At(2.0), TimeBreak::At(3.0)]
     );
     assert_eq!(b("2*time - 1 > 0 ? 1 : 0"), [TimeBreak::At(0.5)]);
-    assert_eq!(b("min(time, 4) + uramp(3 - time)"), [TimeBreak::At(3.0), TimeBreak::At(4.0)]);
+    assert_eq!(
+        b("min(time, 4) + uramp(3 - time)"),
+        [TimeBreak::At(3.0), TimeBreak::At(4.0)]
+    );
     // Not affine in time, or not in time at all: nothing is known.
     assert!(b("u(sin(time))").is_empty());
     assert!(b("u(v(a) - 1)").is_empty());
@@ -295,7 +309,8 @@ fn deep_trees_built_by_code_compile_without_recursion() {
         );
     }
     let p = compile(&e, &Context::behavioural(&lookup)).unwrap();
-    assert_eq!(p.stack_size(), 2);
+    // The whole sum is one linear form: 200 000·v(a), one instruction.
+    assert_eq!((p.len(), p.registers()), (1, 3));
     let (v, g) = at(&p, &[1.5], 0.0).unwrap();
     assert_eq!((v, g[0]), (300_000.0, 200_000.0));
     // Drop iteratively: the default drop of a deep Box chain would overflow.
@@ -330,7 +345,9 @@ fn expression() -> impl Strategy<Value = String> {
             pair.clone()
                 .prop_map(|(a, b)| format!("pow(2+sin({a}), {b}/3)")),
             inner.clone().prop_map(|a| format!("pwr(tanh({a}), 3)")),
-            inner.clone().prop_map(|a| format!("sqrt(({a})*({a})+0.25)")),
+            inner
+                .clone()
+                .prop_map(|a| format!("sqrt(({a})*({a})+0.25)")),
             inner.clone().prop_map(|a| format!("ln(({a})*({a})+0.5)")),
             inner.clone().prop_map(|a| format!("log10(abs({a})+0.5)")),
             inner.clone().prop_map(|a| format!("exp(tanh({a}))")),
@@ -404,7 +421,7 @@ proptest! {
     #[test]
     fn every_random_expression_compiles_to_a_verified_program(text in expression()) {
         let p = program(&text);
-        prop_assert!(p.stack_size() >= 1);
+        prop_assert!(p.registers() > p.controls().len());
         // Emitted text reads back to the same tree.
         let expr = parse_expression(&text, Grammar::Behavioural).unwrap();
         let again = parse_expression(&expr.to_string(), Grammar::Behavioural).unwrap();

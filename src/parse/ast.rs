@@ -74,7 +74,10 @@ pub enum Expr {
         span: Span,
     },
     /// `i(source)`: the branch current of an element; `span` is where the `i` starts.
-    Current { source: String, span: Span },
+    Current {
+        source: String,
+        span: Span,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -14,7 +14,7 @@
 //! B-source instance parameters (`tc1=`, `m=`, …) and the POLY, TABLE, LAPLACE, FREQ and
 //! CHEBYSHEV forms are refused by name.
 
-use super::ast::{ControlledOutput, ElementKind, Expr, Span};
+use super::ast::{ControlledOutput, ElementKind, Expr, Span, Value};
 use super::cards::{Kind, Token};
 use super::diag::{to_u32, Diag};
 use super::element::{leftover, two_nodes, Form};
@@ -22,7 +22,15 @@ use super::expr::{self, Grammar};
 use super::fields::{Fields, Unit};
 
 /// Instance parameters ngspice accepts after a B source's expression.
-const B_PARAMETERS: [&str; 7] = ["tc1", "tc2", "temp", "dtemp", "m", "reciproctc", "reciprocm"];
+const B_PARAMETERS: [&str; 7] = [
+    "tc1",
+    "tc2",
+    "temp",
+    "dtemp",
+    "m",
+    "reciproctc",
+    "reciprocm",
+];
 
 /// Forms of E/F/G/H that ngspice (or PSpice) has and hemospice does not.
 const UNSUPPORTED_FORMS: [&str; 5] = ["poly", "table", "laplace", "freq", "chebyshev"];
@@ -63,7 +71,7 @@ fn refuse_form(f: &Fields<'_, '_>, form: &Form<'_>) -> Result<(), Diag> {
 }
 
 /// A gain: `value` or `gain=value`, and nothing after it.
-fn gain(f: &mut Fields<'_, '_>, form: &Form<'_>, what: &'static str) -> Result<super::ast::Value, Diag> {
+fn gain(f: &mut Fields<'_, '_>, form: &Form<'_>, what: &'static str) -> Result<Value, Diag> {
     let _ = f.eat_assign_of("gain");
     let value = f.value(form.expected(what), Unit::Other)?;
     if let Some(t) = f.peek().filter(|_| f.value_ahead()) {
@@ -96,7 +104,9 @@ pub(super) fn voltage_controlled(
         ControlledOutput::Voltage => ("vol", "vcvs"),
         ControlledOutput::Current => ("cur", "vccs"),
     };
-    if f.peek().is_some_and(|t| t.is_keyword("value") || t.is_keyword(alias)) {
+    if f.peek()
+        .is_some_and(|t| t.is_keyword("value") || t.is_keyword(alias))
+    {
         f.next();
         f.eat_punct('=');
         let expr = expression(f, form)?;
@@ -262,7 +272,10 @@ fn expression(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<Expr, Diag> {
             ));
         }
         if t.kind == Kind::Quoted {
-            return Err(f.error_at(&t, format!("unexpected string \"{}\" in an expression", t.text)));
+            return Err(f.error_at(
+                &t,
+                format!("unexpected string \"{}\" in an expression", t.text),
+            ));
         }
         tokens.push(t);
         f.next();
@@ -292,7 +305,11 @@ fn expression(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<Expr, Diag> {
                      so it reads as '{}'; use parentheses to group",
                     form.noun,
                     form.name,
-                    removed.text.split_whitespace().collect::<Vec<_>>().join(" ")
+                    removed
+                        .text
+                        .split_whitespace()
+                        .collect::<Vec<_>>()
+                        .join(" ")
                 ),
             );
         }

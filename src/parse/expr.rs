@@ -164,9 +164,8 @@ impl Parser<'_, '_> {
     /// "unexpected X" at the current position (or "ends where … was expected").
     fn unexpected(&self) -> ExprError {
         match self.rest().chars().next() {
-            None => self.error_here(
-                "expression ends where a number, name, function or '(' was expected",
-            ),
+            None => self
+                .error_here("expression ends where a number, name, function or '(' was expected"),
             Some('=') => self.error_here("unexpected '=' in expression (write '==' to compare)"),
             Some(c) => self.error_here(format!(
                 "unexpected '{c}' in expression (expected a number, name, function, operator \
@@ -201,9 +200,9 @@ impl Parser<'_, '_> {
         if self.peek() != Some(b':') {
             return Err(match self.rest().chars().next() {
                 None => self.error_at(question, "'?' without ':' in expression (c ? a : b)"),
-                Some(c) => self.error_here(format!(
-                    "expected the ':' of '?' (c ? a : b), found '{c}'"
-                )),
+                Some(c) => {
+                    self.error_here(format!("expected the ':' of '?' (c ? a : b), found '{c}'"))
+                }
             });
         }
         self.pos += 1;
@@ -213,11 +212,7 @@ impl Parser<'_, '_> {
             return Err(self.error_at(question, too_deep()));
         }
         Ok((
-            Expr::Ternary(
-                Box::new(cond.0),
-                Box::new(then.0),
-                Box::new(otherwise.0),
-            ),
+            Expr::Ternary(Box::new(cond.0), Box::new(then.0), Box::new(otherwise.0)),
             height,
         ))
     }
@@ -421,7 +416,9 @@ impl Parser<'_, '_> {
                         break;
                     }
                     None => return Err(self.error_at(open, "unclosed '(' in expression")),
-                    Some(_) => return Err(self.unexpected_in_parens("',' or ')' after an argument")),
+                    Some(_) => {
+                        return Err(self.unexpected_in_parens("',' or ')' after an argument"))
+                    }
                 }
             }
         }
@@ -464,7 +461,11 @@ impl Parser<'_, '_> {
             return Err(self.error_here(format!("expected {what}")));
         }
         self.pos += len;
-        Ok(self.text.get(start..self.pos).unwrap_or_default().to_string())
+        Ok(self
+            .text
+            .get(start..self.pos)
+            .unwrap_or_default()
+            .to_string())
     }
 
     /// `v(a)`, `v(a, b)` or `i(name)`, the cursor on the `(`.
@@ -533,15 +534,27 @@ mod tests {
     fn precedence_and_associativity() {
         assert_eq!(
             b("a + b*2"),
-            Ok(*bin(BinOp::Add, name("a"), bin(BinOp::Mul, name("b"), n(2.0))))
+            Ok(*bin(
+                BinOp::Add,
+                name("a"),
+                bin(BinOp::Mul, name("b"), n(2.0))
+            ))
         );
         assert_eq!(
             b("a-b-c"),
-            Ok(*bin(BinOp::Sub, bin(BinOp::Sub, name("a"), name("b")), name("c")))
+            Ok(*bin(
+                BinOp::Sub,
+                bin(BinOp::Sub, name("a"), name("b")),
+                name("c")
+            ))
         );
         assert_eq!(
             b("(a+b)/2k"),
-            Ok(*bin(BinOp::Div, bin(BinOp::Add, name("a"), name("b")), n(2e3)))
+            Ok(*bin(
+                BinOp::Div,
+                bin(BinOp::Add, name("a"), name("b")),
+                n(2e3)
+            ))
         );
         // ngspice: -2^2 = -4, 2^3^2 = 64, 2**3 is 2^3.
         assert_eq!(b("-2^2"), Ok(*neg(bin(BinOp::Pow, n(2.0), n(2.0)))));
@@ -552,15 +565,20 @@ mod tests {
         assert_eq!(b("2**3"), b("2^3"));
         assert_eq!(
             b("2^-3^2"),
-            Ok(*bin(BinOp::Pow, n(2.0), neg(bin(BinOp::Pow, n(3.0), n(2.0)))))
+            Ok(*bin(
+                BinOp::Pow,
+                n(2.0),
+                neg(bin(BinOp::Pow, n(3.0), n(2.0)))
+            ))
         );
-        assert_eq!(
-            b("-a*b"),
-            Ok(*bin(BinOp::Mul, neg(name("a")), name("b")))
-        );
+        assert_eq!(b("-a*b"), Ok(*bin(BinOp::Mul, neg(name("a")), name("b"))));
         assert_eq!(
             b("a || b && c"),
-            Ok(*bin(BinOp::Or, name("a"), bin(BinOp::And, name("b"), name("c"))))
+            Ok(*bin(
+                BinOp::Or,
+                name("a"),
+                bin(BinOp::And, name("b"), name("c"))
+            ))
         );
         assert_eq!(
             b("a + 1 > b * 2"),
@@ -702,21 +720,40 @@ mod tests {
             (0, "unclosed '(' in expression")
         );
         let e = b("a+b)").unwrap_err();
-        assert_eq!((e.offset, e.message.as_str()), (3, "unmatched ')' in expression"));
+        assert_eq!(
+            (e.offset, e.message.as_str()),
+            (3, "unmatched ')' in expression")
+        );
         let e = b("1 + foo(2)").unwrap_err();
         assert_eq!(e.offset, 4);
-        assert!(e.message.contains("unknown function 'foo'"), "{}", e.message);
+        assert!(
+            e.message.contains("unknown function 'foo'"),
+            "{}",
+            e.message
+        );
         let e = b("ddt(v(a))").unwrap_err();
         assert_eq!(e.message, "function 'ddt' is not supported");
         let e = b("min(1, 2, 3)").unwrap_err();
-        assert!(e.message.contains("'min' takes 2 arguments, found 3"), "{}", e.message);
+        assert!(
+            e.message.contains("'min' takes 2 arguments, found 3"),
+            "{}",
+            e.message
+        );
         let e = b("pwl(time, 0, 0)").unwrap_err();
-        assert!(e.message.contains("'pwl' takes x and two or more"), "{}", e.message);
+        assert!(
+            e.message.contains("'pwl' takes x and two or more"),
+            "{}",
+            e.message
+        );
         let e = b("c ? 1").unwrap_err();
         assert_eq!(e.offset, 2);
         assert!(e.message.contains("'?' without ':'"), "{}", e.message);
         let e = b("c ? 1 ) 2").unwrap_err();
-        assert!(e.message.contains("expected the ':' of '?'"), "{}", e.message);
+        assert!(
+            e.message.contains("expected the ':' of '?'"),
+            "{}",
+            e.message
+        );
         let e = b("a = b").unwrap_err();
         assert!(e.message.contains("'=='"), "{}", e.message);
         let e = b("v(a b)").unwrap_err();
@@ -748,7 +785,10 @@ mod tests {
             );
         }
         let ternaries = "a ? 1 : ".repeat(100_000) + "2";
-        assert!(b(&ternaries).unwrap_err().message.contains("nested too deeply"));
+        assert!(b(&ternaries)
+            .unwrap_err()
+            .message
+            .contains("nested too deeply"));
         let calls = format!("{}1{}", "abs(".repeat(100_000), ")".repeat(100_000));
         assert!(b(&calls).unwrap_err().message.contains("nested too deeply"));
         let fine = vec!["a"; 200].join("*");

@@ -123,6 +123,7 @@ pub fn parse_expression(text: &str, grammar: Grammar) -> Result<ast::Expr, Parse
         line: 1,
         col: col(offset),
     };
-    expr::parse(text, grammar, &locate)
-        .map_err(|e| Diag::new(0, 1, col(e.offset), e.message).into_parse_error("<expression>", Some(text)))
+    expr::parse(text, grammar, &locate).map_err(|e| {
+        Diag::new(0, 1, col(e.offset), e.message).into_parse_error("<expression>", Some(text))
+    })
 }

@@ -153,7 +153,9 @@ fn behavioural_expressions_evaluate_as_in_ngspice_over_a_transient() {
     }
     let mut deck = String::from("expressions against ngspice\n");
     deck.push_str(&params_card());
-    deck.push_str("Va a 0 SIN(0 1.9 1.3k)\nVb b 0 PWL(0 -2 2m 2.2)\nVs s 0 SIN(0.2 1 700)\nRs s 0 2\n");
+    deck.push_str(
+        "Va a 0 SIN(0 1.9 1.3k)\nVb b 0 PWL(0 -2 2m 2.2)\nVs s 0 SIN(0.2 1 700)\nRs s 0 2\n",
+    );
     for (k, text) in TRANSIENT_EXPRESSIONS.iter().enumerate() {
         deck.push_str(&format!("B{k} n{k} 0 V={text}\nR{k} n{k} 0 1\n"));
     }
@@ -206,7 +208,11 @@ fn constant_expressions_evaluate_as_in_ngspice() {
     }
     deck.push_str(".op\n.end\n");
     let plots = run_ngspice(&deck);
-    assert_agrees(&plots[0], &behavioural_programs(&deck), CONSTANT_EXPRESSIONS);
+    assert_agrees(
+        &plots[0],
+        &behavioural_programs(&deck),
+        CONSTANT_EXPRESSIONS,
+    );
 }
 
 /// `.param`/`{…}` expressions (numparam's dialect), each the DC value of a source.
@@ -236,7 +242,9 @@ fn param_expressions_evaluate_as_in_ngspice() {
     let mut deck = String::from("param expressions against ngspice\n");
     deck.push_str(&params_card());
     for (k, text) in PARAM_EXPRESSIONS.iter().enumerate() {
-        deck.push_str(&format!(".param p{k} = {{{text}}}\nV{k} n{k} 0 DC {{p{k}}}\nR{k} n{k} 0 1\n"));
+        deck.push_str(&format!(
+            ".param p{k} = {{{text}}}\nV{k} n{k} 0 DC {{p{k}}}\nR{k} n{k} 0 1\n"
+        ));
     }
     deck.push_str(".op\n.end\n");
     let plots = run_ngspice(&deck);
@@ -257,10 +265,19 @@ fn param_expressions_evaluate_as_in_ngspice() {
 #[test]
 fn param_errors_name_the_element() {
     for (value, fragment) in [
-        ("{sqrt(-4)}", "sqrt(-4) is out of range (not a number) in resistor r1"),
+        (
+            "{sqrt(-4)}",
+            "sqrt(-4) is out of range (not a number) in resistor r1",
+        ),
         ("{1/0}", "division by zero in resistor r1"),
-        ("{v(a)}", "v(a) is only available in behavioural-source expressions"),
-        ("{pow(-8, 1/3)}", "pow(-8, 0.3333333333333333) is out of range"),
+        (
+            "{v(a)}",
+            "v(a) is only available in behavioural-source expressions",
+        ),
+        (
+            "{pow(-8, 1/3)}",
+            "pow(-8, 0.3333333333333333) is out of range",
+        ),
     ] {
         let deck = format!("t\nV1 a 0 1\nR1 a 0 {value}\n.end\n");
         let parsed = parse_str(&deck, "deck.cir").unwrap_or_else(|e| panic!("{e}"));

@@ -350,11 +350,10 @@ fn params_and_expressions() {
             "e",
             &Value::Expr(Expr::Binary(
                 BinOp::Div,
-                Box::new(Expr::Unary(UnaryOp::Neg, Box::new(Expr::Binary(
-                    BinOp::Add,
-                    param("a"),
-                    param("b")
-                )))),
+                Box::new(Expr::Unary(
+                    UnaryOp::Neg,
+                    Box::new(Expr::Binary(BinOp::Add, param("a"), param("b")))
+                )),
                 Box::new(Expr::Number(2.0))
             ))
         )
@@ -1075,14 +1074,29 @@ const CONTROLLED_ERRORS: &[(&str, usize, usize, &str)] = &[
         8,
         "expected V=expr or I=expr for behavioural source B1",
     ),
-    ("t\nB1 a 0 V=\n", 2, 11, "expected an expression for behavioural source B1"),
+    (
+        "t\nB1 a 0 V=\n",
+        2,
+        11,
+        "expected an expression for behavioural source B1",
+    ),
     ("t\nB1 a 0 V=1 + foo(2)\n", 2, 14, "unknown function 'foo'"),
     ("t\nB1 a 0 V=(1+2\n", 2, 10, "unclosed '(' in expression"),
     ("t\nB1 a 0 V=1+2)\n", 2, 13, "unmatched ')'"),
     ("t\nB1 a 0 V=v(a) > 0 ? 2\n", 2, 19, "'?' without ':'"),
     ("t\nB1 a 0 V=1 +\n+ sqrt(2\n", 3, 7, "unclosed '('"),
-    ("t\nB1 a 0 V=min(1)\n", 2, 10, "function 'min' takes 2 arguments, found 1"),
-    ("t\nB1 a 0 V=ddt(v(a))\n", 2, 10, "function 'ddt' is not supported"),
+    (
+        "t\nB1 a 0 V=min(1)\n",
+        2,
+        10,
+        "function 'min' takes 2 arguments, found 1",
+    ),
+    (
+        "t\nB1 a 0 V=ddt(v(a))\n",
+        2,
+        10,
+        "function 'ddt' is not supported",
+    ),
     (
         "t\nB1 a 0 V=v(a) tc1=1\n",
         2,
@@ -1131,13 +1145,13 @@ const CONTROLLED_ERRORS: &[(&str, usize, usize, &str)] = &[
         8,
         "the TABLE form of voltage-controlled current source G1 is not supported",
     ),
+    ("t\nE1 a 0 LAPLACE {v(1)} {1/s}\n", 2, 8, "the LAPLACE form"),
     (
-        "t\nE1 a 0 LAPLACE {v(1)} {1/s}\n",
+        "t\nF1 a 0 POLY(1) V1 0 1\n",
         2,
         8,
-        "the LAPLACE form",
+        "the POLY form of current-controlled",
     ),
-    ("t\nF1 a 0 POLY(1) V1 0 1\n", 2, 8, "the POLY form of current-controlled"),
     (
         "t\nE1 a 0 b 0 2 3\n",
         2,
@@ -1156,9 +1170,9 @@ const CONTROLLED_ERRORS: &[(&str, usize, usize, &str)] = &[
 fn controlled_source_errors_report_line_column_and_message() {
     let mut failures = Vec::new();
     for &(deck, line, col, fragment) in CONTROLLED_ERRORS {
-        let got = parse_str(deck, "t.cir").map(|_| ()).map_err(|e| {
-            ((e.line, e.col), e.message)
-        });
+        let got = parse_str(deck, "t.cir")
+            .map(|_| ())
+            .map_err(|e| ((e.line, e.col), e.message));
         match got {
             Err((at, message)) if message.contains(fragment) && at == (line, col) => {}
             other => failures.push(format!(
