@@ -399,7 +399,7 @@ impl Compiler<'_, '_> {
                 self.values.push(Lin::reg(TIME));
                 return Ok(());
             }
-            (Dialect::Behavioural, "temper") => Some(self.ctx.temperature),
+            (_, "temper") => Some(self.ctx.temperature),
             (Dialect::Behavioural, "hertz") => Some(0.0),
             (Dialect::Behavioural, "pi") => Some(std::f64::consts::PI),
             (Dialect::Behavioural, "e") => Some(std::f64::consts::E),
@@ -409,7 +409,7 @@ impl Compiler<'_, '_> {
             self.values.push(Lin::constant(x));
             return Ok(());
         }
-        if matches!(lower.as_str(), "time" | "temper" | "hertz") {
+        if matches!(lower.as_str(), "time" | "hertz") {
             return Err(error(
                 format!(
                     "'{name}' is only available in behavioural-source expressions (B, E/G \
@@ -644,7 +644,16 @@ impl Compiler<'_, '_> {
             return;
         };
         match f {
-            Func::U | Func::Uramp | Func::Sgn | Func::Abs => self.breakpoint_at((a, b), 0.0),
+            Func::U
+            | Func::Uramp
+            | Func::Sgn
+            | Func::Abs
+            | Func::Eq0
+            | Func::Ne0
+            | Func::Gt0
+            | Func::Lt0
+            | Func::Ge0
+            | Func::Le0 => self.breakpoint_at((a, b), 0.0),
             Func::U2 => {
                 self.breakpoint_at((a, b), 0.0);
                 self.breakpoint_at((a, b), 1.0);

@@ -7,7 +7,7 @@
 //! fixed-size arrays for up to [`FIXED_ROWS`] controls (the common case, so the per-control
 //! loops unroll), and slices of a flat buffer beyond that.
 
-use super::math::Arith;
+use super::math::{Arith, Bin};
 use super::program::{DomainError, Op, Output, Program, Reg};
 
 /// Working memory for evaluating a program: a register file and its gradient rows. Made for a
@@ -307,6 +307,30 @@ impl Program {
         }
     }
 
+    /// `c OP x` (`left`) or `x OP c` into `dst`, x in register `src`.
+    #[inline(always)]
+    fn with_constant<R: Rows>(
+        &self,
+        values: &mut [f64],
+        rows: &mut R,
+        (dst, op, src, c): (Reg, Bin, Reg, f64),
+        left: bool,
+    ) -> Result<(), ()> {
+        let arith = self.arith;
+        let x = values[src as usize];
+        let (a, b) = if left { (c, x) } else { (x, c) };
+        let r = arith.binary(op, a, b);
+        if arith.is_error(r) {
+            return Err(());
+        }
+        values[dst as usize] = r;
+        if R::ACTIVE {
+            let (da, db) = arith.binary_partials(op, a, b, r, left, !left);
+            rows.scale(dst as usize, src as usize, if left { db } else { da });
+        }
+        Ok(())
+    }
+
     fn run<R: Rows>(
         &self,
         controls: &[f64],
@@ -330,8 +354,8 @@ impl Program {
     ) -> Result<f64, usize> {
         let arith: Arith = self.arith;
         let n = self.controls.len();
-        for k in 0..n {
-            values[k] = controls.get(k).copied().unwrap_or(f64::NAN);
+        for (k, v) in values.iter_mut().take(n).enumerate() {
+            *v = controls.get(k).copied().unwrap_or(f64::NAN);
             rows.unit(k, k);
         }
         values[n] = time;
@@ -402,28 +426,12 @@ impl Program {
                     }
                 }
                 Op::BinL { dst, op, c, b } => {
-                    let y = values[b as usize];
-                    let r = arith.binary(op, c, y);
-                    if arith.is_error(r) {
-                        return Err(pc);
-                    }
-                    values[dst as usize] = r;
-                    if R::ACTIVE {
-                        let (_, db) = arith.binary_partials(op, c, y, r, true, false);
-                        rows.scale(dst as usize, b as usize, db);
-                    }
+                    self.with_constant(values, &mut rows, (dst, op, b, c), true)
+                        .map_err(|()| pc)?;
                 }
                 Op::BinR { dst, op, a, c } => {
-                    let x = values[a as usize];
-                    let r = arith.binary(op, x, c);
-                    if arith.is_error(r) {
-                        return Err(pc);
-                    }
-                    values[dst as usize] = r;
-                    if R::ACTIVE {
-                        let (da, _) = arith.binary_partials(op, x, c, r, false, true);
-                        rows.scale(dst as usize, a as usize, da);
-                    }
+                    self.with_constant(values, &mut rows, (dst, op, a, c), false)
+                        .map_err(|()| pc)?;
                 }
                 Op::Call { dst, f, a } => {
                     let x = values[a as usize];

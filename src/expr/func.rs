@@ -52,6 +52,14 @@ pub enum Func {
     Pwl,
     /// `ternary_fcn(c, a, b)`, the same as `c ? a : b`.
     TernaryFcn,
+    /// `eq0(x)` … `le0(x)`: 1 where x = 0 (≠ 0, > 0, < 0, ≥ 0, ≤ 0), else 0; ngspice builds
+    /// its comparisons from them and lets B sources call them.
+    Eq0,
+    Ne0,
+    Gt0,
+    Lt0,
+    Ge0,
+    Le0,
 }
 
 /// How many arguments a function takes.
@@ -106,6 +114,12 @@ const TABLE: &[(&str, Func)] = &[
     ("max", Func::Max),
     ("pwl", Func::Pwl),
     ("ternary_fcn", Func::TernaryFcn),
+    ("eq0", Func::Eq0),
+    ("ne0", Func::Ne0),
+    ("gt0", Func::Gt0),
+    ("lt0", Func::Lt0),
+    ("ge0", Func::Ge0),
+    ("le0", Func::Le0),
 ];
 
 /// ngspice functions refused with "… is not supported": time derivative and integral,

@@ -146,8 +146,8 @@ impl Arith {
         }
     }
 
-    /// ln in the dialect: B sources give −1e99 at 0 and +∞ (an error) below.
-    fn ln(self, x: f64) -> f64 {
+    /// A logarithm in the dialect: B sources give −1e99 at 0 and +∞ (an error) below.
+    fn log(self, x: f64, log: fn(f64) -> f64) -> f64 {
         if self.behavioural() {
             if x < 0.0 {
                 return f64::INFINITY;
@@ -156,19 +156,11 @@ impl Arith {
                 return LOG_OF_ZERO;
             }
         }
-        x.ln()
+        log(x)
     }
 
-    fn log10(self, x: f64) -> f64 {
-        if self.behavioural() {
-            if x < 0.0 {
-                return f64::INFINITY;
-            }
-            if x == 0.0 {
-                return LOG_OF_ZERO;
-            }
-        }
-        x.log10()
+    fn ln(self, x: f64) -> f64 {
+        self.log(x, f64::ln)
     }
 
     fn sqrt(self, x: f64) -> f64 {
@@ -218,7 +210,7 @@ impl Arith {
             Func::Sqrt => self.sqrt(x),
             Func::Exp => self.exp(x),
             Func::Ln => self.ln(x),
-            Func::Log10 => self.log10(x),
+            Func::Log10 => self.log(x, f64::log10),
             Func::Sin => self.sin(x),
             Func::Cos => self.cos(x),
             Func::Tan => self.tan(x),
@@ -245,6 +237,12 @@ impl Arith {
             Func::Nint => x.round_ties_even(),
             Func::Int => x.trunc(),
             Func::Sqr => x * x,
+            Func::Eq0 => flag(x == 0.0),
+            Func::Ne0 => flag(x != 0.0),
+            Func::Gt0 => flag(x > 0.0),
+            Func::Lt0 => flag(x < 0.0),
+            Func::Ge0 => flag(x >= 0.0),
+            Func::Le0 => flag(x <= 0.0),
             // Not one-argument functions: never compiled to a one-argument call.
             Func::Pow | Func::Pwr | Func::Min | Func::Max | Func::Pwl | Func::TernaryFcn => {
                 f64::NAN
@@ -285,6 +283,12 @@ impl Arith {
             Func::Sqr => 2.0 * x,
             Func::Sgn
             | Func::U
+            | Func::Eq0
+            | Func::Ne0
+            | Func::Gt0
+            | Func::Lt0
+            | Func::Ge0
+            | Func::Le0
             | Func::Floor
             | Func::Ceil
             | Func::Nint
@@ -419,8 +423,8 @@ impl Arith {
     /// ngspice would carry into the matrix); in `.param` anything not finite.
     #[inline(always)]
     pub fn is_error(self, x: f64) -> bool {
-        // One comparison decides for every finite value.
-        !(x.abs() < f64::INFINITY) && (x != f64::NEG_INFINITY || !self.behavioural())
+        // `is_finite` is one comparison, which decides for every finite value.
+        !x.is_finite() && (x != f64::NEG_INFINITY || !self.behavioural())
     }
 }
 

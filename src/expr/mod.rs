@@ -27,7 +27,8 @@
 //!   c·|a|^(c−1)·da; with a constant base: value·ln|a|·db; otherwise
 //!   value·(b·da/a + ln|a|·db), `/` and `ln` guarded as below;
 //! - `abs`: sgn(x) (0 at 0); `uramp`: u(x) (so 0.5 at 0); `u2`: u(x) − u(x−1);
-//!   `u`, `sgn`, `floor`, `ceil`, `nint`, `int`, comparisons, `!`, `&&`, `||`: 0;
+//!   `u`, `sgn`, `floor`, `ceil`, `nint`, `int`, `eq0` … `le0`, comparisons, `!`, `&&`, `||`:
+//!   0;
 //! - `min(a,b)`: da where a − b < 0, else db; `max(a,b)`: da where a − b > 0, else db;
 //! - ternary: the derivative of the branch taken;
 //! - `pwl`: the slope of the segment the value comes from (at a corner, the right-hand one;
@@ -59,10 +60,12 @@
 //! **Domain, `.param`** ([`Dialect::Param`], numparam): plain IEEE arithmetic, `pow(a,b)` is
 //! C's pow (−8 for `pow(-2,3)`, NaN for a negative base with a fractional exponent), `pwr(a,b)`
 //! and `^` are |a|^b, and any result that is not finite is an error. `0 == 1 < 2` groups as
-//! `(0 == 1) < 2` there (see `crate::parse`). `time`, `v()` and `i()` are refused.
+//! `(0 == 1) < 2` there (see `crate::parse`). `temper` is the circuit temperature (ngspice
+//! evaluates such values at it); `time`, `hertz`, `v()` and `i()` are refused.
 //!
 //! **Breakpoints.** [`Program::time_breakpoints`] lists where the value can jump or kink in
-//! time alone: the zero of the argument of `u`, `u2` (also at 1), `uramp`, `sgn`, `abs`, of a
+//! time alone: the zero of the argument of `u`, `u2` (also at 1), `uramp`, `sgn`, `abs`,
+//! `eq0` … `le0`, of a
 //! comparison's difference, `!`, `&&`, `||`, `min`/`max` (where the operands cross) and of a
 //! ternary condition; the corners of `pwl`; and the integer (for `nint`, half-integer)
 //! crossings of `floor`, `ceil`, `int`, `nint` as a periodic train — each only where that

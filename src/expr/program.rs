@@ -97,7 +97,19 @@ pub(crate) enum Op {
 impl Op {
     /// The register written, if any.
     pub(crate) fn dst(&self) -> Option<Reg> {
-        match *self {
+        let mut op = *self;
+        op.dst_mut().map(|d| *d)
+    }
+
+    /// Make the instruction write `to` instead.
+    pub(crate) fn set_dst(&mut self, to: Reg) {
+        if let Some(d) = self.dst_mut() {
+            *d = to;
+        }
+    }
+
+    fn dst_mut(&mut self) -> Option<&mut Reg> {
+        match self {
             Op::Const { dst, .. }
             | Op::Copy { dst, .. }
             | Op::Lin1 { dst, .. }
@@ -110,23 +122,6 @@ impl Op {
             | Op::Not { dst, .. }
             | Op::Pwl { dst, .. } => Some(dst),
             Op::JumpIfZero { .. } | Op::Jump { .. } => None,
-        }
-    }
-
-    pub(crate) fn set_dst(&mut self, to: Reg) {
-        match self {
-            Op::Const { dst, .. }
-            | Op::Copy { dst, .. }
-            | Op::Lin1 { dst, .. }
-            | Op::Lin2 { dst, .. }
-            | Op::Mul { dst, .. }
-            | Op::Bin { dst, .. }
-            | Op::BinL { dst, .. }
-            | Op::BinR { dst, .. }
-            | Op::Call { dst, .. }
-            | Op::Not { dst, .. }
-            | Op::Pwl { dst, .. } => *dst = to,
-            Op::JumpIfZero { .. } | Op::Jump { .. } => {}
         }
     }
 

@@ -85,6 +85,10 @@ fn values_match_rust_math() {
         ("rv*v(a) + kt*abs(v(a))*v(a)", 2.5 * x + 0.75 * x * x),
         ("pi*e", std::f64::consts::PI * std::f64::consts::E),
         ("temper + hertz", 27.0),
+        (
+            "eq0(v(a)) + ne0(v(a)) + 2*gt0(v(a)) + lt0(v(a)) + ge0(-v(a)) + le0(v(a))",
+            3.0,
+        ),
     ];
     for &(text, expected) in cases {
         let got = value(text, &[x], 0.0);
@@ -163,6 +167,7 @@ fn param_dialect_follows_numparam() {
     assert!(e.message.contains("only available in behavioural"), "{e}");
     assert_eq!(e.span.map(|s| s.col), Some(1));
     assert!(param_program("time").is_err());
+    assert_eq!(v("temper + 1"), Ok(28.0));
     let e = param_program("nosuch * 2").unwrap_err();
     assert_eq!(e.unknown.as_deref(), Some("nosuch"));
     assert_eq!(e.message, "unknown parameter nosuch");

@@ -53,19 +53,27 @@ pub(super) fn behavioural(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<Ele
     })
 }
 
-/// The POLY/TABLE/… keyword at the cursor, refused by name.
+/// Digital gate forms of E/G (`E1 out 0 nand(2) in1 0 in2 0 …`), ngspice's PSpice
+/// compatibility; a gate name followed by `(`.
+const GATES: [&str; 6] = ["and", "nand", "or", "nor", "xor", "nxor"];
+
+/// The POLY/TABLE/gate keyword at the cursor, refused by name.
 fn refuse_form(f: &Fields<'_, '_>, form: &Form<'_>) -> Result<(), Diag> {
+    let gate = |t: &Token<'_>| {
+        GATES.iter().any(|k| t.is_keyword(k)) && f.peek_at(1).is_some_and(|p| p.is_punct('('))
+    };
     match f.peek() {
-        Some(t) if UNSUPPORTED_FORMS.iter().any(|k| t.is_keyword(k)) => Err(f.error_at(
-            &t,
-            format!(
-                "the {} form of {} {} is not supported ({})",
-                t.text.to_uppercase(),
-                form.noun,
-                form.name,
-                form.usage
-            ),
-        )),
+        Some(t) if UNSUPPORTED_FORMS.iter().any(|k| t.is_keyword(k)) || gate(&t) => Err(f
+            .error_at(
+                &t,
+                format!(
+                    "the {} form of {} {} is not supported ({})",
+                    t.text.to_uppercase(),
+                    form.noun,
+                    form.name,
+                    form.usage
+                ),
+            )),
         _ => Ok(()),
     }
 }

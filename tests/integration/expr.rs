@@ -194,6 +194,7 @@ const CONSTANT_EXPRESSIONS: &[&str] = &[
     "pwl(3, 0,0, 1,1, 2,4) + pwl(-1, 0,0, 1,1, 2,4)",
     "sin(1e10) + cos(-7e5) + tan(1.5)",
     "rv > 1 ? kt : sqrt(-1)",
+    "eq0(0) + ne0(2) + gt0(1) + lt0(-1) + ge0(0) + le0(0) + 10*gt0(-1)",
 ];
 
 #[test]
@@ -260,6 +261,20 @@ fn param_expressions_evaluate_as_in_ngspice() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn temper_in_a_resistor_value_is_the_circuit_temperature() {
+    if !have_ngspice() {
+        return;
+    }
+    let deck = "temper\n.param rr=10\nR1 a 0 {rr + 40*TEMPER}\nV1 a 0 1\n.op\n.end\n";
+    let plots = run_ngspice(deck);
+    let current = plots[0].data[plots[0].find("i(v1)").unwrap()][0];
+    let parsed = parse_str(deck, "deck.cir").unwrap();
+    let (circuit, _) = elaborate(&parsed.deck).unwrap_or_else(|e| panic!("{e}"));
+    let ours = circuit.resistors[0].resistance;
+    assert!((ours + 1.0 / current).abs() < 1e-9 * ours, "{ours} vs {}", -1.0 / current);
 }
 
 #[test]
