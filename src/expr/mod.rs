@@ -8,17 +8,21 @@
 //!            v(n)/i(s) → control slots
 //! ```
 //!
-//! **Program.** A stack bytecode ([`Program`]): constants are folded at compile time (so a
-//! `.param` expression compiles to one constant), an operator with a constant operand carries
-//! it inline, and the ternary (also `ternary_fcn`) jumps, so only the chosen branch runs — as
-//! in ngspice, an error in the branch not taken does not count. Every distinct node of a
-//! `v(n)`/`v(n1, n2)` and every element of an `i(x)` is one control slot ([`Control`]), listed
-//! by [`Program::controls`] in order of first use with the span of that use. `v(a, b)` is
-//! `v(a) − v(b)`, two slots, as in ngspice: each slot is one unknown of the circuit (the
-//! ground node appears as a slot too; its value is 0). Names compare case-insensitively.
+//! **Program.** Three-address code over a register file ([`Program`]): the Young–Tsai drop
+//! `Rv*i(vs) + kt*abs(i(vs))*i(vs)` is three instructions, the double-Hill elastance of
+//! `benches/expr.rs` twenty. Constants are folded at compile time (a `.param`
+//! expression compiles to a constant), linear parts are fused into single instructions (see
+//! `linear`), an operator with a constant operand carries it inline, and the ternary (also
+//! `ternary_fcn`) jumps, so only the chosen branch runs — as in ngspice, an error in the branch
+//! not taken does not count. Every distinct node of a `v(n)`/`v(n1, n2)` and every element of
+//! an `i(x)` is one control slot ([`Control`]), listed by [`Program::controls`] in order of
+//! first use with the span of that use (uses in a branch dropped for a constant condition
+//! included). `v(a, b)` is `v(a) − v(b)`, two slots, as in ngspice: each slot is one unknown
+//! of the circuit (the ground node appears as a slot too; its value is 0). Names compare
+//! case-insensitively.
 //!
 //! **Derivatives.** [`Program::eval`] computes, alongside the value, the derivative with
-//! respect to every control by forward-mode automatic differentiation: each stack slot carries
+//! respect to every control by forward-mode automatic differentiation: each register carries
 //! its gradient. A zero incoming derivative contributes exactly zero (0 · ∞ is 0 here), which
 //! is what ngspice's symbolic differentiation gives for a subexpression that does not depend on
 //! a control. The rules are ngspice's (`inpptree.c`), where it has them:

@@ -274,7 +274,11 @@ fn temper_in_a_resistor_value_is_the_circuit_temperature() {
     let parsed = parse_str(deck, "deck.cir").unwrap();
     let (circuit, _) = elaborate(&parsed.deck).unwrap_or_else(|e| panic!("{e}"));
     let ours = circuit.resistors[0].resistance;
-    assert!((ours + 1.0 / current).abs() < 1e-9 * ours, "{ours} vs {}", -1.0 / current);
+    assert!(
+        (ours + 1.0 / current).abs() < 1e-9 * ours,
+        "{ours} vs {}",
+        -1.0 / current
+    );
 }
 
 #[test]
