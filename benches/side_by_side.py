@@ -12,6 +12,9 @@ noisy: only the ratio of medians taken in one run means anything.
 Cases:
 - arterial-shockley / arterial-ideal: `hemospice arterial` (10 cycles, `.tran 1m 8 … 1m`,
   reltol 1e-4), with Shockley and with sidiode valves;
+- arterial-yt-1 / arterial-yt-135: the Shockley deck with a Young–Tsai B drop
+  (`--stenosis-model young-tsai`) at a 50 % thoracic stenosis, and with a 10 % one in every
+  one of its 135 segments;
 - ladder-N: an N-section RLC ladder (series 1 Ω + 1 µH, shunt 1 nF, 50 Ω load) driven by a
   1 V pulse with 10 ns edges, `.tran 1n 1u 0 1n`: 1,000 steps; only the last node is saved,
   so the run measures the solver, not the disk.
@@ -20,6 +23,7 @@ Also prints hemospice's cost per section per step for the ladders (the scaling t
 
 import argparse
 import os
+import re
 import statistics
 import subprocess
 import sys
@@ -44,6 +48,17 @@ def ladder_deck(sections):
     lines.append(".tran 1n 1u 0 1n")
     lines.append(".end")
     return "\n".join(lines) + "\n"
+
+
+def every_segment(deck):
+    """`--stenosis KEY:K:10` for every segment `R<key>_<k> in <key>_<k>_m` of `deck`."""
+    args = []
+    with open(deck) as f:
+        for line in f:
+            m = re.match(r"R(\w+)_(\d+) \S+ (\S+)", line)
+            if m and not m.group(1).startswith("damp_") and m.group(3) == f"{m.group(1)}_{m.group(2)}_m":
+                args += ["--stenosis", f"{m.group(1)}:{m.group(2)}:10"]
+    return args
 
 
 def timed(argv, cwd):
@@ -74,6 +89,14 @@ def main():
         deck = os.path.join(work, f"arterial-{valves}.cir")
         subprocess.run([HEMOSPICE, "arterial", "--valves", valves, "-o", deck], check=True)
         cases.append((f"arterial-{valves}", deck, None))
+    young_tsai = [HEMOSPICE, "arterial", "--stenosis-model", "young-tsai"]
+    for name, stenoses in (
+        ("arterial-yt-1", ["--stenosis", "thoracic:50"]),
+        ("arterial-yt-135", every_segment(os.path.join(work, "arterial-shockley.cir"))),
+    ):
+        deck = os.path.join(work, f"{name}.cir")
+        subprocess.run(young_tsai + stenoses + ["-o", deck], check=True)
+        cases.append((name, deck, None))
     for n in (int(s) for s in args.sizes.split(",")):
         deck = os.path.join(work, f"ladder-{n}.cir")
         with open(deck, "w") as f:

@@ -214,7 +214,7 @@ fn larger(a: f64, b: f64) -> f64 {
 }
 
 /// Independent running minima in [`min_ratio`]: two 256-bit registers' worth (with four,
-/// the AVX2 copy stayed on 128-bit registers).
+/// the AVX2 copy would stay on 128-bit registers).
 const LANES: usize = 8;
 
 /// Minimum of `ratio` over the window's states, NaN skipped: [`LANES`] independent running

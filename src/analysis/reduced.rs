@@ -1,15 +1,15 @@
 //! Newton on the few unknowns that nonlinear elements read, for circuits that are linear
 //! apart from them: two-terminal junctions (diodes, ideal diodes — the arterial deck's four
-//! valves among ~600 unknowns) and flow-controlled behavioural voltage sources (`V=` laws
-//! of branch currents only: a Young–Tsai stenosis drop `Rv·Q + Kt·|Q|·Q`).
+//! valves among hundreds of unknowns) and behavioural voltage sources (an elastance heart's
+//! `V = E(t)·(v(vol) − V0)`, a Young–Tsai drop `V = Rv·Q + Kt·|Q|·Q`).
 //!
-//! A behavioural source that reads node voltages or outputs a current keeps the whole
-//! circuit on full Newton: on svZeroDSolver's chamber_elastance_inductor case (tanh valves
-//! `I=f(v, v)` beside an inductor, an elastance `V=f(v, v)`) the reduced solution differed
-//! from full Newton's by ~10⁻⁹ V at the valve nodes, within the Newton tolerance but enough
-//! for the truncation-error control to collapse the step at a valve closing (pinned by
-//! `reduced_newton_steps_aside_for_node_controlled_sources` in tests/integration/engine.rs
-//! and the zerod test `svzerod_cases_agree_with_their_references`).
+//! A behavioural current source keeps the whole circuit on full Newton: on svZeroDSolver's
+//! chamber_elastance_inductor case (tanh valves `I = f(v, v)` feeding an inductor) the
+//! reduced solution differed from full Newton's by ~10⁻⁹ V at the valve nodes, within the
+//! Newton tolerance but enough for the truncation-error control to collapse the step at a
+//! valve closing (pinned by the zerod test `svzerod_cases_agree_with_their_references`;
+//! `reduced_newton_steps_aside_for_behavioural_current_sources` in
+//! tests/integration/engine.rs checks the rule).
 //!
 //! With the linear part `A` (resistors, sources, linear controlled sources, companion
 //! conductances) factored once per step size, every nonlinear element reads *controls*
@@ -37,18 +37,21 @@
 //! `|y| ≫ |x|`), or when the reconstructed `x` does not reproduce the solved controls within
 //! the convergence tolerance (the rounding error of `y`, up to cond(A)·ε·|y|, survives the
 //! cancellation in `y − Z·ô`: a node fed only by a large inductor and junctions, where a
-//! short step makes `a0·L` huge, lost 2·10⁻⁵ V, which a diffusion capacitance `a0·C` of
-//! 10⁴ S turned into a spurious 0.3 A), the caller falls back to full Newton.
+//! short step makes `a0·L` huge, can lose 2·10⁻⁵ V, which a diffusion capacitance `a0·C` of
+//! 10⁴ S turns into a spurious 0.3 A: `netlists/regress_inductor_fed_diode.cir`), the caller
+//! falls back to full Newton.
 
 use super::newton::{NewtonFailure, NewtonState};
-use super::stamps::behavioural::{BehaviouralStamp, Tolerances};
+use super::stamps::behavioural::Tolerances;
 use super::system::{LoadContext, System};
 use super::wide;
 use crate::circuit::{Output, SimOptions};
 use crate::mna::FactorKey;
 use nalgebra::{DMatrix, DVector};
 
-/// More controls than this and the dense m×m work stops paying off.
+/// More controls than this and the dense m×m work per iteration outgrows a full
+/// factorisation (m² against the sparse LU's fill); no test depends on the exact value
+/// (`reduced_newton_steps_aside_for_too_many_controls` checks the step aside).
 pub const MAX_CONTROLS: usize = 24;
 
 /// Influence matrices kept, one per cached linear factorisation.
@@ -139,10 +142,7 @@ impl ReducedNewton {
         let junctions = sys.junction_count();
         let sources = &sys.behavioural.nonlinear;
         let reads_current = |u: &usize| *u >= sys.branch_base && *u < sys.size;
-        let flow_controlled = |b: &BehaviouralStamp| {
-            b.output == Output::Voltage && b.control_unknowns().iter().all(reads_current)
-        };
-        if !sources.iter().all(flow_controlled) {
+        if sources.iter().any(|b| b.output == Output::Current) {
             return None;
         }
         let mut behavioural = Behavioural::default();
@@ -413,7 +413,7 @@ impl ReducedNewton {
     }
 
     /// The Newton system `J·Δ = −F`, `F = c + S·o − w`, `J = I + S·D`, over the column-major
-    /// storage as plain slices (nalgebra's checked indexing through `self` reloaded every
+    /// storage as plain slices (nalgebra's checked indexing through `self` would reload every
     /// field on every entry).
     #[allow(clippy::needless_range_loop)]
     fn assemble(&mut self, state: &NewtonState) {
@@ -625,7 +625,7 @@ fn sane_scale(x: &[f64], y: &[f64]) -> bool {
 ///
 /// One division a column (the pivot's reciprocal, kept on the diagonal for the back
 /// substitution) rather than one an entry eliminated: the divisions, each waiting for the
-/// one before, were most of the junction-space iteration's own time.
+/// one before, would be most of the junction-space iteration's own time.
 fn solve_dense_in_place(a: &mut [f64], b: &mut [f64]) -> bool {
     let m = b.len();
     let at = |row: usize, col: usize| col * m + row;

@@ -11,8 +11,8 @@
 //! The guard compares every trapezoidal derivative about to be accepted with the slope, at the
 //! new point, of the cubic through the state's last four values (the new one included): a
 //! derivative that departs from it by more than [`RING_LIMIT`] times the state's truncation
-//! tolerance is ringing. That step is kept (redoing it across the switch with another rule
-//! misplaces the charge: seed 174 of the differential test kept a 0.14 V offset), and the
+//! tolerance is ringing. That step is kept (redone across the switch with a damping rule, the
+//! junction's charge lands in the wrong place and leaves a lasting offset), and the
 //! next step is a gear-2 step (BDF2: amplification 0 for stiff modes, its derivative depends
 //! on state values only) of [`RESTART_STEP`] times the planned length, which restarts the
 //! trapezoidal recursion from derivatives consistent with the states. Junction charges are
@@ -32,31 +32,36 @@
 //! A fall beyond [`SNAP_RATIO_MAX`] (the junction ended the step fully off, or it runs out of
 //! charge with a conductance proportional to what is left, as a TT diode without CJO fed by a
 //! current) is not re-placed: there the snap's timing, not the step across it, dominates,
-//! and steps moved towards it land between our snap and the true one (differential seed 174).
+//! and steps moved towards it land between our snap and the true one.
 
 use super::integrate::{state_tolerance, StateWindow, TruncationTolerances};
 use super::system::System;
 use super::wide;
 
 /// Departure of a trapezoidal derivative from the cubic slope, in state tolerances, above
-/// which the step counts as ringing.
+/// which the step counts as ringing. Pinned by the golden case `regress_ringing_tt_recovery`
+/// and the differential test.
 pub const RING_LIMIT: f64 = 30.0;
 /// A junction whose static conductance changes by more than this factor within a step has
-/// switched.
+/// switched. Pinned by the golden cases `regress_ringing_tt_recovery` and
+/// `regress_diode_tt_chain`, and the differential test.
 pub const SWITCH_RATIO: f64 = 30.0;
-/// Accepted steps, after a switch, during which every state is watched.
+/// Accepted steps, after a switch, during which every state is watched. Pinned as
+/// [`RING_LIMIT`].
 pub const WATCH_STEPS: usize = 4;
 /// The gear-2 restart step, as a fraction of the step the truncation error planned: gear-2's
 /// error constant (2/9) is 2.7 times the trapezoidal one (1/12), and the planned step was
 /// sized for the trapezoidal rule.
 pub const RESTART_STEP: f64 = 0.5;
 /// A Shockley junction whose static conductance fell by more than [`SWITCH_RATIO`] and less
-/// than this factor within a trapezoidal step is caught mid-collapse (see the module docs).
-/// Measured: the snap steps of differential seed 184 fall by 260× (re-placed), seed 174's by
-/// 1.5e3× and 6e9× (not re-placed; re-placing them breaks 174).
+/// than this factor within a trapezoidal step is caught mid-collapse (see the module docs);
+/// a larger fall means the junction ended the step off, or runs out of charge with a
+/// conductance proportional to what is left, and is not re-placed. Pinned by the golden case
+/// `regress_snap_tt_recovery` (a 260× fall, re-placed) and the differential test's seeds 174
+/// (falls of 1.5e3× and 6e9×, not re-placed) and 184.
 pub const SNAP_RATIO_MAX: f64 = 1e3;
 /// After a re-placed snap step, none is re-placed again until this many accepted steps saw
-/// no snap.
+/// no snap. Pinned by `regress_snap_tt_recovery` and differential seed 184.
 pub const SNAP_COOLDOWN: usize = 4;
 /// The shortest step before a snap, as a fraction of the rejected step.
 const SNAP_MIN_FRACTION: f64 = 0.1;

@@ -21,7 +21,7 @@
 //! R = k·Q_peak(R) iterated with full simulations (4 runs per point instead of 1) it is within
 //! 11 % for the thoracic and iliac sweeps and 14 % for abd_upper; it overstates the loss by up
 //! to 37 % for abd_lower and 88 % for femoral_r at 70 %, whose downstream impedance is far
-//! from Z0 (README, "The arterial model").
+//! from Z0 (docs/arterial-model.md, "Stenosis").
 //!
 //! Q_h is the peak of i(L<key>_<k>) over the last cycle of the healthy deck with the same
 //! options ([`healthy_peak_flows`]); `hemospice sweep` reads it from its baseline run, so
@@ -118,7 +118,7 @@ mod tests {
         vessel("thoracic").unwrap_or_else(|| panic!("thoracic"))
     }
 
-    /// The spec's example: a 50 % diameter thoracic stenosis at 0.8 m/s loses
+    /// The example of docs/arterial-model.md ("Stenosis"): a 50 % diameter thoracic stenosis at 0.8 m/s loses
     /// Kt·ρ/2·(4 − 1)²·U² = 1.52·525·9·0.64 Pa ≈ 34.5 mmHg.
     #[test]
     fn fifty_percent_thoracic_at_peak_velocity_loses_about_35_mmhg() {

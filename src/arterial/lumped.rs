@@ -7,7 +7,7 @@
 //! | C        | "µF" = 1e-3 ml/Pa    | ml/mmHg (F)         | × 0.133322       |
 //! | L        | "µH" = Pa·s²/ml      | mmHg·s²/ml (H)      | ÷ 133.322        |
 //!
-//! (The paper's own unit list is off by 10× for C and 10⁹ for L; see the spec.) A segment whose
+//! (The paper's own unit list is off by 10× for C and 10⁹ for L; see docs/arterial-model.md, "Units".) A segment whose
 //! radius is scaled by `s = r'/r` (wall thickness and Young's modulus unchanged) has
 //! R ∝ r⁻⁴, L ∝ r⁻², C ∝ r³, so R' = R·s⁻⁴, L' = L·s⁻², C' = C·s³.
 //! Values are rounded to [`SIGNIFICANT_DIGITS`] so the emitted deck stays readable and a sweep

@@ -29,8 +29,9 @@ pub const DESIGN_MAP: f64 = 90.0;
 /// Design systemic venous pressure, mmHg (what the venous node settles at: the tricuspid
 /// valve only drains it during RV diastole, at 7 mmHg plus the drops of R_venous and valve).
 pub const DESIGN_P_VENOUS: f64 = 15.0;
-/// Design cardiac output, ml/s (5.5 L/min; tuned in ngspice so the ascending aorta's
-/// diastolic pressure is ≈ 68 mmHg).
+/// Design cardiac output, ml/s (5.5 L/min), chosen so that the ascending aorta's diastolic
+/// pressure is ≈ 68 mmHg (paper Fig. 13); `arterial::default_deck_passes_the_papers_verification`
+/// holds it within 63–73 mmHg.
 pub const DESIGN_CO: f64 = 91.5;
 /// R_proximal = this × the characteristic impedance √(L/C) of the segment feeding the bed
 /// (a half-matched termination: fewer reflections than a bare RC, some left for the dicrotic

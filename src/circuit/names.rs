@@ -8,7 +8,7 @@
 //! The default hasher is randomly keyed to resist hash flooding (an attacker choosing keys
 //! that all collide). The keys here come from the user's own netlist, so flooding would only
 //! slow down the user's own run: a fast unkeyed hash is the better trade. No result depends on
-//! the iteration order of these maps (it was random with the default hasher too).
+//! the iteration order of these maps (it would be random with the default hasher too).
 
 use std::borrow::Cow;
 use std::collections::{HashMap, HashSet};

@@ -1,4 +1,4 @@
-//! `hemospice demo [--out DIR] [--heart pwl|elastance]`: the README's main job. Generates the
+//! `hemospice demo [--out DIR] [--heart pwl|elastance]`: the README's quick start. Generates the
 //! arterial deck (the default model, or the elastance heart),
 //! simulates it with our engine and writes `arterial.cir`, `arterial.raw`, `metrics.json`,
 //! `pressures.png` (one panel per site, like the paper's Figs 5–13) and `flows.png` (valve

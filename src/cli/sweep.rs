@@ -73,7 +73,7 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 10, value_name = "N")]
     pub cycles: u32,
     /// Start each stenosed point from the healthy run's final state and run N cycles
-    /// instead (faster for small N, but not converged: see the README, "Stenosis sweeps")
+    /// instead (faster for small N, but not converged: see docs/sweeps.md, "How the points run")
     #[arg(long = "warm-cycles", value_name = "N")]
     pub warm_cycles: Option<u32>,
 }

@@ -72,7 +72,7 @@ fn mantissa_exponent(input: &str) -> IResult<&str, &str> {
         opt((one_of("eE"), opt(one_of("+-")), digit1)),
     )
         .parse(input)?;
-    // Slice by hand: nom 8.0.0's `recognize` over this tuple returned a short slice.
+    // Slice by hand: nom 8.0.0's `recognize` over this tuple returns a short slice.
     Ok((rest, consumed(input, rest)))
 }
 

@@ -21,7 +21,7 @@ pub struct VesselSweep {
 /// How each stenosed point's transient starts. Cold is the default: a stenosis shifts a slow
 /// mode of the closed loop, so a warm restart is still 1.1 mmHg off downstream after 4 cycles
 /// at 80 % (abd_lower; 0.2 after 8: little saved over a cold run), while cold runs of 10 and
-/// 20 cycles agree within 0.05 mmHg (measured; see the README, "Stenosis sweeps").
+/// 20 cycles agree within 0.05 mmHg (docs/sweeps.md, "How the points run").
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Start {

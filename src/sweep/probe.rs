@@ -1,4 +1,4 @@
-//! An [`OutputSink`] that keeps only the vectors a sweep reads (a few of the deck's ~300)
+//! An [`OutputSink`] that keeps only the vectors a sweep reads (a few of the deck's 462)
 //! and, on request, the final row of every vector — the state a warm start continues from.
 
 use crate::output::{OutputSink, Variable};

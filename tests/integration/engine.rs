@@ -369,21 +369,6 @@ fn worst_difference(a: &Waveforms, b: &Waveforms, name: &str) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// A pulsed filling source, a diode valve, a B quadratic (stenosis-like) drop through a
-/// 0 V sensor, an RC load: junctions and a flow-controlled drop, all in the reduced space.
-const FLOW_CONTROLLED_DROP: &str = "flow-controlled drop in the junction-space Newton
-Vfill fill 0 PULSE(0 10 0 10m 10m 0.3 0.8)
-Din fill ch dv
-Rch ch 0 100
-Vmeter ch m 0
-Bdrop m load V = 0.01*i(vmeter) + 0.001*abs(i(vmeter))*i(vmeter)
-Rload load 0 1
-Cload load 0 1
-.model dv D(is=1e-6 n=2)
-.tran 1m 2.4
-.end
-";
-
 /// A pulsed elastance-like chamber: a B pressure source reading a volume node and a time
 /// law, diode valves, a B quadratic drop through a 0 V sensor, an RC load.
 const ELASTANCE_CHAMBER: &str = "node-controlled behavioural source beside junctions
@@ -410,11 +395,12 @@ const FULL_NEWTON: EngineOptions = EngineOptions {
     ..EngineOptions::ALL
 };
 
-/// The reduced Newton, taking junctions and a flow-controlled behavioural drop, solves most
-/// points and gives full Newton's waveforms.
+/// The reduced Newton, taking the junctions and both behavioural voltage sources (one
+/// reading node voltages, one a branch current), solves most points and gives full
+/// Newton's waveforms.
 #[test]
-fn reduced_newton_takes_flow_controlled_drops_and_matches_full_newton() {
-    let c = deck(FLOW_CONTROLLED_DROP);
+fn reduced_newton_takes_behavioural_voltage_sources_and_matches_full_newton() {
+    let c = deck(ELASTANCE_CHAMBER);
     let (fast, fast_stats) = run_with(&c, &EngineOptions::ALL);
     let (full, full_stats) = run_with(&c, &FULL_NEWTON);
     assert!(
@@ -422,7 +408,7 @@ fn reduced_newton_takes_flow_controlled_drops_and_matches_full_newton() {
         "{fast_stats:?}"
     );
     assert_eq!(full_stats.reduced_solves, 0);
-    for name in ["v(ch)", "v(load)", "i(vmeter)"] {
+    for name in ["v(ch)", "v(vol)", "v(load)", "i(vmeter)"] {
         let scale = column(&full, name)
             .iter()
             .fold(0.0f64, |m, v| m.max(v.abs()));
@@ -431,15 +417,26 @@ fn reduced_newton_takes_flow_controlled_drops_and_matches_full_newton() {
     }
 }
 
-/// A behavioural source reading a node voltage keeps the circuit on full Newton (see
-/// `analysis::reduced`); full Newton solves it, and the chamber ejects: its volume falls.
+/// A behavioural current source (a tanh valve into an inductor) keeps the circuit on full
+/// Newton (see `analysis::reduced`), which solves it: the valve passes the forward flow.
 #[test]
-fn reduced_newton_steps_aside_for_node_controlled_sources() {
-    let (waves, stats) = run_with(&deck(ELASTANCE_CHAMBER), &EngineOptions::ALL);
+fn reduced_newton_steps_aside_for_behavioural_current_sources() {
+    let text = "tanh valve into an inductor
+V1 in 0 SIN(0 10 1)
+Bvalve in mid I = (v(in)-v(mid))/(100+49950*(1+tanh(100*(v(mid)-v(in)))))
+L1 mid out 1m
+R1 out 0 100
+.tran 1m 2
+.end
+";
+    let (waves, stats) = run_with(&deck(text), &EngineOptions::ALL);
     assert_eq!(stats.reduced_solves, 0, "{stats:?}");
-    let volume = column(&waves, "v(vol)");
-    let (first, last) = (volume[0], volume[volume.len() - 1]);
-    assert!(last.is_finite() && last < first, "volume {first} -> {last}");
+    let flow = column(&waves, "i(l1)");
+    let forward = flow.iter().fold(0.0f64, |m, &q| m.max(q));
+    let backward = flow.iter().fold(0.0f64, |m, &q| m.max(-q));
+    // Open: 10 V over 200 Ω; closed: over ~10⁵ Ω.
+    assert!((forward - 0.05).abs() < 1e-3, "forward peak {forward}");
+    assert!(backward < 2e-4, "backward peak {backward}");
 }
 
 /// More controls than the dense reduced space takes: the reduced Newton steps aside, and
