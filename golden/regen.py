@@ -109,6 +109,15 @@ CASES = [
      "steps over the corners of later periods"),
     ("sources_mix", "SIN/PULSE/PWL/DC forms on V and I sources, .save, .print (ngspice "
      "ignores .print when it writes a rawfile).", None),
+    ("bsource_voltage", "B voltage sources: a square law, a tanh, a ternary on time, a B "
+     "source in a feedback loop.", None),
+    ("bsource_current", "B current sources: a square-law transconductor, a cubic "
+     "conductance, a sine gated by u(time).", None),
+    ("bsource_functions", "pwl(time), exp, ln, pow, ** and u() in B sources with .param "
+     "parameters.", None),
+    ("controlled_rc", "E, F, G and H around an RC network; an E-source integrator.", None),
+    ("controlled_rectifier", "E, F, G and H around a Shockley-diode half-wave rectifier.",
+     None),
     ("arterial", "The generated arterial tree (hemospice arterial): 135 RLC segments, Shockley "
      "valves, PWL heart and wall-motion sources with r=0, the last two of ten 0.8 s cycles; "
      "12 vectors saved (aorta, periphery, i(vlv)). Reference deck made by golden/expand_deck.py.",
