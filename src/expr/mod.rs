@@ -8,17 +8,21 @@
 //!            v(n)/i(s) → control slots
 //! ```
 //!
-//! **Program.** A stack bytecode ([`Program`]): constants are folded at compile time (so a
-//! `.param` expression compiles to one constant), an operator with a constant operand carries
-//! it inline, and the ternary (also `ternary_fcn`) jumps, so only the chosen branch runs — as
-//! in ngspice, an error in the branch not taken does not count. Every distinct node of a
-//! `v(n)`/`v(n1, n2)` and every element of an `i(x)` is one control slot ([`Control`]), listed
-//! by [`Program::controls`] in order of first use with the span of that use. `v(a, b)` is
-//! `v(a) − v(b)`, two slots, as in ngspice: each slot is one unknown of the circuit (the
-//! ground node appears as a slot too; its value is 0). Names compare case-insensitively.
+//! **Program.** Three-address code over a register file ([`Program`]): the Young–Tsai drop
+//! `Rv*i(vs) + kt*abs(i(vs))*i(vs)` is three instructions, the double-Hill elastance of
+//! `benches/expr.rs` twenty. Constants are folded at compile time (a `.param`
+//! expression compiles to a constant), linear parts are fused into single instructions (see
+//! `linear`), an operator with a constant operand carries it inline, and the ternary (also
+//! `ternary_fcn`) jumps, so only the chosen branch runs — as in ngspice, an error in the branch
+//! not taken does not count. Every distinct node of a `v(n)`/`v(n1, n2)` and every element of
+//! an `i(x)` is one control slot ([`Control`]), listed by [`Program::controls`] in order of
+//! first use with the span of that use (uses in a branch dropped for a constant condition
+//! included). `v(a, b)` is `v(a) − v(b)`, two slots, as in ngspice: each slot is one unknown
+//! of the circuit (the ground node appears as a slot too; its value is 0). Names compare
+//! case-insensitively.
 //!
 //! **Derivatives.** [`Program::eval`] computes, alongside the value, the derivative with
-//! respect to every control by forward-mode automatic differentiation: each stack slot carries
+//! respect to every control by forward-mode automatic differentiation: each register carries
 //! its gradient. A zero incoming derivative contributes exactly zero (0 · ∞ is 0 here), which
 //! is what ngspice's symbolic differentiation gives for a subexpression that does not depend on
 //! a control. The rules are ngspice's (`inpptree.c`), where it has them:
@@ -27,7 +31,8 @@
 //!   c·|a|^(c−1)·da; with a constant base: value·ln|a|·db; otherwise
 //!   value·(b·da/a + ln|a|·db), `/` and `ln` guarded as below;
 //! - `abs`: sgn(x) (0 at 0); `uramp`: u(x) (so 0.5 at 0); `u2`: u(x) − u(x−1);
-//!   `u`, `sgn`, `floor`, `ceil`, `nint`, `int`, comparisons, `!`, `&&`, `||`: 0;
+//!   `u`, `sgn`, `floor`, `ceil`, `nint`, `int`, `eq0` … `le0`, comparisons, `!`, `&&`, `||`:
+//!   0;
 //! - `min(a,b)`: da where a − b < 0, else db; `max(a,b)`: da where a − b > 0, else db;
 //! - ternary: the derivative of the branch taken;
 //! - `pwl`: the slope of the segment the value comes from (at a corner, the right-hand one;
@@ -59,10 +64,12 @@
 //! **Domain, `.param`** ([`Dialect::Param`], numparam): plain IEEE arithmetic, `pow(a,b)` is
 //! C's pow (−8 for `pow(-2,3)`, NaN for a negative base with a fractional exponent), `pwr(a,b)`
 //! and `^` are |a|^b, and any result that is not finite is an error. `0 == 1 < 2` groups as
-//! `(0 == 1) < 2` there (see `crate::parse`). `time`, `v()` and `i()` are refused.
+//! `(0 == 1) < 2` there (see `crate::parse`). `temper` is the circuit temperature (ngspice
+//! evaluates such values at it); `time`, `hertz`, `v()` and `i()` are refused.
 //!
 //! **Breakpoints.** [`Program::time_breakpoints`] lists where the value can jump or kink in
-//! time alone: the zero of the argument of `u`, `u2` (also at 1), `uramp`, `sgn`, `abs`, of a
+//! time alone: the zero of the argument of `u`, `u2` (also at 1), `uramp`, `sgn`, `abs`,
+//! `eq0` … `le0`, of a
 //! comparison's difference, `!`, `&&`, `||`, `min`/`max` (where the operands cross) and of a
 //! ternary condition; the corners of `pwl`; and the integer (for `nint`, half-integer)
 //! crossings of `floor`, `ceil`, `int`, `nint` as a periodic train — each only where that
@@ -72,8 +79,10 @@
 mod compile;
 mod eval;
 mod func;
+mod linear;
 mod math;
 mod program;
+mod verify;
 
 pub use compile::{compile, CompileError, Context};
 pub use eval::Scratch;

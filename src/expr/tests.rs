@@ -85,6 +85,10 @@ fn values_match_rust_math() {
         ("rv*v(a) + kt*abs(v(a))*v(a)", 2.5 * x + 0.75 * x * x),
         ("pi*e", std::f64::consts::PI * std::f64::consts::E),
         ("temper + hertz", 27.0),
+        (
+            "eq0(v(a)) + ne0(v(a)) + 2*gt0(v(a)) + lt0(v(a)) + ge0(-v(a)) + le0(v(a))",
+            3.0,
+        ),
     ];
     for &(text, expected) in cases {
         let got = value(text, &[x], 0.0);
@@ -163,6 +167,7 @@ fn param_dialect_follows_numparam() {
     assert!(e.message.contains("only available in behavioural"), "{e}");
     assert_eq!(e.span.map(|s| s.col), Some(1));
     assert!(param_program("time").is_err());
+    assert_eq!(v("temper + 1"), Ok(28.0));
     let e = param_program("nosuch * 2").unwrap_err();
     assert_eq!(e.unknown.as_deref(), Some("nosuch"));
     assert_eq!(e.message, "unknown parameter nosuch");
@@ -206,7 +211,7 @@ fn only_the_branch_taken_runs_and_constant_conditions_fold() {
     assert_eq!((v, g[0]), (2.0, 0.25));
     // A constant condition keeps only its branch (the dead one's failure never happens).
     let folded = program("rv > 1 ? 2*v(a) : sqrt(-1)");
-    assert_eq!(folded.len(), 2);
+    assert_eq!(folded.len(), 1);
     assert_eq!(at(&folded, &[3.0], 0.0).map(|r| r.0), Ok(6.0));
     assert_eq!(program("zero ? v(a) : 5").constant(), Some(5.0));
     // A failing constant operation is kept, to fail when it runs.
@@ -309,7 +314,8 @@ fn deep_trees_built_by_code_compile_without_recursion() {
         );
     }
     let p = compile(&e, &Context::behavioural(&lookup)).unwrap();
-    assert_eq!(p.stack_size(), 2);
+    // The whole sum is one linear form: 200 000·v(a), one instruction.
+    assert_eq!((p.len(), p.registers()), (1, 3));
     let (v, g) = at(&p, &[1.5], 0.0).unwrap();
     assert_eq!((v, g[0]), (300_000.0, 200_000.0));
     // Drop iteratively: the default drop of a deep Box chain would overflow.
@@ -420,7 +426,7 @@ proptest! {
     #[test]
     fn every_random_expression_compiles_to_a_verified_program(text in expression()) {
         let p = program(&text);
-        prop_assert!(p.stack_size() >= 1);
+        prop_assert!(p.registers() > p.controls().len());
         // Emitted text reads back to the same tree.
         let expr = parse_expression(&text, Grammar::Behavioural).unwrap();
         let again = parse_expression(&expr.to_string(), Grammar::Behavioural).unwrap();

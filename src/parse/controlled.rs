@@ -14,7 +14,7 @@
 //! B-source instance parameters (`tc1=`, `m=`, …) and the POLY, TABLE, LAPLACE, FREQ and
 //! CHEBYSHEV forms are refused by name.
 
-use super::ast::{ControlledOutput, ElementKind, Expr, Span};
+use super::ast::{ControlledOutput, ElementKind, Expr, Span, Value};
 use super::cards::{Kind, Token};
 use super::diag::{to_u32, Diag};
 use super::element::{leftover, two_nodes, Form};
@@ -53,29 +53,33 @@ pub(super) fn behavioural(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<Ele
     })
 }
 
-/// The POLY/TABLE/… keyword at the cursor, refused by name.
+/// Digital gate forms of E/G (`E1 out 0 nand(2) in1 0 in2 0 …`), ngspice's PSpice
+/// compatibility; a gate name followed by `(`.
+const GATES: [&str; 6] = ["and", "nand", "or", "nor", "xor", "nxor"];
+
+/// The POLY/TABLE/gate keyword at the cursor, refused by name.
 fn refuse_form(f: &Fields<'_, '_>, form: &Form<'_>) -> Result<(), Diag> {
+    let gate = |t: &Token<'_>| {
+        GATES.iter().any(|k| t.is_keyword(k)) && f.peek_at(1).is_some_and(|p| p.is_punct('('))
+    };
     match f.peek() {
-        Some(t) if UNSUPPORTED_FORMS.iter().any(|k| t.is_keyword(k)) => Err(f.error_at(
-            &t,
-            format!(
-                "the {} form of {} {} is not supported ({})",
-                t.text.to_uppercase(),
-                form.noun,
-                form.name,
-                form.usage
-            ),
-        )),
+        Some(t) if UNSUPPORTED_FORMS.iter().any(|k| t.is_keyword(k)) || gate(&t) => Err(f
+            .error_at(
+                &t,
+                format!(
+                    "the {} form of {} {} is not supported ({})",
+                    t.text.to_uppercase(),
+                    form.noun,
+                    form.name,
+                    form.usage
+                ),
+            )),
         _ => Ok(()),
     }
 }
 
 /// A gain: `value` or `gain=value`, and nothing after it.
-fn gain(
-    f: &mut Fields<'_, '_>,
-    form: &Form<'_>,
-    what: &'static str,
-) -> Result<super::ast::Value, Diag> {
+fn gain(f: &mut Fields<'_, '_>, form: &Form<'_>, what: &'static str) -> Result<Value, Diag> {
     let _ = f.eat_assign_of("gain");
     let value = f.value(form.expected(what), Unit::Other)?;
     if let Some(t) = f.peek().filter(|_| f.value_ahead()) {
