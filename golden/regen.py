@@ -118,6 +118,12 @@ CASES = [
     ("controlled_rc", "E, F, G and H around an RC network; an E-source integrator.", None),
     ("controlled_rectifier", "E, F, G and H around a Shockley-diode half-wave rectifier.",
      None),
+    ("stenosis_pulsatile", "Flow-dependent (Young-Tsai) stenosis drop Rv*i + Kt*|i|*i "
+     "through a 0 V sensor, in an RLC line driven by a periodic pressure.", None),
+    ("elastance_chamber_f", "Time-varying-elastance chamber with diode valves, its volume a "
+     "1 F capacitor fed by two F sources.", None),
+    ("elastance_chamber_b", "The elastance chamber with its volume fed by one B current "
+     "source of the two sensor currents.", None),
     ("arterial", "The generated arterial tree (hemospice arterial): 135 RLC segments, Shockley "
      "valves, PWL heart and wall-motion sources with r=0, the last two of ten 0.8 s cycles; "
      "12 vectors saved (aorta, periphery, i(vlv)). Reference deck made by golden/expand_deck.py.",

@@ -459,3 +459,130 @@ fn references_show_the_expected_clamps_and_peaks() {
     assert!((8.3..8.7).contains(&hi), "bridge peak {hi}");
     assert!((0.5..0.8).contains(&(hi - lo)), "bridge ripple {}", hi - lo);
 }
+
+/// The B/E/F/G/H references agree with the values and identities in their decks' headers.
+#[test]
+fn controlled_source_references_match_their_headers() {
+    let e = std::f64::consts::E;
+    let w2 = 4.0 * std::f64::consts::PI; // 2 omega tau of bsource_voltage's R1 C1
+    let ripple = |t: f64| {
+        let (s, x) = (t / 1e-3, (-t / 1e-3).exp());
+        1.0 - x - ((w2 * s).cos() + w2 * (w2 * s).sin() - x) / (1.0 + w2 * w2)
+    };
+    // (case, vector, time s, expected, absolute tolerance): the numbers in each deck's header,
+    // held to the accuracy the header states or the reference's time resolution.
+    let checks: Vec<(&str, &str, f64, f64, f64)> = vec![
+        ("bsource_voltage", "v(sq)", 0.25e-3, 2.0, 3e-3),
+        ("bsource_voltage", "v(th)", 0.25e-3, 4.0_f64.tanh(), 1e-4),
+        ("bsource_voltage", "v(th)", 0.75e-3, -(4.0_f64.tanh()), 1e-4),
+        ("bsource_voltage", "v(sw)", 1.25e-3, -1.0, 1e-3),
+        ("bsource_voltage", "v(f)", 2.5e-3, ripple(2.5e-3), 1e-3),
+        ("bsource_current", "v(d)", 1.8e-3, 2.75, 2e-3),
+        (
+            "bsource_current",
+            "v(t)",
+            1.5e-3,
+            1.0 / std::f64::consts::PI,
+            1e-3,
+        ),
+        ("bsource_current", "v(t)", 2e-3, 0.0, 1e-3),
+        ("bsource_current", "v(n)", 3e-3, 0.96668, 2e-3),
+        ("bsource_functions", "v(p)", 1e-3, 0.5, 1e-9),
+        ("bsource_functions", "v(p)", 2e-3, -0.5, 1e-9),
+        ("bsource_functions", "v(p)", 3e-3, 0.5, 1e-9),
+        ("bsource_functions", "v(x)", 0.5e-3, 2.0 / e, 1e-3),
+        (
+            "bsource_functions",
+            "v(x)",
+            2e-3,
+            2.0 * (-4.0_f64).exp(),
+            1e-4,
+        ),
+        ("bsource_functions", "v(l)", 0.0, 3.0_f64.ln(), 1e-9),
+        (
+            "bsource_functions",
+            "v(w)",
+            0.0,
+            2.0_f64.powf(1.5) + 4.0,
+            1e-9,
+        ),
+        ("bsource_functions", "v(s)", 1e-3, 2.5, 1e-9),
+        ("bsource_functions", "v(s)", 2e-3, 6.0, 1e-9),
+        ("controlled_rc", "v(a)", 1.105e-3, 1.0 - 1.0 / e, 1e-4),
+        ("controlled_rc", "i(vs)", 1.105e-3, 1e-3 / e, 1e-7),
+        ("controlled_rc", "v(h)", 1.105e-3, 0.5 / e, 1e-4),
+        ("controlled_rc", "v(f)", 1.105e-3, 2.0 / e, 1e-4),
+        ("controlled_rc", "v(o)", 1.105e-3, -1.0, 1e-3),
+        ("controlled_rc", "v(o)", 2.4e-3, -1.51, 1e-3),
+    ];
+    let mut failures = Vec::new();
+    for (case, vector, t, expected, tol) in checks {
+        let waves = reference_of(case);
+        let col = waves
+            .find(vector)
+            .unwrap_or_else(|| panic!("{case}: no vector {vector}"));
+        let got = value_at(&waves.data[0], &waves.data[col], t);
+        if (got - expected).abs() > tol {
+            failures.push(format!(
+                "{case}: {vector}({t:e}) = {got:.6e}, hand-derived {expected:.6e}"
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+
+    let column =
+        |w: &Waveforms, v: &str| w.data[w.find(v).unwrap_or_else(|| panic!("{v}"))].clone();
+    // Stenosis: the drop is Rv i + Kt |i| i at every point, and the flow reverses.
+    let w = reference_of("stenosis_pulsatile");
+    let (st, b, q) = (column(&w, "v(st)"), column(&w, "v(b)"), column(&w, "i(vs)"));
+    for k in 0..w.len() {
+        let drop = 0.02 * q[k] + 1e-4 * q[k].abs() * q[k];
+        assert!(
+            (st[k] - b[k] - drop).abs() <= 1e-3 * (1.0 + drop.abs()),
+            "stenosis drop at t = {}: {} vs {drop}",
+            w.data[0][k],
+            st[k] - b[k]
+        );
+    }
+    assert!(q.iter().any(|&x| x < -50.0), "the flow never reverses");
+    // Elastance chambers: P = E(t) (V - V0) at every point, the F and B versions agree.
+    let f = reference_of("elastance_chamber_f");
+    let bref = reference_of("elastance_chamber_b");
+    let (p, act, vol) = (
+        column(&f, "v(lvp)"),
+        column(&f, "v(act)"),
+        column(&f, "v(vol)"),
+    );
+    for k in 0..f.len() {
+        let law = (0.06 + 1.94 * act[k]) * (vol[k] - 10.0);
+        assert!(
+            (p[k] - law).abs() <= 1e-3 * (1.0 + law.abs()),
+            "chamber pressure at t = {}: {} vs {law}",
+            f.data[0][k],
+            p[k]
+        );
+    }
+    let vol_b = column(&bref, "v(vol)");
+    assert_eq!(
+        vol.len(),
+        vol_b.len(),
+        "F and B chambers differ in time points"
+    );
+    let worst = vol
+        .iter()
+        .zip(&vol_b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst <= 1e-6,
+        "F and B chamber volumes differ by {worst} ml"
+    );
+    let (lo, hi) = (
+        vol.iter().copied().fold(f64::INFINITY, f64::min),
+        vol.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    );
+    assert!(
+        (55.0..70.0).contains(&lo) && hi <= 131.0,
+        "chamber volume {lo}..{hi} ml"
+    );
+}
