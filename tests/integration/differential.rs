@@ -3,8 +3,9 @@
 //! [`generate`] builds a deck from a seed (a SplitMix64 generator of our own, so a seed means
 //! the same deck everywhere): an RLC ladder or tree whose series branches are R, L, R+L, R∥C
 //! or D∥R, with C, R, R+C, R+L, Shockley diodes (random IS/N/RS/CJO/TT, either polarity) and
-//! `sidiode` valves as shunts, driven by 1–3 PULSE/SIN/PWL V and I sources; every value is
-//! drawn log-uniformly over decades around one random time scale. It is well-posed by
+//! `sidiode` valves as shunts, driven by 1–3 PULSE/SIN/PWL V and I sources, and in half the
+//! decks 1–3 controlled or behavioural elements (B, E, F, G, H: [`Builder::controlled`]);
+//! every value is drawn log-uniformly over decades around one random time scale. It is well-posed by
 //! construction: series branches all conduct at DC and the root has a DC path to ground, so
 //! every node does; V sources are grounded and either drive the root directly (only one) or
 //! their own node through a resistor, and no shunt is a bare L, so there is no V/L loop.
@@ -70,7 +71,10 @@ const OWN_FACTOR: f64 = 2.0;
 /// Seeds (from 1) whose disagreement is open and reported to the engine owner (see
 /// docs/verification.md, "Open disagreements"): printed on every run, not counted as failures, and
 /// not counted towards the 200 decks that must agree. Remove a seed once it agrees.
-const KNOWN_DISAGREEMENTS: [u64; 0] = [];
+/// 82 and 205: a TT diode's snap-off edge, a few ns wide, that the tight run resolves and both
+/// simulators step across at their own settings; a hemospice point falls on the edge
+/// (205: 0.5 ns after the tight run's edge at 24.74494 µs, 0.11 V where it reads 0.37 V).
+const KNOWN_DISAGREEMENTS: [u64; 2] = [82, 205];
 /// Allowed error as a fraction of a vector's largest |value|, on top of the swing-relative
 /// tolerance: a 90 µV ripple on a 0.94 V diode (seed 116) cannot be judged against its swing
 /// alone, since both simulators converge each point only to RELTOL·|v| (1e-3) + VNTOL.
@@ -461,6 +465,71 @@ impl Builder {
         (ours, points(&ts, &vs))
     }
 
+    /// A linear controlled or behavioural element on `node` (controls from `other`): a G
+    /// self-conductance, E/G/F/H/B sensors driving their own grounded resistor (so they feed
+    /// nothing back), a B current law `I = v/R + v³/(R V0²)` (written
+    /// `v*v*v`: ngspice's `^` is |a|^b) and a B stenosis drop
+    /// `R·i + K·|i|·i` behind a 0 V sensor. Every one is passive or feeds back nothing, so the
+    /// deck stays stable and well-posed.
+    fn controlled(&mut self, node: &str, other: &str) {
+        let k = self.id();
+        let r = self.r();
+        let rng = &mut self.rng;
+        let gain = rng.decades(0.1, 10.0) * if rng.chance(0.5) { 1.0 } else { -1.0 };
+        let v0 = rng.decades(0.1, 10.0);
+        let sensor = |k: usize| {
+            vec![
+                format!("Vs{k} {node} s{k} 0"),
+                format!("Rs{k} s{k} 0 {}", num(r)),
+            ]
+        };
+        let lines = match rng.below(8) {
+            0 => vec![format!("G{k} {node} 0 {node} 0 {}", num(1.0 / r))],
+            1 => vec![
+                format!("E{k} e{k} 0 {node} {other} {}", num(gain)),
+                format!("Re{k} e{k} 0 1e3"),
+            ],
+            2 => vec![
+                format!("G{k} 0 g{k} {node} 0 {}", num(gain / r)),
+                format!("Rg{k} g{k} 0 {}", num(r)),
+            ],
+            3 => {
+                let mut l = sensor(k);
+                l.push(format!("F{k} 0 f{k} Vs{k} {}", num(gain)));
+                l.push(format!("Rf{k} f{k} 0 {}", num(r)));
+                l
+            }
+            4 => {
+                let mut l = sensor(k);
+                l.push(format!("H{k} h{k} 0 Vs{k} {}", num(gain * r)));
+                l.push(format!("Rh{k} h{k} 0 1e3"));
+                l
+            }
+            5 => vec![format!(
+                "B{k} {node} 0 I=v({node})/{} + v({node})*v({node})*v({node})/{}",
+                num(r),
+                num(r * v0 * v0)
+            )],
+            6 => vec![
+                format!("Vs{k} {node} s{k} 0"),
+                format!(
+                    "B{k} s{k} m{k} V={rr}*i(vs{k}) + {kt}*abs(i(vs{k}))*i(vs{k})",
+                    rr = num(r),
+                    kt = num(r * r / v0)
+                ),
+                format!("R{k} m{k} 0 {}", num(r)),
+            ],
+            _ => vec![
+                format!(
+                    "B{k} b{k} 0 V={v}*tanh(v({node},{other})/{v}) + v({node})*v({other})/{v}",
+                    v = num(v0)
+                ),
+                format!("Rb{k} b{k} 0 1e3"),
+            ],
+        };
+        self.push(lines);
+    }
+
     fn source(&mut self, node: &str, direct: bool) {
         let k = self.id();
         let voltage = direct || self.rng.chance(0.5);
@@ -534,6 +603,14 @@ fn generate(seed: u64) -> Deck {
     for _ in 0..extra {
         let node = format!("n{}", b.rng.below(nodes));
         b.source(&node, false);
+    }
+    // Drawn last, so the rest of the deck is what the seed gave before these elements.
+    if b.rng.chance(0.5) {
+        for _ in 0..1 + b.rng.below(3) {
+            let node = format!("n{}", b.rng.below(nodes));
+            let other = format!("n{}", b.rng.below(nodes));
+            b.controlled(&node, &other);
+        }
     }
     Deck {
         title: format!("differential deck, seed {seed}"),

@@ -313,6 +313,66 @@ const CATALOGUE: &[Case] = &[
         &["instance x1", "connects 1 nodes", "2 ports"],
         6,
     ),
+    Case {
+        name: "i() of a source that is not in the circuit",
+        deck: "t\nV1 a 0 1\nR1 a 0 1k\nB1 b 0 V=i(vx)\nR2 b 0 1k\n.end\n",
+        expect: &[
+            "deck.cir:4:10: error: ",
+            "b1",
+            "current of vx",
+            "not in the circuit",
+        ],
+        caret: None,
+        line: None,
+    },
+    Case {
+        name: "i() of an element without a branch current",
+        deck: "t\nV1 a 0 1\nR1 a 0 1k\nB1 b 0 V=i(r1)\nR2 b 0 1k\n.end\n",
+        expect: &[
+            "deck.cir:4:10: error: ",
+            "b1",
+            "resistor r1",
+            "no branch current",
+        ],
+        caret: None,
+        line: None,
+    },
+    elab_case(
+        "F controlled by an element without a branch current",
+        "t\nV1 a 0 1\nR1 a 0 1k\nF1 b 0 R1 2\nR2 b 0 1k\n.end\n",
+        &["f1", "resistor r1", "no branch current"],
+        4,
+    ),
+    elab_case(
+        "H controlled by a source that is not in the circuit",
+        "t\nV1 a 0 1\nR1 a 0 1k\nH1 b 0 Vnone 2\nR2 b 0 1k\n.end\n",
+        &["h1", "current of vnone", "not in the circuit"],
+        4,
+    ),
+    Case {
+        name: "v() of a node that is not in the circuit",
+        deck: "t\nV1 a 0 1\nR1 a 0 1k\nB1 b 0 V=v(zz)\nR2 b 0 1k\n.end\n",
+        expect: &[
+            "deck.cir:4:10: error: ",
+            "b1",
+            "node zz",
+            "not in the circuit",
+        ],
+        caret: None,
+        line: None,
+    },
+    elab_case(
+        "E source in a loop with a V source",
+        "t\nV1 a 0 1\nE1 a 0 b 0 2\nR2 b 0 1k\nR1 a 0 1k\n.end\n",
+        &["loop of voltage sources", "v1", "e1"],
+        3,
+    ),
+    elab_case(
+        "H and B V= sources in a loop with a V source",
+        "t\nV1 a 0 1\nH1 a b V1 2\nB1 b 0 V=1\nR1 a 0 1k\n.end\n",
+        &["loop of voltage sources", "h1", "v1", "b1"],
+        4,
+    ),
     parse_case("empty deck", "", &["empty deck"], 1, 1),
     Case {
         name: "title only",
@@ -628,6 +688,37 @@ fn timestep_too_small_exits_1_naming_time_step_and_element_and_keeps_the_points(
     // Every point before the edge at 1 µs was kept, and none after the failure.
     let last = *time.last().unwrap();
     assert!((0.99e-6..1.001e-6).contains(&last), "last point at {last}");
+}
+
+#[test]
+fn expression_domain_error_exits_1_naming_element_and_time_and_keeps_the_points() {
+    let dir = tempfile::tempdir().unwrap();
+    // sqrt of a negative number past 1 ms: ngspice stops there too (NGSPICE-FACTS.md §10).
+    let deck = "domain\nV1 a 0 1\nR1 a b 1k\nB1 b 0 V=sqrt(1m-time)\nR2 b 0 1k\n\
+                .tran 10u 2m\n.end\n";
+    write(dir.path(), "domain.cir", deck.as_bytes());
+    let out = hemospice(dir.path(), &["run", "domain.cir", "-o", "domain.raw"]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("sqrt(") && err.contains("out of range"),
+        "{err}"
+    );
+    assert!(err.contains("at time 9.99"), "{err}");
+    assert!(err.contains("trouble with b1"), "{err}");
+    let time = assert_rawfile_complete(&dir.path().join("domain.raw"));
+    let last = *time.last().unwrap();
+    assert!((0.99e-3..=1e-3).contains(&last), "last point at {last}");
+    // The points kept are the solution: v(b) = sqrt(1 ms - t) before the failure.
+    let plots = read_rawfile(&dir.path().join("domain.raw")).unwrap();
+    let w = &plots[0];
+    let b = w.find("v(b)").expect("v(b)");
+    for (t, v) in w.data[0].iter().zip(&w.data[b]) {
+        assert!(
+            (v - (1e-3 - t).max(0.0).sqrt()).abs() <= 1e-9,
+            "v(b)({t}) = {v}"
+        );
+    }
 }
 
 #[test]
