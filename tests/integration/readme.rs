@@ -473,3 +473,28 @@ fn the_example_convention_is_read_as_documented() {
         ]
     );
 }
+
+/// The README and docs/expressions.md name every function of the expression language (the
+/// table of `src/expr/func.rs`), and the README every element kind of the parser.
+#[test]
+fn readme_and_expression_docs_list_every_function() {
+    let readme = read(&root().join("README.md"));
+    let docs = read(&root().join("docs/expressions.md"));
+    let words = |text: &str| -> std::collections::HashSet<String> {
+        text.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .map(str::to_ascii_lowercase)
+            .collect()
+    };
+    let (in_readme, in_docs) = (words(&readme), words(&docs));
+    let missing: Vec<&str> = hemospice::expr::Func::names()
+        .filter(|name| !in_readme.contains(*name) || !in_docs.contains(*name))
+        .collect();
+    assert!(missing.is_empty(), "functions not documented: {missing:?}");
+    for form in [
+        "`B n+ n- V=expr`",
+        "`E n+ n- nc+ nc- gain`",
+        "`F n+ n- Vctrl gain`",
+    ] {
+        assert!(readme.contains(form), "README lacks {form}");
+    }
+}
