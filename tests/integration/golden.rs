@@ -532,6 +532,13 @@ fn controlled_source_references_match_their_headers() {
 
     let column =
         |w: &Waveforms, v: &str| w.data[w.find(v).unwrap_or_else(|| panic!("{v}"))].clone();
+    // The cubic law's bound: v(y) < 0.747 V, the root of 3 y^3 + y = 2.
+    let y = column(&reference_of("bsource_voltage"), "v(y)");
+    let top = y.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    assert!(
+        (0.3..0.747).contains(&top),
+        "bsource_voltage: max v(y) = {top}"
+    );
     // Stenosis: the drop is Rv i + Kt |i| i at every point, and the flow reverses.
     let w = reference_of("stenosis_pulsatile");
     let (st, b, q) = (column(&w, "v(st)"), column(&w, "v(b)"), column(&w, "i(vs)"));
