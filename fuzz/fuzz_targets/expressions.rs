@@ -2,6 +2,10 @@
 //! both as one expression (in the B-source and in the `.param` grammar) and as a deck, whose
 //! B/E/F/G/H cards and `{…}` values are compiled and evaluated.
 //!
+//! Seeds: `fuzz/seeds/expressions` (every operator, function and variable, ternaries, deep
+//! nesting, the Young–Tsai drop and the double-Hill elastance); dictionary:
+//! `fuzz/expressions.dict`.
+//!
 //! Any panic, abort or hang is a finding. Checked on every run: an expression that parses
 //! prints (`Display`) as text that parses back to the same tree; a compiled program's value
 //! is the same with and without derivatives; a successful value is not a domain error (+∞ or

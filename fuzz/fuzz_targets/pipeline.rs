@@ -1,4 +1,6 @@
 //! Fuzz target over the whole deck pipeline: bytes → parse → elaborate → a short transient.
+//! Seeds: `fuzz/seeds/pipeline` (B/E/F/G/H decks) and `netlists/`; dictionary:
+//! `fuzz/pipeline.dict` (see docs/verification.md for the command).
 //!
 //! Any panic, abort or hang is a finding. The simulated work is capped so one execution stays
 //! fast: decks with more than [`MAX_ELEMENTS`] elements are only parsed and elaborated, the
@@ -67,13 +69,8 @@ fuzz_target!(|data: &[u8]| {
             return;
         }
     };
-    let elements = circuit.resistors.len()
-        + circuit.capacitors.len()
-        + circuit.inductors.len()
-        + circuit.vsources.len()
-        + circuit.isources.len()
-        + circuit.diodes.len()
-        + circuit.ideal_diodes.len();
+    // Every family, B/E/F/G/H included, through the one list of them.
+    let elements = circuit.topology().entries.len();
     let Some(tran) = circuit.tran.as_mut() else {
         return;
     };
