@@ -64,6 +64,8 @@ pub struct Breakpoints<'c> {
     /// Every source waveform whose corners are landed on, and whether they restart.
     waveforms: Vec<(&'c Waveform, bool)>,
     tstop: f64,
+    /// A time to land on besides the corners (see [`Breakpoints::land_on`]).
+    landing: Option<f64>,
     min_gap: f64,
 }
 
@@ -95,8 +97,16 @@ impl<'c> Breakpoints<'c> {
         Breakpoints {
             waveforms,
             tstop,
+            landing: None,
             min_gap,
         }
+    }
+
+    /// Run on past TSTOP, landing on `t` (a breakpoint without restart, beside the
+    /// sources' corners).
+    pub fn land_on(&mut self, t: f64) {
+        self.tstop = f64::INFINITY;
+        self.landing = Some(t);
     }
 
     /// First breakpoint more than `min_gap` after `t` (TSTOP at the latest); it restarts when
@@ -106,8 +116,9 @@ impl<'c> Breakpoints<'c> {
             .waveforms
             .iter()
             .filter_map(|&(w, restarts)| Some((w.next_breakpoint(t + self.min_gap)?, restarts)));
+        let landing = self.landing.filter(|&l| l > t + self.min_gap);
         let mut next = Breakpoint {
-            time: self.tstop,
+            time: landing.map_or(self.tstop, |l| l.min(self.tstop)),
             restarts: false,
         };
         let mut first_restart = f64::INFINITY;

@@ -13,6 +13,7 @@
 //! - [`ringing`]: trapezoidal ringing after a junction switches (gear-2 restart);
 //! - [`tran`]: the time loop (breakpoints, step control, output);
 //! - [`output`]: which vectors are written;
+//! - [`periodic`]: the periodic steady state of a periodically driven circuit;
 //! - [`wide`]: AVX2 copies of the per-state passes, chosen at run time.
 
 pub mod breakpoints;
@@ -22,6 +23,7 @@ pub mod integrate;
 pub mod newton;
 pub mod op;
 pub mod output;
+pub mod periodic;
 pub mod reduced;
 pub mod ringing;
 pub mod series;
@@ -107,6 +109,25 @@ impl<'c> Prepared<'c> {
 
     pub fn set_inductance(&mut self, index: usize, henries: f64) {
         self.system.set_inductance(index, henries);
+    }
+
+    /// The periodic steady state with the current values (see [`periodic::solve`]).
+    pub fn periodic(
+        &mut self,
+        spec: &periodic::PeriodicSpec,
+        drive: periodic::sources::Drive,
+        warm: Option<&periodic::BoundaryState>,
+        sink: &mut dyn OutputSink,
+        stop: &AtomicBool,
+    ) -> Result<periodic::PeriodicOutcome, SimError> {
+        let circuit = self.system.circuit;
+        let tran = (circuit.tran.as_ref()).ok_or_else(|| SimError {
+            message: "the deck has no .tran card".into(),
+            time: None,
+            step: None,
+            element: None,
+        })?;
+        periodic::solve(&mut self.system, tran, spec, drive, warm, sink, stop)
     }
 
     /// Run the circuit's `.tran` with the current values (see [`transient_until`]).

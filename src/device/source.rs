@@ -241,6 +241,37 @@ impl Waveform {
         }
     }
 
+    /// From when on the waveform repeats, and with which period (see [`Repetition`]).
+    pub fn repetition(&self) -> Repetition {
+        let constant = |from: f64| Repetition::Periodic { period: None, from };
+        match self {
+            Waveform::Dc(_) => constant(0.0),
+            Waveform::Pulse(p) if p.v1 == p.v2 => constant(0.0),
+            Waveform::Pulse(p) => match (p.count, p.period.is_finite() && p.period > 0.0) {
+                (None, true) => Repetition::Periodic {
+                    period: Some(p.period),
+                    from: p.delay,
+                },
+                (Some(n), true) => constant(p.delay + n as f64 * p.period),
+                (_, false) => constant(p.delay + p.rise + p.width + p.fall),
+            },
+            Waveform::Sin(s) if s.amplitude == 0.0 => constant(0.0),
+            Waveform::Sin(s) if s.damping != 0.0 => Repetition::Aperiodic,
+            Waveform::Sin(s) if s.frequency == 0.0 => constant(s.delay),
+            Waveform::Sin(s) => Repetition::Periodic {
+                period: Some(1.0 / s.frequency.abs()),
+                from: s.delay,
+            },
+            Waveform::Pwl(p) => match p.repeat() {
+                Some((from, period)) => Repetition::Periodic {
+                    period: Some(period),
+                    from: p.delay + p.times[from],
+                },
+                None => constant(p.delay + p.times.last().copied().unwrap_or(0.0)),
+            },
+        }
+    }
+
     /// First breakpoint (waveform corner) strictly after `t`, if any (see the module doc for
     /// "strictly").
     pub fn next_breakpoint(&self, t: f64) -> Option<f64> {
@@ -251,6 +282,15 @@ impl Waveform {
             Waveform::Pwl(p) => p.next_breakpoint(t),
         }
     }
+}
+
+/// How a waveform repeats in time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Repetition {
+    /// From `from` on, the value repeats with `period` (`None`: it is constant from there).
+    Periodic { period: Option<f64>, from: f64 },
+    /// It never repeats (a damped sine).
+    Aperiodic,
 }
 
 /// Whether `corner` lies strictly after `t`, beyond rounding (see [`BREAKPOINT_RELTOL`]).

@@ -35,6 +35,7 @@
 //! [`Transient`] is a run in progress: [`Transient::start`] solves the initial point,
 //! [`Transient::advance`] makes one step attempt; [`run_system`] drives it to TSTOP.
 
+mod boundary;
 mod history;
 mod start;
 mod step_size;
@@ -212,19 +213,66 @@ impl<'s, 'c> Transient<'s, 'c> {
     /// Solve the initial point (the operating point, or the UIC state) and plan the first
     /// step.
     pub fn start(sys: &'s mut System<'c>, spec: &TranSpec) -> Result<Self, SimError> {
+        let options = sys.circuit.options.clone();
+        let mut state = NewtonState::new(sys);
+        let iterations = start::initial_point(sys, &mut state, spec, &options)?;
+        let initial = start::initial_states(sys, &state, spec.uic);
+        let mut run = Self::begin(sys, spec, (0.0, None), state, initial);
+        run.stats.newton_iterations += iterations;
+        Ok(run)
+    }
+
+    /// Start at time `t0` from the integration `states` (in [`System::states`] order), `x`
+    /// being the solution there as far as it is known (the first Newton's starting point;
+    /// size + 1 entries, ground last), and run on to land on `until` (as
+    /// [`Transient::land_on`]): the point is not solved, and the first step is an
+    /// integration restart, as at t = 0, with `until − t0` for TSTOP.
+    pub fn start_from(
+        sys: &'s mut System<'c>,
+        spec: &TranSpec,
+        (t0, until): (f64, f64),
+        states: &[f64],
+        x: &[f64],
+    ) -> Self {
+        let mut state = NewtonState::new(sys);
+        for (v, &known) in state.x.iter_mut().zip(x) {
+            *v = known;
+        }
+        for k in 0..sys.junction_count() {
+            let t = sys.junction_terminals(k);
+            state.junctions.vd[k] = state.x[t.a] - state.x[t.b];
+        }
+        Self::begin(sys, spec, (t0, Some(until)), state, states.to_vec())
+    }
+
+    /// The run at its initial point `t0`, whose solution is in `state` and whose states are
+    /// `initial`, to TSTOP or, past it, to land on `landing`: the first step planned.
+    fn begin(
+        sys: &'s mut System<'c>,
+        spec: &TranSpec,
+        (t0, landing): (f64, Option<f64>),
+        state: NewtonState,
+        initial: Vec<f64>,
+    ) -> Self {
         let circuit = sys.circuit;
         let options = circuit.options.clone();
         let engine = sys.engine;
-        let tstop = spec.tstop;
         let tmax = spec.max_step();
-        let breakpoints = Breakpoints::new(
+        let mut breakpoints = Breakpoints::new(
             circuit,
             &*sys,
-            tstop,
+            spec.tstop,
             tmax,
             spec.breakpoint_resolution(),
             engine.restart_classification,
         );
+        if let Some(t) = landing {
+            breakpoints.land_on(t);
+        }
+        let (tstop, span) = match landing {
+            Some(t) => (f64::INFINITY, t - t0),
+            None => (spec.tstop, spec.tstop),
+        };
         // As ngspice: XSPICE devices (the ideal diode) run with TRTOL reduced to 1.
         let trtol = match circuit.ideal_diodes.is_empty() {
             true => options.trtol,
@@ -236,16 +284,13 @@ impl<'s, 'c> Transient<'s, 'c> {
             chgtol: options.chgtol,
             trtol,
         };
-        let mut stats = TranStats::default();
-        let mut state = NewtonState::new(sys);
-        stats.newton_iterations += start::initial_point(sys, &mut state, spec, &options)?;
-        let initial = start::initial_states(sys, &state, spec.uic);
-        let next_bp = breakpoints.next_after(0.0);
-        // t = 0 counts as a breakpoint: the first step is a tenth of the usual start.
-        let first = (tstop / 100.0).min(spec.tstep) / 10.0;
-        let h = quantize(0.1 * first.min(next_bp.time), tmax);
+        let next_bp = breakpoints.next_after(t0);
+        // The initial point counts as a breakpoint: the first step is a tenth of the usual
+        // start.
+        let first = (span / 100.0).min(spec.tstep) / 10.0;
+        let h = quantize(0.1 * first.min(next_bp.time - t0), tmax);
         let max_order = if options.maxord >= 2 { 2 } else { 1 };
-        Ok(Transient {
+        Transient {
             options,
             engine,
             tolerances,
@@ -254,7 +299,7 @@ impl<'s, 'c> Transient<'s, 'c> {
             delmin: 1e-11 * tmax,
             max_order,
             breakpoints,
-            history: StateHistory::new(&initial, 0.0),
+            history: StateHistory::new(&initial, t0),
             last_accepted: AcceptedIterate::new(sys, &state),
             ringing: RingingGuard::new(sys, &state.junctions.vd),
             reduced: ReducedNewton::new(sys).filter(|_| engine.reduced_newton),
@@ -262,7 +307,7 @@ impl<'s, 'c> Transient<'s, 'c> {
             d_new: vec![0.0; initial.len()],
             state,
             step: StepControl {
-                t: 0.0,
+                t: t0,
                 h,
                 h_prev: h,
                 order: 1,
@@ -273,9 +318,9 @@ impl<'s, 'c> Transient<'s, 'c> {
                 next_bp,
                 last_culprit: None,
             },
-            stats,
+            stats: TranStats::default(),
             sys,
-        })
+        }
     }
 
     /// The time of the last accepted point.
