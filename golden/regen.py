@@ -114,6 +114,12 @@ CASES = [
      "12 vectors saved (aorta, periphery, i(vlv)). Reference deck made by golden/expand_deck.py.",
      "does not repeat the PWL breakpoints in later periods (r=), so it steps over the heart "
      "waveform's corners (0.05 mmHg in the mean pressure)"),
+    ("arterial_60", "The arterial tree as `arterial` but run for 60 cycles (`hemospice arterial "
+     "--cycles 60`), the last two saved: the periodic steady state, against which `hemospice "
+     "run --periodic` is judged (tests/integration/periodic.rs). Reference deck made by "
+     "golden/expand_deck.py.",
+     "does not repeat the PWL breakpoints in later periods (r=), so it steps over the heart "
+     "waveform's corners"),
 ]
 
 
@@ -154,7 +160,7 @@ def run_ngspice(deck_rel, raw_rel, cwd):
 # 0.1 ms, ngspice 39.3 stops the arterial deck at t = 1e-5 s ("Timestep too small", node
 # abd_upper_in); with TSTEP = TMAX = 0.1 ms it runs. In regress_diode_tt_chain the first
 # step (TSTEP/100) would not resolve the fast start-up transient of the TT diodes.
-TIGHT_TSTEP_TOO = {"arterial", "regress_diode_tt_chain"}
+TIGHT_TSTEP_TOO = {"arterial", "arterial_60", "regress_diode_tt_chain"}
 
 
 def tight_copy(deck_path, out_path, shrink_tstep=False):

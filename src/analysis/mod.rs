@@ -75,6 +75,20 @@ pub fn transient_with(
     tran::run(circuit, engine, sink, stop)
 }
 
+/// The periodic steady state of `circuit` over `spec` (see [`periodic::solve`]), with the
+/// engine's fast paths chosen by `engine`: `drive` is [`periodic::sources::drive`]'s verdict
+/// on its sources. The converged cycles stream into `sink`.
+pub fn periodic_with(
+    circuit: &Circuit,
+    engine: &EngineOptions,
+    spec: &periodic::PeriodicSpec,
+    drive: periodic::sources::Drive,
+    sink: &mut dyn OutputSink,
+    stop: &AtomicBool,
+) -> Result<periodic::PeriodicOutcome, SimError> {
+    Prepared::with_engine(circuit, engine)?.periodic(spec, drive, None, sink, stop)
+}
+
 /// A circuit assembled once (numbering, sparsity pattern, symbolic factorisation) and run
 /// many times with changed element values — e.g. the points of a stenosis sweep. Indices are
 /// those of `circuit.resistors`, `circuit.capacitors` and `circuit.inductors`.

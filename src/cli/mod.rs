@@ -10,6 +10,7 @@ pub mod check;
 pub mod compare;
 pub mod demo;
 pub mod metrics;
+pub mod periodic;
 pub mod plot;
 pub mod run;
 pub mod sweep;

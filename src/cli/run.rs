@@ -4,9 +4,12 @@
 //! A failed or interrupted (Ctrl-C) run still leaves a complete, valid file with every point
 //! computed so far, and its plot; the exit code is then 1.
 
+use crate::analysis::periodic::{sources::Drive, PeriodicSpec};
 use crate::analysis::EngineOptions;
+use crate::cli::periodic::{self, StateUnits, DEFAULT_MAX_PERIODS};
 use crate::cli::plot::UnitsArg;
 use crate::error::Error;
+use crate::error::SimError;
 use crate::output::plot::default_vectors;
 use crate::output::{
     open_sink, plot_png, BackgroundSink, OutputSink, PlotOptions, Units, Variable, Waveforms,
@@ -46,6 +49,32 @@ pub struct Args {
     /// and snap-off guards): the plain SPICE methods, slower, to cross-check a result
     #[arg(long)]
     pub no_fast_paths: bool,
+    /// Solve for the periodic steady state and write its converged cycle instead of the
+    /// run from the deck's start; PERIOD in seconds, TOL in the deck's voltage unit
+    /// (mmHg in the arterial deck) [default TOL: 1e-3]
+    ///
+    /// PERIOD must be a whole number of every source's period (e.g. 0.8 for the arterial
+    /// deck at 75 beats/min). From the deck's initial state, each period is integrated as in
+    /// the plain run, and Anderson acceleration corrects the states (capacitor voltages,
+    /// inductor currents) at every period boundary. It stops when both ends of the last
+    /// period are estimated to lie within TOL of the periodic state, in every capacitor
+    /// voltage (a deck without capacitors: every inductor current, in the deck's current
+    /// unit), and prints the periods and time steps it took and the residual
+    /// |Φ(x0) − x0| of that period per kind (voltages, currents). That period is written,
+    /// then --write-cycles − 1 more, continued plainly, with times shifted by a whole number
+    /// of periods so that they end at the last period boundary at or before TSTOP (TSTART
+    /// is not used). Not converged within --max-periods: the last period is written and
+    /// the exit code is 1.
+    #[arg(long, value_name = "PERIOD[:TOL]")]
+    pub periodic: Option<String>,
+    /// With --periodic: the converged cycles written
+    #[arg(long, value_name = "N", default_value_t = 1, requires = "periodic",
+          value_parser = clap::value_parser!(u32).range(1..))]
+    pub write_cycles: u32,
+    /// With --periodic: the periods integrated at most
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_PERIODS as u32,
+          requires = "periodic", value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_periods: u32,
 }
 
 /// Set by Ctrl-C: the transient stops at its next step and the output is finished.
@@ -64,6 +93,15 @@ pub fn execute(args: Args) -> Result<u8, Error> {
             args.deck.display()
         )));
     }
+    let periodic = match &args.periodic {
+        Some(text) => Some(periodic::spec_for(
+            circuit,
+            text,
+            args.write_cycles as usize,
+            args.max_periods as usize,
+        )?),
+        None => None,
+    };
     let output = args
         .output
         .clone()
@@ -86,7 +124,25 @@ pub fn execute(args: Args) -> Result<u8, Error> {
             true => EngineOptions::NONE,
             false => EngineOptions::ALL,
         };
-        crate::analysis::transient_with(circuit, &engine, &mut tee, &INTERRUPTED)
+        match &periodic {
+            Some((spec, drive)) => run_periodic(
+                circuit,
+                &engine,
+                (spec, *drive),
+                &mut tee,
+                state_units(&args),
+            ),
+            None => crate::analysis::transient_with(circuit, &engine, &mut tee, &INTERRUPTED).map(
+                |stats| {
+                    format!(
+                        "{} time points ({} rejected steps, {} Newton iterations)",
+                        stats.accepted_steps + 1,
+                        stats.rejected_steps,
+                        stats.newton_iterations
+                    )
+                },
+            ),
+        }
     };
     drop(file);
     if let (Some(png), Some(recorder)) = (&args.plot, &recorder) {
@@ -108,14 +164,8 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         }
     }
     match result {
-        Ok(stats) => {
-            eprintln!(
-                "wrote {}: {} time points ({} rejected steps, {} Newton iterations)",
-                output.display(),
-                stats.accepted_steps + 1,
-                stats.rejected_steps,
-                stats.newton_iterations
-            );
+        Ok(written) => {
+            eprintln!("wrote {}: {written}", output.display());
             Ok(0)
         }
         Err(e) => {
@@ -125,6 +175,36 @@ pub fn execute(args: Args) -> Result<u8, Error> {
             );
             Err(Error::Sim(e))
         }
+    }
+}
+
+fn state_units(args: &Args) -> StateUnits {
+    match args.units {
+        UnitsArg::Si => StateUnits::SI,
+        UnitsArg::Mmhg => StateUnits::ARTERIAL,
+    }
+}
+
+/// The periodic solve, its report printed; what was written, or, for a solve that missed
+/// its tolerance, a simulation failure (its last period written).
+fn run_periodic(
+    circuit: &crate::circuit::Circuit,
+    engine: &EngineOptions,
+    (spec, drive): (&PeriodicSpec, Drive),
+    sink: &mut dyn OutputSink,
+    units: StateUnits,
+) -> Result<String, SimError> {
+    let outcome = crate::analysis::periodic_with(circuit, engine, spec, drive, sink, &INTERRUPTED)?;
+    eprint!("{}", periodic::report(&outcome, spec, units));
+    match outcome.converged {
+        true => Ok(format!(
+            "{} cycle{} of the periodic state from t = {} s ({} time points)",
+            spec.cycles,
+            if spec.cycles == 1 { "" } else { "s" },
+            outcome.written_from,
+            outcome.written_points
+        )),
+        false => Err(periodic::not_converged(&outcome, spec, units)),
     }
 }
 

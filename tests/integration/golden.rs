@@ -180,6 +180,12 @@ pub(crate) fn check_case(case: &Case, engine: &EngineOptions) -> Result<String, 
     let netlist = root().join(&case.netlist);
     let ours = simulate(&netlist, engine)
         .map_err(|e| format!("{}: hemospice failed on {}: {e}", case.name, case.netlist))?;
+    judge(case, &ours)
+}
+
+/// Judge our result `ours` of a case against its tight reference: `Ok` is the case's line
+/// of the figures table, `Err` every disagreement found.
+pub(crate) fn judge(case: &Case, ours: &Waveforms) -> Result<String, String> {
     // Accuracy is judged against ngspice's tight run: our error must not exceed ngspice's own
     // error at the deck's settings (the measured tolerances).
     let plots = read_rawfile(&root().join(&case.tight_reference))
@@ -216,7 +222,7 @@ pub(crate) fn check_case(case: &Case, engine: &EngineOptions) -> Result<String, 
         grid: hemospice::output::Grid::Other,
         ..CompareOptions::default()
     };
-    let report = compare(&reference, &ours, &opts);
+    let report = compare(&reference, ours, &opts);
     if !report.passed() {
         problems.push(format!(
             "{}: max error beyond abstol {:e} + reltol {:e} * peak-to-peak:\n{report}",

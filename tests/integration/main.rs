@@ -11,6 +11,7 @@ mod engine_options;
 mod golden;
 mod output;
 mod parse;
+mod periodic;
 mod readme;
 mod robustness;
 mod series_nodes;

@@ -111,8 +111,9 @@ pub struct PeriodicOutcome {
     pub converged: bool,
     /// Whether acceleration was dropped for plain cycling.
     pub fell_back: bool,
-    /// Time of the first written point.
+    /// Time of the first written point, and how many were written.
     pub written_from: f64,
+    pub written_points: usize,
     /// The state at the end of the written cycles.
     pub final_state: BoundaryState,
 }
@@ -240,15 +241,15 @@ impl Cycle {
         self.rows.chunks_exact(self.width)
     }
 
-    /// Push every row to `sink`, its time moved by `offset`.
-    fn write(&self, sink: &mut dyn OutputSink, offset: f64) -> Result<(), SimError> {
+    /// Push every row to `sink`, its time moved by `offset`; returns the rows pushed.
+    fn write(&self, sink: &mut dyn OutputSink, offset: f64) -> Result<usize, SimError> {
         let mut shifted = vec![0.0; self.width];
         for row in self.rows() {
             shifted.copy_from_slice(row);
             shifted[0] += offset;
             sink.push(&shifted).map_err(|e| io_error(&e))?;
         }
-        Ok(())
+        Ok(self.rows().len())
     }
 }
 
@@ -300,7 +301,7 @@ impl Solver<'_> {
             .converge(&mut run)
             .and_then(|(initial_steps, progress)| {
                 let written_from = self.written_from();
-                self.write(sink, &mut run, written_from)?;
+                let written_points = self.write(sink, &mut run, written_from)?;
                 Ok(PeriodicOutcome {
                     stats: run.stats.clone(),
                     initial_steps,
@@ -308,6 +309,7 @@ impl Solver<'_> {
                     converged: progress.converged,
                     fell_back: progress.fell_back,
                     written_from,
+                    written_points,
                     final_state: BoundaryState {
                         states: run.states().to_vec(),
                         solution: run.solution().to_vec(),
@@ -392,26 +394,29 @@ impl Solver<'_> {
     }
 
     /// Write the period just integrated (its first point its last, a period earlier), then
-    /// the further cycles, integrated plainly, all shifted to start at `from`.
+    /// the further cycles, integrated plainly, all shifted to start at `from`; returns the
+    /// points written.
     fn write(
         &mut self,
         sink: &mut dyn OutputSink,
         run: &mut Transient,
         from: f64,
-    ) -> Result<(), SimError> {
+    ) -> Result<usize, SimError> {
         let t = self.spec.period;
         let offset = from - (run.time() - t);
+        let mut written = 0;
         if let Some(last) = self.cycle.rows().last() {
             let mut first = last.to_vec();
             first[0] = from;
             sink.push(&first).map_err(|e| io_error(&e))?;
+            written += 1;
         }
-        self.cycle.write(sink, offset)?;
+        written += self.cycle.write(sink, offset)?;
         for _ in 1..self.spec.cycles {
             self.integrate(run, run.time() + t)?;
-            self.cycle.write(sink, offset)?;
+            written += self.cycle.write(sink, offset)?;
         }
-        Ok(())
+        Ok(written)
     }
 
     /// Integrate to time `until`, keeping the accepted points in `self.cycle`.
