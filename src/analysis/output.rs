@@ -67,6 +67,12 @@ impl OutputPlan {
         &self.variables
     }
 
+    /// Append one output row (time first) from solution `x` to `rows`.
+    pub fn append(&self, time: f64, x: &[f64], rows: &mut Vec<f64>) {
+        rows.push(time);
+        rows.extend(self.sources.iter().map(|&i| x[i]));
+    }
+
     /// Fill one output row (time first) from solution `x`.
     pub fn fill(&self, time: f64, x: &[f64], row: &mut [f64]) {
         row[0] = time;

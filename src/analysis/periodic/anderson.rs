@@ -91,3 +91,49 @@ impl Anderson {
         self.ends.clear();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An affine map with three modes (0.9, −0.5 and a rotation of modulus 0.7): after the
+    /// first cycle, Anderson's iterates reach its fixed point once they hold as many
+    /// differences as there are modes, where plain cycling is still 0.9ᵏ off.
+    #[test]
+    fn an_affine_map_with_three_modes_is_solved_in_four_corrections() {
+        let (c, s) = (0.7 * 0.6, 0.7 * 0.8);
+        let m = [[0.9, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]];
+        let b = [1.0, -2.0, 0.5];
+        let phi = |x: &[f64]| -> Vec<f64> {
+            (0..3)
+                .map(|i| (0..3).map(|j| m[i][j] * x[j]).sum::<f64>() + b[i])
+                .collect()
+        };
+        // The fixed point solves (I − M)·x = b: the first mode alone, the rotation's 2×2.
+        let x0 = b[0] / (1.0 - 0.9);
+        let (a11, a12, a21, a22) = (1.0 - c, s, -s, 1.0 - c);
+        let det = a11 * a22 - a12 * a21;
+        let fixed = [
+            x0,
+            (b[1] * a22 - a12 * b[2]) / det,
+            (a11 * b[2] - a21 * b[1]) / det,
+        ];
+        let mut accel = Anderson::new(8, vec![1.0; 3]);
+        let mut x = vec![0.0; 3];
+        for _ in 0..4 {
+            let g = phi(&x);
+            let delta = accel.correction(&x, &g);
+            x = g.iter().zip(&delta).map(|(g, d)| g + d).collect();
+        }
+        let error = (x.iter().zip(&fixed)).fold(0.0f64, |e, (a, b)| e.max((a - b).abs()));
+        assert!(error < 1e-9, "{x:?} vs {fixed:?}");
+    }
+
+    #[test]
+    fn the_first_cycle_asks_for_no_correction() {
+        let mut accel = Anderson::new(4, vec![1.0, 1.0]);
+        assert_eq!(accel.correction(&[0.0, 0.0], &[1.0, 2.0]), vec![0.0, 0.0]);
+        accel.forget();
+        assert_eq!(accel.correction(&[1.0, 2.0], &[1.5, 2.5]), vec![0.0, 0.0]);
+    }
+}

@@ -13,11 +13,13 @@
 //!   period is one transient run on, landing on the next boundary, and Anderson
 //!   acceleration corrects the states there ([`Transient::correct_states`]: the step
 //!   control goes on, the integration restarts).
-//! - Stop rule: the estimated distance of the cycle's start and of its end from the periodic
-//!   state, in every voltage-unit state, is at most the tolerance. Accelerated, the estimate
-//!   at the end is the correction Anderson asks for, at the start that plus the residual;
-//!   cycling plainly (see below), with `ρ` the ratio of the last two residuals, it is
-//!   `|f|·ρ/(1−ρ)` at the end and `|f|/(1−ρ)` at the start (one dominant decaying mode).
+//! - Stop rule: the estimated distance of the period's start and of its end from the
+//!   periodic state, in every voltage-unit state, is at most the tolerance. With `δ` the
+//!   correction asked for at the end, `f` the residual, `ρ` its rate of decay over the last
+//!   [`RATE_WINDOW`] periods and `e` its envelope (the largest of those residuals brought
+//!   forward at that rate: a mode that turns from period to period, as the closed loop's
+//!   does, shows in the largest state now and then only), the end is `|δ| + e·ρ/(1−ρ)` away
+//!   and the start `|f|` more. Plain cycling (see below) is the same rule with `δ = 0`.
 //! - A correction that does not pay is refused: when the residual after [`STALL_PERIODS`]
 //!   accelerated periods has not fallen below [`STALL_FRACTION`] of the best before them,
 //!   the accelerator is dropped and the periods go on plainly, with the same stop rule.
@@ -423,7 +425,6 @@ impl Solver<'_> {
     fn integrate(&mut self, run: &mut Transient, until: f64) -> Result<(), SimError> {
         self.cycle.rows.clear();
         run.land_on(until);
-        let width = self.cycle.width;
         while run.time() < until {
             if self.stop.load(Ordering::Relaxed) {
                 return Err(SimError {
@@ -432,10 +433,7 @@ impl Solver<'_> {
                 });
             }
             if run.advance()? == Attempt::Accepted {
-                let at = self.cycle.rows.len();
-                self.cycle.rows.resize(at + width, 0.0);
-                self.plan
-                    .fill(run.time(), run.solution(), &mut self.cycle.rows[at..]);
+                (self.plan).append(run.time(), run.solution(), &mut self.cycle.rows);
             }
         }
         Ok(())
@@ -454,24 +452,27 @@ fn estimate(
     residual: KindNorms,
     correction: KindNorms,
 ) -> (KindNorms, KindNorms) {
-    let window = before.len().min(RATE_WINDOW);
-    let rate = |now: f64, kind: fn(&KindNorms) -> f64| -> f64 {
-        let Some(then) = before.len().checked_sub(window).and_then(|i| before.get(i)) else {
+    // The last RATE_WINDOW periods, oldest first.
+    let recent = &before[before.len() - before.len().min(RATE_WINDOW)..];
+    let tail = |now: f64, kind: fn(&KindNorms) -> f64| -> f64 {
+        if now == 0.0 {
+            return 0.0;
+        }
+        let Some(oldest) = recent.first() else {
             return f64::INFINITY;
         };
-        match window {
-            0 => f64::INFINITY,
-            j => (now / kind(&then.residual)).powf(1.0 / j as f64),
+        let rho = (now / kind(&oldest.residual)).powf(1.0 / recent.len() as f64);
+        if rho >= 1.0 {
+            return f64::INFINITY;
         }
-    };
-    let tail = |now: f64, rho: f64| match (now, rho < 1.0) {
-        (0.0, _) => 0.0,
-        (_, true) => now * rho / (1.0 - rho),
-        (_, false) => f64::INFINITY,
+        let envelope = (recent.iter().rev().zip(1..))
+            .map(|(p, j)| kind(&p.residual) * rho.powi(j))
+            .fold(now, f64::max);
+        envelope * rho / (1.0 - rho)
     };
     let end = KindNorms {
-        voltage: correction.voltage + tail(residual.voltage, rate(residual.voltage, |n| n.voltage)),
-        current: correction.current + tail(residual.current, rate(residual.current, |n| n.current)),
+        voltage: correction.voltage + tail(residual.voltage, |n| n.voltage),
+        current: correction.current + tail(residual.current, |n| n.current),
     };
     let start = KindNorms {
         voltage: residual.voltage + end.voltage,
@@ -490,4 +491,57 @@ fn stalled(residuals: &[f64]) -> bool {
     let (before, recent) = residuals.split_at(n - STALL_PERIODS);
     let best = before.iter().copied().fold(f64::INFINITY, f64::min);
     recent.iter().all(|&r| r > STALL_FRACTION * best)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(voltage: f64) -> PeriodRecord {
+        PeriodRecord {
+            residual: KindNorms {
+                voltage,
+                current: 0.0,
+            },
+            error_estimate: KindNorms::default(),
+            steps: 0,
+            corrected: false,
+        }
+    }
+
+    #[test]
+    fn acceleration_stalls_when_the_residual_has_not_halved_in_four_periods() {
+        assert!(!stalled(&[1.0, 0.9, 0.8, 0.7]));
+        assert!(stalled(&[1.0, 0.9, 0.8, 0.7, 0.6]));
+        assert!(!stalled(&[1.0, 0.9, 0.8, 0.7, 0.4]));
+        assert!(!stalled(&[1.0, 2.0, 0.3, 0.8, 0.9, 0.4]));
+        assert!(stalled(&[1.0, 0.3, 0.8, 0.9, 0.4, 0.2]));
+    }
+
+    /// A residual decaying by ρ = 1/2 per period leaves a tail of ρ/(1 − ρ) = 1 residual
+    /// beyond the correction at the end, and one residual more at the start.
+    #[test]
+    fn the_estimate_adds_the_tail_at_the_measured_rate() {
+        let before = [record(8.0), record(4.0), record(2.0)];
+        let correction = KindNorms {
+            voltage: 0.25,
+            current: 0.0,
+        };
+        let (start, end) = estimate(&before, residual_of(1.0), correction);
+        assert!((end.voltage - 1.25).abs() < 1e-12, "{end:?}");
+        assert!((start.voltage - 2.25).abs() < 1e-12, "{start:?}");
+        assert_eq!(end.current, 0.0);
+        // No period before: no rate, no estimate; a growing residual: none either.
+        let (_, end) = estimate(&[], residual_of(1.0), correction);
+        assert!(end.voltage.is_infinite());
+        let (_, end) = estimate(&[record(0.5)], residual_of(1.0), correction);
+        assert!(end.voltage.is_infinite());
+    }
+
+    fn residual_of(voltage: f64) -> KindNorms {
+        KindNorms {
+            voltage,
+            current: 0.0,
+        }
+    }
 }

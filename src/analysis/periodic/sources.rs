@@ -79,6 +79,69 @@ fn described(circuit: &Circuit) -> String {
         .count();
     match waveforms {
         0 => "its sources are DC only".to_string(),
+        1 => "its time-varying source settles to a constant".to_string(),
         n => format!("its {n} time-varying sources settle to constants"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::circuit::elaborate::elaborate;
+    use crate::parse::parse_str;
+
+    fn circuit(sources: &str) -> Circuit {
+        let text = format!("t\n{sources}R1 a 0 1k\nC1 a 0 1u\n.tran 1u 10m\n.end\n");
+        let parsed = parse_str(&text, "t.cir").unwrap_or_else(|e| panic!("{e}"));
+        elaborate(&parsed.deck).unwrap_or_else(|e| panic!("{e}")).0
+    }
+
+    #[test]
+    fn boundaries_start_at_the_latest_onset() {
+        let c = circuit("V1 a 0 PULSE(0 1 0.25m 1u 1u 0.1m 1m)\nI1 0 a SIN(0 1m 500 1.1m)\n");
+        assert_eq!(
+            drive(&c, 2e-3),
+            Ok(Drive {
+                first_boundary: 2e-3
+            })
+        );
+        let c = circuit("V1 a 0 PWL(0 0 1m 1 2m 0 3m 1) r=1m td=0.5m\n");
+        assert_eq!(
+            drive(&c, 2e-3),
+            Ok(Drive {
+                first_boundary: 2e-3
+            })
+        );
+        assert!(drive(&c, 4e-3).is_ok());
+        let c = circuit("V1 a 0 PULSE(0 1 0 1u 1u 0.1m 1m)\nV2 b 0 PWL(0 0 3m 1)\nR2 b 0 1\n");
+        assert_eq!(
+            drive(&c, 1e-3),
+            Ok(Drive {
+                first_boundary: 3e-3
+            })
+        );
+    }
+
+    #[test]
+    fn a_period_must_be_a_whole_number_of_each_source_period() {
+        let c = circuit("V1 a 0 PULSE(0 1 0 1u 1u 0.1m 1m)\nI1 0 a SIN(0 1m 500)\n");
+        assert!(drive(&c, 2e-3).is_ok());
+        let e = drive(&c, 1e-3).unwrap_err();
+        assert!(e.contains("i1") && e.contains("0.002"), "{e}");
+        let e = drive(&c, 3e-3).unwrap_err();
+        assert!(e.contains("not a whole number"), "{e}");
+    }
+
+    #[test]
+    fn decks_without_a_repeating_source_are_refused() {
+        let e = drive(&circuit("V1 a 0 1\n"), 1e-3).unwrap_err();
+        assert!(
+            e.contains("no periodic source") && e.contains("DC only"),
+            "{e}"
+        );
+        let e = drive(&circuit("V1 a 0 PWL(0 0 1m 1)\n"), 1e-3).unwrap_err();
+        assert!(e.contains("source settles to a constant"), "{e}");
+        let e = drive(&circuit("V1 a 0 SIN(0 1 1k 0 10)\n"), 1e-3).unwrap_err();
+        assert!(e.contains("never repeats"), "{e}");
     }
 }
