@@ -13,11 +13,13 @@ pub mod circuit;
 pub mod cli;
 pub mod device;
 pub mod error;
+pub mod expr;
 pub mod metrics;
 pub mod mna;
 pub mod output;
 pub mod parse;
 pub mod sweep;
+pub mod zerod;
 
 use std::path::Path;
 

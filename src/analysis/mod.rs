@@ -27,6 +27,7 @@ pub mod periodic;
 pub mod reduced;
 pub mod ringing;
 pub mod series;
+pub mod stamps;
 pub mod storage;
 pub mod system;
 pub mod tran;

@@ -5,9 +5,16 @@
 //! the second iteration on, with no junction limited in the load —
 //! `|xₖ₊₁ − xₖ| ≤ RELTOL·max(|xₖ₊₁|, |xₖ|) + VNTOL` for voltages (`ABSTOL` for branch
 //! currents) and every junction's current predicted by its linearisation,
-//! `îd = id + gd·Δvd`, is within `RELTOL·max(|îd|, |id|) + ABSTOL` of `id`.
-//! Linear circuits are solved exactly by one iteration.
+//! `îd = id + gd·Δvd`, is within `RELTOL·max(|îd|, |id|) + ABSTOL` of `id`, and every
+//! behavioural source's value at the new iterate is within its tolerance of the value it was
+//! loaded with ([`super::stamps::behavioural`]). Linear circuits are solved exactly by one
+//! iteration.
+//!
+//! A behavioural source whose expression cannot be evaluated at an iterate (`sqrt` of a
+//! negative number, …) ends the iteration with [`NewtonFailure::Domain`]; the caller treats it
+//! as a failure to converge (a shorter step may avoid that iterate).
 
+use super::stamps::behavioural::{EvalFault, Tolerances};
 use super::system::{JunctionState, LoadContext, System};
 use crate::circuit::SimOptions;
 
@@ -18,6 +25,8 @@ pub enum NewtonFailure {
     NoConvergence { culprit: Option<String> },
     /// The matrix could not be factored; the unknown where the pivot failed, when known.
     Singular { culprit: Option<String> },
+    /// A behavioural source's expression has no value at the iterate.
+    Domain(EvalFault),
 }
 
 impl NewtonFailure {
@@ -26,9 +35,26 @@ impl NewtonFailure {
             NewtonFailure::NoConvergence { culprit } | NewtonFailure::Singular { culprit } => {
                 culprit.as_deref()
             }
+            NewtonFailure::Domain(fault) => Some(&fault.element),
+        }
+    }
+
+    /// What went wrong, for messages: the element and its expression's fault for a domain
+    /// failure.
+    pub fn fault(&self) -> Option<&EvalFault> {
+        match self {
+            NewtonFailure::Domain(fault) => Some(fault),
+            _ => None,
         }
     }
 }
+
+/// The fewest iterations any Newton solve is allowed: ngspice 39.3's `NIiter` raises every
+/// iteration limit below 100 to 100, so ITL1 and ITL4 (10 by default) set no lower limit
+/// there; a transient point that needs 11 iterations (an elastance heart started with UIC,
+/// `arterial::elastance_deck_is_physiological_in_hemospice_and_matches_ngspice`) converges in
+/// ngspice and must here too.
+pub const MIN_ITERATIONS: usize = 100;
 
 /// Working vectors of the iteration, allocated once per analysis.
 #[derive(Debug, Clone)]
@@ -43,7 +69,7 @@ pub struct NewtonState {
 
 impl NewtonState {
     pub fn new(sys: &System) -> Self {
-        let nonlinear = sys.diodes.len() + sys.ideal_diodes.len();
+        let nonlinear = sys.junction_count();
         NewtonState {
             x: vec![0.0; sys.size + 1],
             rhs: vec![0.0; sys.size + 1],
@@ -69,27 +95,34 @@ pub fn solve(
     let mut ctx = *ctx;
     let linear = sys.is_linear() && !sys.ic_hold_active;
     let mut culprit = None;
-    for iteration in 0..max_iterations.max(1) {
-        let limited = sys.load(
-            &state.x,
-            &ctx,
-            &state.history,
-            &mut state.junctions,
-            &mut state.rhs,
-        );
+    for iteration in 0..max_iterations.max(MIN_ITERATIONS) {
+        let limited = sys
+            .load(
+                &state.x,
+                &ctx,
+                &state.history,
+                &mut state.junctions,
+                &mut state.rhs,
+            )
+            .map_err(NewtonFailure::Domain)?;
+        let limited = limited.map(|k| sys.junctions.get(k).name().to_string());
         if let Err(unknown) = sys.solve(&mut state.rhs, &ctx) {
+            // A junction limited in this load is what drove the matrix singular.
             return Err(NewtonFailure::Singular {
-                culprit: unknown.map(|i| sys.unknown_name(i)),
+                culprit: limited.or_else(|| unknown.map(|i| sys.unknown_name(i))),
             });
         }
         if linear {
             std::mem::swap(&mut state.x, &mut state.rhs);
             return Ok(1);
         }
-        let failing = if iteration == 0 || limited {
+        let failing = if limited.is_some() {
+            Some(limited)
+        } else if iteration == 0 {
             Some(None)
         } else {
             first_unconverged(sys, &state.rhs, &state.x, &state.junctions, options)
+                .or_else(|| behavioural_unconverged(sys, &state.rhs, ctx.time, options))
         };
         std::mem::swap(&mut state.x, &mut state.rhs);
         ctx.init_junctions = false;
@@ -110,23 +143,14 @@ fn first_unconverged(
     options: &SimOptions,
 ) -> Option<Option<String>> {
     // Junctions first: when both fail, the device is the more useful name to report.
-    let terminals = sys
-        .diodes
-        .iter()
-        .map(|d| d.terminals)
-        .chain(sys.ideal_diodes.iter().map(|d| d.terminals));
-    for (k, t) in terminals.enumerate() {
+    for (k, junction) in sys.junctions.iter().enumerate() {
+        let t = junction.terminals();
         let vd = new[t.a] - new[t.b];
         let id = junctions.current[k];
         let predicted = id + junctions.conductance[k] * (vd - junctions.vd[k]);
         let tol = options.reltol * predicted.abs().max(id.abs()) + options.abstol;
         if (predicted - id).abs() > tol {
-            let name = if k < sys.diodes.len() {
-                sys.circuit.diodes[k].name.clone()
-            } else {
-                sys.circuit.ideal_diodes[k - sys.diodes.len()].name.clone()
-            };
-            return Some(Some(name));
+            return Some(Some(junction.name().to_string()));
         }
     }
     for i in 0..sys.size {
@@ -141,4 +165,21 @@ fn first_unconverged(
         }
     }
     None
+}
+
+/// `None` when every behavioural source's value at `new` is within tolerance of the value
+/// it was loaded with; otherwise `Some(its name)`.
+fn behavioural_unconverged(
+    sys: &mut System,
+    new: &[f64],
+    time: f64,
+    options: &SimOptions,
+) -> Option<Option<String>> {
+    let tol = Tolerances {
+        reltol: options.reltol,
+        vntol: options.vntol,
+        abstol: options.abstol,
+    };
+    let name = sys.behavioural.first_unconverged(new, time, &tol)?;
+    Some(Some(name.to_string()))
 }

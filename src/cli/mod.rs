@@ -14,6 +14,7 @@ pub mod periodic;
 pub mod plot;
 pub mod run;
 pub mod sweep;
+pub mod zerod;
 
 /// Write `text` to stdout. A closed pipe (`hemospice compare … | head -1`) is a normal end,
 /// not an error (and never a panic, as `println!` would).

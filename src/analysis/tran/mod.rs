@@ -4,7 +4,7 @@
 //! - Start: the operating point (or, with UIC, `.ic`/`ic=` values), first step
 //!   min(TSTEP, TSTOP/100)/10, order 1.
 //! - Each step: companion coefficients for the method and order, Newton (ITL4 iterations at
-//!   most). Non-convergence cuts the step ×1/8 and drops to order 1.
+//!   most, but never fewer than 100, as in ngspice). Non-convergence cuts the step ×1/8 and drops to order 1.
 //! - Accepted Newton: the truncation-error step `h'` over every charge/flux state
 //!   (`integrate`); the step is rejected when `h' < 0.9·h` and retried with `h'`. Accepted
 //!   steps double only when `h' ≥ 3·h` (hysteresis against grow-reject cycles) and never
@@ -46,6 +46,7 @@ use super::newton::{self, NewtonFailure, NewtonState};
 use super::output::OutputPlan;
 use super::reduced::{ReducedFailure, ReducedNewton};
 use super::ringing::{place_snap_step, RingingGuard, SnapStep, RESTART_STEP, SNAP_COOLDOWN};
+use super::stamps::behavioural::EvalFault;
 use super::system::{LoadContext, System};
 use super::wide;
 use super::{EngineOptions, TranStats};
@@ -171,8 +172,10 @@ struct StepControl {
     /// longest the step before the breakpoint counts for in the truncation estimate.
     left_span_cap: f64,
     next_bp: Breakpoint,
-    /// The element that last failed to converge, for "timestep too small".
+    /// The element that last failed to converge, for "timestep too small", and the last
+    /// expression fault of a behavioural source.
     last_culprit: Option<String>,
+    last_fault: Option<EvalFault>,
 }
 
 /// One attempt's step: its length, method and coefficients.
@@ -317,6 +320,7 @@ impl<'s, 'c> Transient<'s, 'c> {
                 left_span_cap: f64::INFINITY,
                 next_bp,
                 last_culprit: None,
+                last_fault: None,
             },
             stats: TranStats::default(),
             sys,
@@ -444,7 +448,8 @@ impl<'s, 'c> Transient<'s, 'c> {
                 newton::solve(sys, state, &ctx, options, options.itl4)
             }
         };
-        let spent = iterations.as_ref().map_or(options.itl4, |&n| n);
+        let limit = options.itl4.max(newton::MIN_ITERATIONS);
+        let spent = iterations.as_ref().map_or(limit, |&n| n);
         self.stats.newton_iterations += spent;
         iterations.map(|_| ())
     }
@@ -461,12 +466,19 @@ impl<'s, 'c> Transient<'s, 'c> {
             .culprit()
             .map(str::to_string)
             .or(step.last_culprit.take());
+        if let Some(fault) = failure.fault() {
+            step.last_fault = Some(fault.clone());
+        }
         self.last_accepted.restore(&mut self.state);
         step.h = planned.h / 8.0;
         step.order = 1;
         if step.h < self.delmin {
+            let message = match &step.last_fault {
+                Some(f) => format!("timestep too small: {}", f.error),
+                None => "timestep too small".to_string(),
+            };
             return Err(sim_error(
-                "timestep too small",
+                message,
                 step.t,
                 step.h,
                 step.last_culprit.clone(),
