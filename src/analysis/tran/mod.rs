@@ -242,7 +242,7 @@ impl<'s, 'c> Transient<'s, 'c> {
             *v = known;
         }
         for k in 0..sys.junction_count() {
-            let t = sys.junction_terminals(k);
+            let t = sys.junction(k).terminals();
             state.junctions.vd[k] = state.x[t.a] - state.x[t.b];
         }
         Self::begin(sys, spec, (t0, Some(until)), state, states.to_vec())
