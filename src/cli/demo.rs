@@ -3,7 +3,15 @@
 //! simulates it with our engine and writes `arterial.cir`, `arterial.raw`, `metrics.json`,
 //! `pressures.png` (one panel per site, like the paper's Figs 5–13) and `flows.png` (valve
 //! and aortic flows) to DIR, then prints SBP/DBP/MAP per site and the cardiac output.
+//!
+//! The result is two cycles of the periodic state, solved to 1e-3 mmHg
+//! ([`crate::analysis::periodic`]); `--cycles N` runs N plain cycles from the deck's initial
+//! state instead. A result not converged to the tolerance (or not checked: plain cycles) is
+//! said so in the table, `metrics.json` and the plots' titles.
 
+use super::periodic::{Convergence, DEFAULT_MAX_PERIODS, DEFAULT_TOLERANCE};
+use crate::analysis::periodic::{sources, PeriodicSpec};
+use crate::analysis::EngineOptions;
 use crate::arterial::{build_deck, ArterialOptions};
 use crate::error::Error;
 use crate::metrics::{waveform_metrics, VectorMetrics};
@@ -23,7 +31,15 @@ pub struct Args {
     /// Ventricle model
     #[arg(long, value_enum, default_value = "pwl")]
     pub heart: super::arterial::Heart,
+    /// Run N plain cycles from the deck's initial state instead of solving for the periodic
+    /// state (two cycles of it, to 1e-3 mmHg)
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..))]
+    pub cycles: Option<u32>,
 }
+
+/// Cycles of the periodic state the demo writes: the last one and the change from the one
+/// before it.
+const WRITTEN_CYCLES: usize = 2;
 
 /// Pressure panels: title and the node voltages drawn in it.
 const PRESSURE_PANELS: [(&str, &[&str]); 8] = [
@@ -65,6 +81,8 @@ const FLOWS: [(&str, &str); 6] = [
 #[derive(Serialize)]
 struct Report<'a> {
     period_s: f64,
+    /// How far the result is from the periodic state.
+    convergence: &'a Convergence,
     /// Mean aortic-valve flow over the last cycle.
     cardiac_output_l_per_min: f64,
     /// Last-cycle metrics of every site and flow vector (flows as the source currents).
@@ -72,9 +90,11 @@ struct Report<'a> {
 }
 
 pub fn execute(args: Args) -> Result<u8, Error> {
+    let defaults = ArterialOptions::default();
     let opts = ArterialOptions {
         heart: args.heart.into(),
-        ..ArterialOptions::default()
+        cycles: args.cycles.unwrap_or(defaults.cycles),
+        ..defaults
     };
     let deck = build_deck(&opts)?;
     let dir = &args.out;
@@ -82,13 +102,20 @@ pub fn execute(args: Args) -> Result<u8, Error> {
     let deck_path = dir.join("arterial.cir");
     write(&deck_path, deck.to_string().as_bytes())?;
     let (circuit, _warnings) = crate::circuit::elaborate::elaborate(&deck)?;
-    eprintln!("simulating {} cycles of the model ...", opts.cycles);
+    let period = opts.period();
     let mut waves = Waveforms::default();
-    crate::analysis::transient(&circuit, &mut waves)?;
+    let convergence = match args.cycles {
+        Some(n) => {
+            eprintln!("simulating {n} plain cycles of the model ...");
+            crate::analysis::transient(&circuit, &mut waves)?;
+            Convergence::plain(n as usize)
+        }
+        None => solve_periodic(&circuit, period, &mut waves)?,
+    };
+    let flag = convergence.describe("mmHg");
     let raw_path = dir.join("arterial.raw");
     write_raw(&waves, &raw_path)?;
 
-    let period = opts.period();
     let probes: Vec<String> = SITES
         .iter()
         .map(|s| s.1)
@@ -102,6 +129,7 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         .map_or(f64::NAN, |x| -x);
     let report = Report {
         period_s: period,
+        convergence: &convergence,
         cardiac_output_l_per_min: co,
         vectors: &vectors,
     };
@@ -109,11 +137,11 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         .map_err(|e| Error::Usage(format!("metrics.json: {e}")))?;
     write(&dir.join("metrics.json"), json.as_bytes())?;
 
-    plot_pressures(&waves, &dir.join("pressures.png"))?;
-    plot_flows(&waves, &dir.join("flows.png"))?;
+    plot_pressures(&waves, &dir.join("pressures.png"), &flag)?;
+    plot_flows(&waves, &dir.join("flows.png"), &flag)?;
 
     let mut text = format!(
-        "last cycle of {} (period {period} s):\n",
+        "last cycle of {} (period {period} s; {flag}):\n",
         deck_path.display()
     );
     let _ = writeln!(
@@ -142,7 +170,35 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         let _ = writeln!(text, "wrote {}", dir.join(f).display());
     }
     super::print_stdout(&text)?;
-    Ok(0)
+    Ok(
+        match convergence.method == "periodic" && !convergence.converged {
+            true => 1,
+            false => 0,
+        },
+    )
+}
+
+/// Two cycles of the periodic state into `waves`, the solve's report printed.
+fn solve_periodic(
+    circuit: &crate::circuit::Circuit,
+    period: f64,
+    waves: &mut Waveforms,
+) -> Result<Convergence, Error> {
+    let spec = PeriodicSpec {
+        period,
+        tolerance: DEFAULT_TOLERANCE,
+        cycles: WRITTEN_CYCLES,
+        max_periods: DEFAULT_MAX_PERIODS,
+        accelerate: true,
+    };
+    let drive = sources::drive(circuit, period).map_err(Error::Usage)?;
+    eprintln!("solving for the periodic state of the model ...");
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let outcome =
+        crate::analysis::periodic_with(circuit, &EngineOptions::ALL, &spec, drive, waves, &stop)?;
+    let units = super::periodic::StateUnits::ARTERIAL;
+    eprint!("{}", super::periodic::report(&outcome, &spec, units));
+    Ok(Convergence::periodic(&outcome, &spec))
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<(), Error> {
@@ -175,7 +231,7 @@ fn indices(waves: &Waveforms, names: &[&str]) -> Result<Vec<usize>, Error> {
         .collect()
 }
 
-fn plot_pressures(waves: &Waveforms, path: &Path) -> Result<(), Error> {
+fn plot_pressures(waves: &Waveforms, path: &Path, flag: &str) -> Result<(), Error> {
     let panels = PRESSURE_PANELS
         .iter()
         .map(|(title, names)| {
@@ -187,7 +243,7 @@ fn plot_pressures(waves: &Waveforms, path: &Path) -> Result<(), Error> {
         })
         .collect::<Result<Vec<_>, Error>>()?;
     let opts = PlotOptions {
-        title: Some("Arterial pressures, last two cycles (hemospice demo)".into()),
+        title: Some(format!("Arterial pressures, last two cycles: {flag}")),
         units: Units::Arterial,
         width: 1400,
         height: 1600,
@@ -198,7 +254,7 @@ fn plot_pressures(waves: &Waveforms, path: &Path) -> Result<(), Error> {
 }
 
 /// Flows as positive-forward vectors named after the site, then one panel per pair.
-fn plot_flows(waves: &Waveforms, path: &Path) -> Result<(), Error> {
+fn plot_flows(waves: &Waveforms, path: &Path, flag: &str) -> Result<(), Error> {
     let time = waves.data.first().cloned().unwrap_or_default();
     let mut flows = Waveforms {
         title: waves.title.clone(),
@@ -230,7 +286,7 @@ fn plot_flows(waves: &Waveforms, path: &Path) -> Result<(), Error> {
     })
     .collect::<Vec<_>>();
     let opts = PlotOptions {
-        title: Some("Flows, last two cycles (hemospice demo)".into()),
+        title: Some(format!("Flows, last two cycles: {flag}")),
         units: Units::Arterial,
         width: 1200,
         height: 1200,

@@ -147,3 +147,67 @@ pub fn not_converged(
         element: None,
     }
 }
+
+/// How far a result is from the periodic state, as the demo's table, JSON and plots say it:
+/// a periodic solve (converged or not, with its last period's figures), or a plain run of a
+/// given number of cycles, whose convergence nothing checked.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Convergence {
+    /// Whether the result is the periodic state within `tolerance` (false for a plain run).
+    pub converged: bool,
+    /// `periodic` (the stop rule) or `plain` (`cycles` cycles from the initial state).
+    pub method: &'static str,
+    /// The stop rule's tolerance, in the deck's voltage unit (periodic only).
+    pub tolerance: Option<f64>,
+    /// Periods the solve took, or the plain run's cycles.
+    pub periods: usize,
+    /// The last period's largest |Φ(x0) − x0| and estimated distance from the periodic
+    /// state over the capacitor voltages (periodic only).
+    pub residual: Option<f64>,
+    pub estimate: Option<f64>,
+}
+
+impl Convergence {
+    pub fn periodic(outcome: &PeriodicOutcome, spec: &PeriodicSpec) -> Self {
+        Convergence {
+            converged: outcome.converged,
+            method: "periodic",
+            tolerance: Some(spec.tolerance),
+            periods: outcome.periods.len(),
+            residual: outcome.last().map(|p| p.residual.voltage),
+            estimate: outcome.last().map(|p| p.error_estimate.voltage),
+        }
+    }
+
+    pub fn plain(cycles: usize) -> Self {
+        Convergence {
+            converged: false,
+            method: "plain",
+            tolerance: None,
+            periods: cycles,
+            residual: None,
+            estimate: None,
+        }
+    }
+
+    /// One line for a table or a plot title, in `unit` (the deck's voltage unit).
+    pub fn describe(&self, unit: &str) -> String {
+        match (self.tolerance, self.converged) {
+            (Some(tol), true) => {
+                format!(
+                    "periodic state within {tol:e} {unit} ({} periods)",
+                    self.periods
+                )
+            }
+            (Some(tol), false) => format!(
+                "NOT converged to {tol:e} {unit} in {} periods (estimated distance {:.2e} {unit})",
+                self.periods,
+                self.estimate.unwrap_or(f64::INFINITY)
+            ),
+            (None, _) => format!(
+                "plain run of {} cycles: NOT checked against the periodic state",
+                self.periods
+            ),
+        }
+    }
+}

@@ -40,6 +40,8 @@ const MAX_PERIODS_WORTH: f64 = 17.0;
 struct CycleExtremes {
     period: f64,
     voltages: Vec<usize>,
+    /// The voltages' names.
+    names: Vec<String>,
     /// Per cycle: (max, min) per voltage.
     cycles: Vec<Vec<(f64, f64)>>,
     points: Vec<usize>,
@@ -50,6 +52,7 @@ impl CycleExtremes {
         CycleExtremes {
             period,
             voltages: Vec::new(),
+            names: Vec::new(),
             cycles: Vec::new(),
             points: Vec::new(),
         }
@@ -73,6 +76,9 @@ impl OutputSink for CycleExtremes {
         self.voltages = (vars.iter().enumerate())
             .filter(|(_, v)| v.kind == VarKind::Voltage)
             .map(|(i, _)| i)
+            .collect();
+        self.names = (self.voltages.iter())
+            .map(|&i| vars[i].name.clone())
             .collect();
         Ok(())
     }
@@ -363,4 +369,65 @@ fn bad_periodic_use_exits_2_with_a_clear_error() {
     );
     assert_eq!(code, Some(0), "{err}");
     assert!(err.contains("converged to 1e-6"), "{err}");
+}
+
+/// `hemospice demo` solves for the periodic state by default: its metrics.json says so, and
+/// every site's SBP and DBP in it is within the tolerance of the 60th plain cycle (computed
+/// here). `--cycles N` runs plain cycles, and the JSON and the table say that nothing
+/// checked them against the periodic state.
+#[test]
+fn demo_is_the_periodic_state_by_default_and_flags_plain_cycles() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let demo = |out: &str, extra: &[&str]| -> (serde_json::Value, String) {
+        let mut args = vec!["demo", "--out", out];
+        args.extend_from_slice(extra);
+        let run = Command::new(BIN)
+            .args(&args)
+            .current_dir(dir.path())
+            .output()
+            .expect("run hemospice demo");
+        let stdout = String::from_utf8_lossy(&run.stdout).into_owned();
+        assert!(run.status.success(), "{args:?}: {stdout}");
+        let json = std::fs::read_to_string(dir.path().join(out).join("metrics.json"))
+            .unwrap_or_else(|e| panic!("{out}: {e}"));
+        (serde_json::from_str(&json).expect("metrics.json"), stdout)
+    };
+    let (periodic, table) = demo("periodic", &[]);
+    let convergence = &periodic["convergence"];
+    assert_eq!(convergence["method"], "periodic", "{convergence}");
+    assert_eq!(convergence["converged"], true, "{convergence}");
+    assert!(table.contains("periodic state within 1e-3 mmHg"), "{table}");
+    let estimate = convergence["estimate"].as_f64().expect("an estimate");
+    assert!(estimate <= TOLERANCE_MMHG, "{convergence}");
+
+    let mut circuit = arterial(ArterialOptions::default());
+    let tran = circuit.tran.as_mut().expect(".tran");
+    (tran.tstart, tran.tstop) = (0.0, REFERENCE_CYCLES as f64 * PERIOD);
+    let mut plain = CycleExtremes::new(PERIOD);
+    transient(&circuit, &mut plain).unwrap_or_else(|e| panic!("plain run: {e}"));
+    let names = &plain.names;
+    let reference = &plain.cycles[REFERENCE_CYCLES - 1];
+    let mut compared = 0;
+    for v in periodic["vectors"].as_array().expect("vectors") {
+        let name = v["name"].as_str().expect("name");
+        let Some(k) = names.iter().position(|n| n == name) else {
+            continue;
+        };
+        let last = &v["cycles"]["last"];
+        let (max, min) = (last["max"].as_f64(), last["min"].as_f64());
+        let (max, min) = (max.expect("max"), min.expect("min"));
+        let (rmax, rmin) = reference[k];
+        assert!(
+            (max - rmax).abs() <= TOLERANCE_MMHG && (min - rmin).abs() <= TOLERANCE_MMHG,
+            "{name}: {max}/{min} against the 60th cycle's {rmax}/{rmin}"
+        );
+        compared += 1;
+    }
+    assert_eq!(compared, 10, "the demo's ten pressure sites");
+
+    let (plain_json, table) = demo("plain", &["--cycles", "3"]);
+    let convergence = &plain_json["convergence"];
+    assert_eq!(convergence["method"], "plain", "{convergence}");
+    assert_eq!(convergence["converged"], false, "{convergence}");
+    assert!(table.contains("NOT checked"), "{table}");
 }

@@ -199,7 +199,12 @@ impl StateUnits {
             .collect();
         weight.extend((0..nl).map(|k| inverse(sys.inductors.inductance(k))));
         // A junction charge at its zero-bias capacitance (none: the state stays 0).
-        weight.extend(sys.junctions.diodes.iter().map(|d| inverse(d.junction.charge(0.0).1)));
+        weight.extend(
+            sys.junctions
+                .diodes
+                .iter()
+                .map(|d| inverse(d.junction.charge(0.0).1)),
+        );
         let is_current: Vec<bool> = (0..weight.len()).map(|s| s >= nc && s < nc + nl).collect();
         let has_voltages = (weight.iter().zip(&is_current)).any(|(&w, &c)| !c && w > 0.0);
         StateUnits {
