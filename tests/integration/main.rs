@@ -12,6 +12,7 @@ mod expr;
 mod golden;
 mod output;
 mod parse;
+mod periodic;
 mod readme;
 mod robustness;
 mod series_nodes;
