@@ -60,6 +60,15 @@ const INFLUENCE_CACHE: usize = crate::mna::CACHED_FACTORS;
 /// Iteration limit in the reduced space (each iteration costs microseconds).
 const REDUCED_ITERATIONS: usize = 50;
 
+/// Passes of the lagged sources' fixed-point iteration before full Newton takes the step.
+const LAGGED_PASSES: usize = 8;
+
+/// Solves left to full Newton after the lagged iteration failed, before it is tried again
+/// (a circuit where it diverges, such as `reduced_newton_lags_sources_beyond_the_dense_space`'s
+/// drops between capacitors at short steps, would otherwise pay for the failed passes at
+/// every step).
+const LAGGED_COOLDOWN: usize = 64;
+
 /// Largest mismatch between the reconstructed and the solved controls, as a fraction of the
 /// convergence tolerance.
 const RECONSTRUCT_FRACTION: f64 = 1e-3;
@@ -101,6 +110,60 @@ struct Behavioural {
     gradient: Vec<f64>,
 }
 
+/// Behavioural voltage sources held at a value during each linear solve, the value then
+/// updated from the solution (a fixed-point iteration around the junction-space Newton),
+/// when there are more of them than the dense space takes: a drop `V = f(Q)` in series with
+/// a branch converges in one or two passes while `|∂f/∂Q|` is small beside the impedance of
+/// the branch; a pass that does not settle within [`LAGGED_PASSES`] hands the step to full
+/// Newton.
+#[derive(Debug, Clone, Default)]
+struct Lagged {
+    /// Whether the behavioural sources are lagged (else they are in the dense space).
+    active: bool,
+    /// Each source's value in the last solve.
+    value: Vec<f64>,
+    /// One source's control values (sized for the most controls of any).
+    controls: Vec<f64>,
+    /// The last two settled solves, earlier first: their times and values, from which
+    /// the next solve's values are extrapolated.
+    settled: [(f64, Vec<f64>); 2],
+    settled_count: usize,
+    /// Solves still left to full Newton after a failure ([`LAGGED_COOLDOWN`]).
+    cooldown: usize,
+}
+
+impl Lagged {
+    /// Start a solve at `time` from the values extrapolated linearly through the last two
+    /// settled solves before it; false when there are not two (the caller evaluates the
+    /// sources at the starting point instead).
+    fn predict(&mut self, time: f64) -> bool {
+        while self.settled_count > 0 && self.settled[self.settled_count - 1].0 >= time {
+            self.settled_count -= 1;
+        }
+        if self.settled_count < 2 {
+            return false;
+        }
+        let [(t1, v1), (t2, v2)] = &self.settled;
+        let ratio = (time - t2) / (t2 - t1);
+        for ((v, &a), &b) in self.value.iter_mut().zip(v1).zip(v2) {
+            *v = b + (b - a) * ratio;
+        }
+        true
+    }
+
+    /// Keep the values of a solve at `time` that settled.
+    fn record(&mut self, time: f64) {
+        if self.settled_count == 2 {
+            self.settled.swap(0, 1);
+            self.settled_count = 1;
+        }
+        let slot = &mut self.settled[self.settled_count];
+        slot.0 = time;
+        slot.1.clone_from(&self.value);
+        self.settled_count += 1;
+    }
+}
+
 /// Workspace of the reduced Newton, sized once.
 #[derive(Debug, Clone)]
 pub struct ReducedNewton {
@@ -130,6 +193,8 @@ pub struct ReducedNewton {
     evaluated_at: Vec<f64>,
     is_static: Vec<bool>,
     behavioural: Behavioural,
+    /// Behavioural voltage sources too many for the dense space, iterated as fixed sources.
+    lagged: Lagged,
     /// ô: the outputs linearised at the last evaluation, at the final controls.
     corrected: Vec<f64>,
     candidate: Vec<f64>,
@@ -155,9 +220,28 @@ impl ReducedNewton {
                 behavioural.reads_current.push(reads_current(&u));
             }
         }
+        let mut lagged = Lagged::default();
+        if junctions + behavioural.unknowns.len() > MAX_CONTROLS {
+            lagged = Lagged {
+                active: true,
+                value: vec![0.0; sources.len()],
+                settled: [
+                    (0.0, vec![0.0; sources.len()]),
+                    (0.0, vec![0.0; sources.len()]),
+                ],
+                settled_count: 0,
+                cooldown: 0,
+                controls: Vec::with_capacity(
+                    (sources.iter().map(|b| b.control_unknowns().len()))
+                        .max()
+                        .unwrap_or(0),
+                ),
+            };
+            behavioural = Behavioural::default();
+        }
         let m = junctions + behavioural.unknowns.len();
-        let p = junctions + sources.len();
-        if p == 0 || m > MAX_CONTROLS {
+        let p = junctions + behavioural.first.len();
+        if (p == 0 && !lagged.active) || m > MAX_CONTROLS {
             return None;
         }
         behavioural.at = vec![0.0; m - junctions];
@@ -183,6 +267,7 @@ impl ReducedNewton {
                 .map(|k| sys.junction(k).is_static())
                 .collect(),
             behavioural,
+            lagged,
             corrected: vec![0.0; p],
             candidate: Vec::with_capacity(m),
         })
@@ -301,8 +386,106 @@ impl ReducedNewton {
             .factor_linear_part(ctx)
             .map_err(|_| ReducedFailure::Fallback)?;
         self.select_influence(sys, key, refactored)?;
+        if !self.lagged.active {
+            return self.solve_dense(sys, state, ctx, options);
+        }
+        if self.lagged.cooldown > 0 {
+            self.lagged.cooldown -= 1;
+            return Err(ReducedFailure::Fallback);
+        }
+        let result = self.solve_lagged(sys, state, ctx, options);
+        if result == Err(ReducedFailure::Fallback) {
+            self.lagged.cooldown = LAGGED_COOLDOWN;
+        }
+        result
+    }
+
+    /// The fixed-point iteration of the lagged sources around the junction-space Newton;
+    /// `Fallback` when it does not settle, or when a pass moves the values further than the
+    /// one before (diverging).
+    fn solve_lagged(
+        &mut self,
+        sys: &mut System,
+        state: &mut NewtonState,
+        ctx: &LoadContext,
+        options: &SimOptions,
+    ) -> Result<usize, ReducedFailure> {
+        let time = ctx.time;
+        if !self.lagged.predict(time) {
+            self.update_lagged(sys, &state.x, time, options)?;
+        }
+        let (mut spent, mut last_move) = (0, f64::INFINITY);
+        for _ in 0..LAGGED_PASSES {
+            spent += self.solve_dense(sys, state, ctx, options)?;
+            let moved = self.update_lagged(sys, &state.x, time, options)?;
+            if moved <= 1.0 {
+                self.lagged.record(time);
+                return Ok(spent);
+            }
+            if moved >= last_move {
+                break;
+            }
+            last_move = moved;
+        }
+        Err(ReducedFailure::Fallback)
+    }
+
+    /// Evaluate every lagged source at `x` into [`Lagged::value`]; returns the largest
+    /// change, in convergence tolerances (settled when at most 1). A value the expression
+    /// cannot take there hands the step to full Newton, which starts again from the step's
+    /// starting point.
+    fn update_lagged(
+        &mut self,
+        sys: &mut System,
+        x: &[f64],
+        time: f64,
+        options: &SimOptions,
+    ) -> Result<f64, ReducedFailure> {
+        let tol = Tolerances {
+            reltol: options.reltol,
+            vntol: options.vntol,
+            abstol: options.abstol,
+        };
+        let lagged = &mut self.lagged;
+        let mut moved = 0.0f64;
+        for (source, old) in (sys.behavioural.nonlinear.iter_mut()).zip(&mut lagged.value) {
+            lagged.controls.clear();
+            lagged
+                .controls
+                .extend(source.control_unknowns().iter().map(|&u| x[u]));
+            let new =
+                (source.value_at(&lagged.controls, time)).map_err(|_| ReducedFailure::Fallback)?;
+            if !new.is_finite() {
+                return Err(ReducedFailure::Fallback);
+            }
+            let bound = tol.reltol * new.abs().max(old.abs()) + source.floor(&tol);
+            moved = moved.max((new - *old).abs() / bound);
+            *old = new;
+        }
+        Ok(moved)
+    }
+
+    /// The junction-space Newton at the current factorisation, the lagged sources (if any)
+    /// held at their values.
+    #[allow(clippy::needless_range_loop)]
+    fn solve_dense(
+        &mut self,
+        sys: &mut System,
+        state: &mut NewtonState,
+        ctx: &LoadContext,
+        options: &SimOptions,
+    ) -> Result<usize, ReducedFailure> {
         sys.linear_rhs(ctx, &state.history, &mut self.y)
             .map_err(|fault| ReducedFailure::Newton(NewtonFailure::Domain(fault)))?;
+        if self.lagged.active {
+            let sources = sys.behavioural.nonlinear.iter();
+            for (source, &value) in sources.zip(&self.lagged.value) {
+                let (a, b) = source.injection(sys.size);
+                self.y[a] -= value;
+                self.y[b] += value;
+            }
+            self.y[sys.size] = 0.0;
+        }
         // The controls are coupled unknowns: the branch currents and series nodes are
         // completed once, on the final solution. The reconstruction checks that the
         // solution is finite (`sane_scale`).
@@ -402,7 +585,7 @@ impl ReducedNewton {
         let b = &mut self.behavioural;
         b.at.copy_from_slice(at);
         let mj = self.junctions;
-        let sources = sys.behavioural.nonlinear.iter_mut();
+        let sources = sys.behavioural.nonlinear.iter_mut().take(b.first.len());
         for (e, source) in sources.enumerate() {
             let start = b.first[e] - mj;
             let end = b.first.get(e + 1).map_or(b.at.len(), |&f| f - mj);
@@ -460,7 +643,7 @@ impl ReducedNewton {
             abstol: options.abstol,
         };
         let (b, mj) = (&self.behavioural, self.junctions);
-        let sources = sys.behavioural.nonlinear.iter_mut();
+        let sources = sys.behavioural.nonlinear.iter_mut().take(b.first.len());
         for (e, source) in sources.enumerate() {
             let start = b.first[e] - mj;
             let end = b.first.get(e + 1).map_or(b.at.len(), |&f| f - mj);

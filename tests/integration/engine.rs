@@ -2,7 +2,7 @@
 //! (no parser), so each test isolates the analysis.
 
 use crate::support::resistor;
-use hemospice::analysis::{transient, transient_with, EngineOptions};
+use hemospice::analysis::{transient, transient_with, EngineOptions, TranStats};
 use hemospice::circuit::{
     Capacitor, Circuit, Diode, Inductor, Method, Node, SimOptions, Source, TranSpec,
 };
@@ -355,7 +355,7 @@ fn deck(text: &str) -> Circuit {
 }
 
 /// Runs with the fast paths as given, and the stats.
-fn run_with(c: &Circuit, engine: &EngineOptions) -> (Waveforms, hemospice::analysis::TranStats) {
+fn run_with(c: &Circuit, engine: &EngineOptions) -> (Waveforms, TranStats) {
     let mut w = Waveforms::default();
     let stop = std::sync::atomic::AtomicBool::new(false);
     let stats = transient_with(c, engine, &mut w, &stop).unwrap_or_else(|e| panic!("{e}"));
@@ -439,19 +439,73 @@ R1 out 0 100
     assert!(backward < 2e-4, "backward peak {backward}");
 }
 
-/// More controls than the dense reduced space takes: the reduced Newton steps aside, and
-/// full Newton solves every point.
-#[test]
-fn reduced_newton_steps_aside_for_too_many_controls() {
-    let mut text = String::from("many behavioural drops\nV1 n0 0 SIN(0 1 50)\n");
-    let count = hemospice::analysis::reduced::MAX_CONTROLS + 1;
+/// A chain of `count` sections, each a behavioural drop `law(i)` behind a 0 V sensor, then
+/// `series` (an element card from the drop's output `d{k}` to the next node `{b}`), and
+/// a capacitor to ground; driven by a 50 Hz sine into a 10 Ω load, at RELTOL 1e-5 so that
+/// runs taking different steps agree closely.
+fn drop_chain(count: usize, law: &str, series: &str) -> String {
+    let mut text = String::from("behavioural drop chain\nV1 n0 0 SIN(0 1 50)\n");
     for k in 0..count {
         let (a, b) = (format!("n{k}"), format!("n{}", k + 1));
-        text += &format!("Vs{k} {a} s{k} 0\nB{k} s{k} {b} V = 0.1*i(vs{k}) + 0.01*i(vs{k})**3\n");
-        text += &format!("C{k} {b} 0 1m\n");
+        let law = law.replace("{i}", &format!("i(vs{k})"));
+        text += &format!("Vs{k} {a} s{k} 0\nB{k} s{k} d{k} V = {law}\n");
+        let series = series.replace("{k}", &k.to_string()).replace("{b}", &b);
+        text += &format!("{series}\nC{k} {b} 0 1m\n");
     }
-    text += &format!("R n{count} 0 10\n.tran 1m 40m\n.end\n");
-    let (_, stats) = run_with(&deck(&text), &EngineOptions::ALL);
-    assert_eq!(stats.reduced_solves, 0, "{stats:?}");
-    assert!(stats.accepted_steps > 40, "{stats:?}");
+    text + &format!("R n{count} 0 10\n.options reltol=1e-5\n.tran 1m 40m\n.end\n")
+}
+
+/// Full Newton's and the default engine's waveforms of `text` agree within `fraction` of
+/// each vector's peak; returns the default engine's statistics.
+fn agrees_with_full_newton(text: &str, names: &[&str], fraction: f64) -> TranStats {
+    let c = deck(text);
+    let (fast, fast_stats) = run_with(&c, &EngineOptions::ALL);
+    let (full, full_stats) = run_with(&c, &FULL_NEWTON);
+    assert_eq!(full_stats.reduced_solves, 0);
+    for name in names {
+        let scale = column(&full, name)
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = interpolated_difference(&fast, &full, name);
+        assert!(worst <= fraction * scale, "{name}: {worst} of {scale}");
+    }
+    fast_stats
+}
+
+/// The largest difference of `name` between `a`, interpolated linearly, and `b` at `b`'s
+/// time points (the two runs may take different steps).
+fn interpolated_difference(a: &Waveforms, b: &Waveforms, name: &str) -> f64 {
+    let (ta, va) = (column(a, "time"), column(a, name));
+    let (tb, vb) = (column(b, "time"), column(b, name));
+    let at = |t: f64| {
+        let k = ta.partition_point(|&x| x < t).clamp(1, ta.len() - 1);
+        let f = (t - ta[k - 1]) / (ta[k] - ta[k - 1]);
+        va[k - 1] + f * (va[k] - va[k - 1])
+    };
+    (tb.iter().zip(vb))
+        .map(|(&t, &v)| (at(t) - v).abs())
+        .fold(0.0, f64::max)
+}
+
+/// More behavioural drops than the dense reduced space takes, each in series with an
+/// inductor: they are lagged (held at a value per linear solve, then updated), most points
+/// solve that way, and the waveforms are full Newton's.
+#[test]
+fn reduced_newton_lags_sources_beyond_the_dense_space() {
+    let count = hemospice::analysis::reduced::MAX_CONTROLS + 1;
+    let text = drop_chain(count, "0.1*{i} + 0.01*abs({i})*{i}", "L{k} d{k} {b} 10m");
+    let last = format!("v(n{count})");
+    let stats = agrees_with_full_newton(&text, &["v(n1)", &last, "i(vs0)"], 1e-3);
+    assert!(stats.reduced_solves > stats.accepted_steps / 2, "{stats:?}");
+}
+
+/// The same drops straight between capacitors: the lagged iteration diverges at
+/// short steps and full Newton takes those steps; the waveforms are still full Newton's.
+#[test]
+fn diverging_lagged_sources_hand_their_steps_to_full_newton() {
+    let count = hemospice::analysis::reduced::MAX_CONTROLS + 1;
+    let text = drop_chain(count, "0.1*{i} + 0.01*abs({i})*{i}", "Rd{k} d{k} {b} 1e-6");
+    let last = format!("v(n{count})");
+    let stats = agrees_with_full_newton(&text, &["v(n1)", &last, "i(vs0)"], 1e-3);
+    assert!(stats.reduced_solves < stats.accepted_steps, "{stats:?}");
 }
