@@ -9,7 +9,8 @@ const BIN: &str = env!("CARGO_BIN_EXE_hemospice");
 const RC: &str =
     "rc\nV1 in 0 PULSE(0 1 0 1u 1u 1m 2m)\nR1 in out 1k\nC1 out 0 1u\n.tran 10u 1m\n.end\n";
 
-fn run_in(dir: &Path, args: &[&str]) -> (Option<i32>, String) {
+/// Run the binary in `dir`: its exit code and standard error.
+pub fn run_in(dir: &Path, args: &[&str]) -> (Option<i32>, String) {
     let out: Output = Command::new(BIN)
         .args(args)
         .current_dir(dir)

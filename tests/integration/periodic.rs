@@ -10,6 +10,7 @@
 //!   the periodic cycles within the golden tolerance rule.
 //! - Bad use exits 2 with a clear error.
 
+use crate::cli::run_in;
 use crate::golden::{judge, manifest, root};
 use hemospice::analysis::periodic::{sources, PeriodicOutcome, PeriodicSpec};
 use hemospice::analysis::{periodic_with, transient, EngineOptions};
@@ -18,7 +19,6 @@ use hemospice::circuit::elaborate::elaborate;
 use hemospice::circuit::Circuit;
 use hemospice::metrics::cycle_metrics;
 use hemospice::output::{OutputSink, VarKind, Variable, Waveforms};
-use std::path::Path;
 use std::process::Command;
 use std::sync::atomic::AtomicBool;
 
@@ -303,18 +303,6 @@ fn ngspice_60_cycles_agree_with_the_periodic_cycles() {
     }
 }
 
-fn run_cli(dir: &Path, args: &[&str]) -> (Option<i32>, String) {
-    let out = Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run hemospice");
-    (
-        out.status.code(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
 #[test]
 fn bad_periodic_use_exits_2_with_a_clear_error() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -355,15 +343,15 @@ fn bad_periodic_use_exits_2_with_a_clear_error() {
         ),
     ];
     for (args, needles) in cases {
-        let (code, err) = run_cli(dir.path(), args);
+        let (code, err) = run_in(dir.path(), args);
         assert_eq!(code, Some(2), "{args:?}: {err}");
         for needle in needles {
             assert!(err.contains(needle), "{args:?}: {err:?} lacks {needle:?}");
         }
     }
-    let (code, err) = run_cli(dir.path(), &["run", "square.cir", "--write-cycles", "2"]);
+    let (code, err) = run_in(dir.path(), &["run", "square.cir", "--write-cycles", "2"]);
     assert_eq!(code, Some(2), "--write-cycles without --periodic: {err}");
-    let (code, err) = run_cli(
+    let (code, err) = run_in(
         dir.path(),
         &["run", "square.cir", "--periodic", "0.002:1e-6"],
     );
