@@ -5,7 +5,7 @@
 //!
 //! Before the timings it counts the heap allocations made by 100 000 evaluations of each,
 //! with a counting global allocator, and prints them: they must be 0 (the evaluator works in
-//! a `Scratch` made once, before the count). Run with `cargo bench --bench expr`.
+//! a `Scratch` made once, before the count), and the bench stops with an error otherwise. Run with `cargo bench --bench expr`.
 
 use hemospice::expr::{compile, Context, Program, Scratch};
 use hemospice::parse::{parse_expression, Grammar};
@@ -89,6 +89,7 @@ fn main() {
             p.len(),
             p.registers()
         );
+        assert_eq!(made, 0, "{name}: evaluation allocated");
     }
     divan::main();
 }
