@@ -43,7 +43,10 @@ fn exercise(program: &Program, behavioural: bool, data: &[u8]) {
         (Ok(a), Ok(b)) => {
             assert!(a == b || (a.is_nan() && b.is_nan()), "{a} vs {b}");
             if behavioural {
-                assert!(a != f64::INFINITY && !a.is_nan(), "domain error passed: {a}");
+                assert!(
+                    a != f64::INFINITY && !a.is_nan(),
+                    "domain error passed: {a}"
+                );
             } else {
                 assert!(a.is_finite(), "non-finite .param value passed: {a}");
             }
