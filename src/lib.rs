@@ -14,6 +14,7 @@ pub mod cli;
 pub mod device;
 pub mod error;
 pub mod expr;
+pub mod meas;
 pub mod metrics;
 pub mod mna;
 pub mod output;

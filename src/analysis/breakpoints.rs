@@ -296,6 +296,7 @@ mod tests {
             nodes,
             dc: 0.0,
             waveform,
+            ac: None,
         }
     }
 

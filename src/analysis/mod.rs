@@ -1,4 +1,5 @@
-//! Analyses over an elaborated [`Circuit`]: the DC operating point and the transient.
+//! Analyses over an elaborated [`Circuit`]: the DC operating point, `.op`/`.dc` ([`dc`]),
+//! the small-signal `.ac` ([`ac`]) and the transient.
 //!
 //! - [`engine`]: the engine's fast paths, each of which can be switched off;
 //! - [`system`]: MNA unknowns, stamp slots and assembly;
@@ -15,7 +16,9 @@
 //! - [`output`]: which vectors are written;
 //! - [`wide`]: AVX2 copies of the per-state passes, chosen at run time.
 
+pub mod ac;
 pub mod breakpoints;
+pub mod dc;
 pub mod elimination;
 pub mod engine;
 pub mod integrate;

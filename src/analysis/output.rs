@@ -63,6 +63,22 @@ impl OutputPlan {
         &self.variables
     }
 
+    /// The same vectors under another scale (`frequency`, `v(v-sweep)`), or none (`.op`).
+    pub fn with_scale(mut self, scale: Option<Variable>) -> Self {
+        match scale {
+            Some(v) => self.variables[0] = v,
+            None => {
+                self.variables.remove(0);
+            }
+        }
+        self
+    }
+
+    /// The unknown each non-scale vector reads, in order.
+    pub fn unknowns(&self) -> &[usize] {
+        &self.sources
+    }
+
     /// Fill one output row (time first) from solution `x`.
     pub fn fill(&self, time: f64, x: &[f64], row: &mut [f64]) {
         row[0] = time;

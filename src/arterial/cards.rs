@@ -94,6 +94,7 @@ pub fn pwl_source(
         ElementKind::VSource {
             nodes: nodes(p, n),
             source: SourceSpec {
+                ac: None,
                 dc: None,
                 transient: Some(TranFunction::Pwl {
                     points: points
@@ -146,6 +147,7 @@ pub fn dc_source(name: String, p: &str, n: &str, value: f64) -> Item {
         ElementKind::VSource {
             nodes: nodes(p, n),
             source: SourceSpec {
+                ac: None,
                 dc: Some(Value::Number(value)),
                 transient: None,
             },

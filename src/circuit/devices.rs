@@ -228,6 +228,7 @@ impl Builder<'_, '_> {
                     nodes,
                     dc: value.dc,
                     waveform: value.waveform,
+                    ac: value.ac,
                 };
                 if voltage {
                     circuit.vsources.push(source);

@@ -5,7 +5,8 @@
 //! 3. Subcircuits flattened with ngspice's names, duplicates caught ([`super::subckt`]).
 //! 4. Each flat element evaluated and checked, models resolved ([`super::devices`]).
 //! 5. `.options`, `.ic`, `.op`, `.save`, `.print tran` ([`super::directives`]).
-//! 6. Topology checks: V/L loops, nodes without a DC path, dangling nodes ([`super::checks`]).
+//! 6. `.meas` cards checked ([`crate::meas`]); `.ac`, `.dc` evaluated ([`super::analyses`]).
+//! 7. Topology checks: V/L loops, nodes without a DC path, dangling nodes ([`super::checks`]).
 //!
 //! Every name is lowercased. Everything is hash-map based and linear in the deck size.
 
@@ -15,7 +16,7 @@ use super::directives::{self, OptionOutcome, Vector, VectorNames};
 use super::models::{ModelEnv, Models};
 use super::names::NameSet;
 use super::params::{ParamDef, Scopes};
-use super::{checks, controlled, subckt, Circuit, SimOptions, TranSpec};
+use super::{analyses, checks, controlled, subckt, Circuit, SimOptions, TranSpec};
 use crate::error::{ElabError, Warning};
 use crate::parse::ast::{Deck, Item, Span};
 use std::collections::HashSet;
@@ -74,11 +75,32 @@ pub fn elaborate(deck: &Deck) -> Result<(Circuit, Vec<Warning>), ElabError> {
         node_exists: &|n| nodes.get(n).is_some(),
         branches: &branches,
     };
-    let (saves, prints) = output_vectors(deck, &known, &mut warnings)?;
+    let (mut saves, prints) = output_vectors(deck, &known, &mut warnings)?;
+    let eval = |v: &crate::parse::ast::Value| {
+        scopes
+            .eval(super::params::GLOBAL, v)
+            .map_err(|e| e.describe("the value"))
+    };
+    let names = crate::meas::Names {
+        node: &|n| nodes.get(n).is_some(),
+        branch: &|b| branches.contains(b),
+        param: &|p| scopes.lookup(super::params::GLOBAL, p),
+        eval: &eval,
+    };
+    circuit.measures = analyses::measures(deck, &names, &mut saves)
+        .map_err(|(span, message)| error_at(deck, span, message))?;
     circuit.saves = saves;
     circuit.prints = prints;
     circuit.nodes = nodes.into_names();
 
+    let env = analyses::Env {
+        deck,
+        circuit: &circuit,
+        eval: &eval,
+        elaborate: &|variant| elaborate(variant).map(|(c, _)| c),
+    };
+    circuit.analyses =
+        analyses::analyses(&env).map_err(|(span, message)| error_at(deck, span, message))?;
     let names = flat.names;
     let locate = |name: &str| names.get(name).map(|s| deck.location(*s));
     warnings.extend(checks::check(&circuit, &locate)?);

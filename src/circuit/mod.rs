@@ -6,6 +6,7 @@
 //! defaults, and the deck checked (duplicates, unknown models, floating nodes, source loops).
 //! Nodes are numbered 0.. in order of first appearance; ground (`0`, `gnd`) is `None`.
 
+pub mod analyses;
 mod checks;
 mod controlled;
 mod devices;
@@ -68,6 +69,15 @@ pub struct Source {
     /// Transient waveform; `None` means constant `dc`. The transient operating point uses
     /// the waveform's value at t = 0.
     pub waveform: Option<Waveform>,
+    /// `AC mag [phase]`: the excitation of the small-signal analysis (none: 0).
+    pub ac: Option<AcValue>,
+}
+
+/// A source's small-signal excitation `magnitude · e^{j·phase}`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AcValue {
+    pub magnitude: f64,
+    pub phase_degrees: f64,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -226,6 +236,11 @@ pub struct Circuit {
     pub tran: Option<TranSpec>,
     /// `.op` present.
     pub op: bool,
+    /// The `.ac`, `.dc`, `.op` and `.tran` analyses, in the order ngspice runs them
+    /// ([`analyses::Analysis`]).
+    pub analyses: Vec<analyses::Analysis>,
+    /// The `.meas` cards, in deck order, checked against the vectors the analyses write.
+    pub measures: Vec<analyses::Measure>,
     /// `.ic v(node)=value`
     pub initial_conditions: Vec<(usize, f64)>,
     /// Vectors to keep (`.save`), lowercase like `v(n1)`, `i(v1)`; empty = all.

@@ -2,6 +2,8 @@
 //! [`Waveform`] (built by the waveform constructors of `crate::device::source`, which own
 //! the defaults and checks of PULSE/SIN/PWL arguments).
 //!
+//! `AC mag [phase]`: the small-signal excitation, phase in degrees (0 when not written).
+//!
 //! DC value, as ngspice 39.3 does (checked: `.op` on `V1 p 0 PULSE(3 5 …)` gives 3 V):
 //! the `DC` value when written; otherwise the waveform's value at t = 0; otherwise 0, with a
 //! warning.
@@ -17,6 +19,7 @@ pub(crate) struct SourceValue {
     pub waveform: Option<Waveform>,
     /// Neither a DC value nor a waveform was written (DC 0 assumed).
     pub no_value: bool,
+    pub ac: Option<super::AcValue>,
 }
 
 /// Evaluate a source; `what` names it in messages ("voltage source v1"), `eval` evaluates
@@ -65,7 +68,18 @@ pub(crate) fn evaluate(
         (None, Some(w)) => w.value(0.0),
         (None, None) => 0.0,
     };
+    let ac = match &spec.ac {
+        None => None,
+        Some(ac) => Some(super::AcValue {
+            magnitude: value(&ac.magnitude, "the AC magnitude")?,
+            phase_degrees: match &ac.phase {
+                Some(p) => value(p, "the AC phase")?,
+                None => 0.0,
+            },
+        }),
+    };
     Ok(SourceValue {
+        ac,
         dc,
         no_value: spec.dc.is_none() && waveform.is_none(),
         waveform,

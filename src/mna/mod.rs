@@ -12,7 +12,10 @@
 //! voltage-source branch rows, need it) in faer's simplicial LU; the pivot sequence and fill
 //! pattern it finds are then kept (`factors`) and later matrices are refactored over them
 //! while their pivots stay large enough (`lu`).
+//!
+//! The small-signal analysis solves complex systems over the same patterns ([`complex`]).
 
+pub mod complex;
 mod factors;
 mod lu;
 mod ordering;

@@ -41,6 +41,7 @@ enum Message {
         title: String,
         plotname: String,
         vars: Vec<Variable>,
+        complex: bool,
     },
     /// Points of `width` values each, back to back.
     Points {
@@ -193,8 +194,12 @@ fn serve(
                 title,
                 plotname,
                 vars,
+                complex,
             } => {
-                let outcome = inner.begin(&title, &plotname, &vars);
+                let outcome = match complex {
+                    true => inner.begin_complex(&title, &plotname, &vars),
+                    false => inner.begin(&title, &plotname, &vars),
+                };
                 let _ = reply.send(outcome);
             }
             Message::Points { width, values } => {
@@ -227,19 +232,40 @@ fn serve(
     }
 }
 
-impl OutputSink for BackgroundSink {
-    fn begin(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> io::Result<()> {
+impl BackgroundSink {
+    fn begin_plot(
+        &mut self,
+        title: &str,
+        plotname: &str,
+        vars: &[Variable],
+        complex: bool,
+    ) -> io::Result<()> {
+        let width = vars.len() * if complex { 2 } else { 1 };
         if self.unstarted.is_some() {
-            self.width = vars.len();
-            return self.start(|inner| inner.begin(title, plotname, vars));
+            self.width = width;
+            return self.start(|inner| match complex {
+                true => inner.begin_complex(title, plotname, vars),
+                false => inner.begin(title, plotname, vars),
+            });
         }
         self.hand_over()?;
-        self.width = vars.len();
+        self.width = width;
         self.call(Message::Begin {
             title: title.to_string(),
             plotname: plotname.to_string(),
             vars: vars.to_vec(),
+            complex,
         })
+    }
+}
+
+impl OutputSink for BackgroundSink {
+    fn begin(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> io::Result<()> {
+        self.begin_plot(title, plotname, vars, false)
+    }
+
+    fn begin_complex(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> io::Result<()> {
+        self.begin_plot(title, plotname, vars, true)
     }
 
     fn push(&mut self, values: &[f64]) -> io::Result<()> {

@@ -1,4 +1,4 @@
-//! Text formats shared by the rawfile writer: C's `%.15e` (what ngspice prints in ASCII
+//! Text formats shared by the rawfile writer and the printed results: C's `%.15e` (what ngspice prints in ASCII
 //! rawfiles) and the `ctime`-like date of a rawfile's `Date:` line.
 
 use std::time::{SystemTime, UNIX_EPOCH};
@@ -6,13 +6,18 @@ use std::time::{SystemTime, UNIX_EPOCH};
 /// `x` as C's `printf("%.15e", x)`: one digit, 15 decimals, `e`, sign, at least two exponent
 /// digits (`-9.999999900000003e-06`). Non-finite values print as `nan`, `inf`, `-inf`.
 pub fn format_c_e15(x: f64) -> String {
+    format_c_e(x, 15)
+}
+
+/// `x` as C's `printf("%.*e", digits, x)` (see [`format_c_e15`]).
+pub fn format_c_e(x: f64, digits: usize) -> String {
     if x.is_nan() {
         return "nan".into();
     }
     if x.is_infinite() {
         return if x > 0.0 { "inf".into() } else { "-inf".into() };
     }
-    let rust = format!("{x:.15e}");
+    let rust = format!("{x:.digits$e}");
     let (mantissa, exponent) = rust.split_once('e').unwrap_or((rust.as_str(), "0"));
     let exponent: i32 = exponent.parse().unwrap_or(0);
     let sign = if exponent < 0 { '-' } else { '+' };

@@ -3,6 +3,10 @@
 //! Values are written with Rust's `{:e}` (shortest digits that parse back to the same `f64`,
 //! e.g. `1.2345e-5`), so a CSV round trip is exact. Names containing a comma or quote are
 //! quoted (RFC 4180). The writer streams through a `BufWriter`; `finish` flushes it.
+//! A complex plot (`.ac`) is written as magnitude and phase: `frequency`, then per vector
+//! `mag(v(out))` and `phase(v(out))`, the phase in degrees (`atan2(im, re)`, in
+//! (−180°, 180°]), which is what a Bode plot reads; the rawfile keeps real and imaginary
+//! parts.
 //! CSV carries no title or plot name: the reader names the plot after the file and infers
 //! each vector's kind from its name (`time`; `i(…)` current; anything else voltage).
 
@@ -17,6 +21,8 @@ use std::path::Path;
 pub struct CsvWriter {
     out: BufWriter<File>,
     columns: Option<usize>,
+    /// The open plot is complex: points come as (re, im) pairs, the scale's first.
+    complex: bool,
 }
 
 impl CsvWriter {
@@ -28,6 +34,7 @@ impl CsvWriter {
         Ok(CsvWriter {
             out: BufWriter::new(file),
             columns: None,
+            complex: false,
         })
     }
 }
@@ -53,7 +60,42 @@ impl OutputSink for CsvWriter {
         Ok(())
     }
 
+    fn begin_complex(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> io::Result<()> {
+        let mut columns: Vec<Variable> = vars.iter().take(1).cloned().collect();
+        for v in vars.iter().skip(1) {
+            for part in ["mag", "phase"] {
+                columns.push(Variable {
+                    name: format!("{part}({})", v.name),
+                    kind: v.kind,
+                });
+            }
+        }
+        self.begin(title, plotname, &columns)?;
+        self.complex = true;
+        Ok(())
+    }
+
     fn push(&mut self, values: &[f64]) -> io::Result<()> {
+        if self.complex {
+            let mut row = Vec::with_capacity(values.len());
+            let mut pairs = values.chunks_exact(2);
+            row.extend(pairs.next().map(|scale| scale[0]));
+            for pair in pairs {
+                row.push(pair[0].hypot(pair[1]));
+                row.push(pair[1].atan2(pair[0]).to_degrees());
+            }
+            return self.push_row(&row);
+        }
+        self.push_row(values)
+    }
+
+    fn finish(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}
+
+impl CsvWriter {
+    fn push_row(&mut self, values: &[f64]) -> io::Result<()> {
         let Some(columns) = self.columns else {
             return Err(io::Error::other("CSV: push before begin"));
         };
@@ -73,10 +115,6 @@ impl OutputSink for CsvWriter {
             write!(self.out, "{v:e}")?;
         }
         self.out.write_all(b"\n")
-    }
-
-    fn finish(&mut self) -> io::Result<()> {
-        self.out.flush()
     }
 }
 
@@ -142,6 +180,8 @@ fn kind_from_name(name: &str) -> VarKind {
     let lower = name.trim().to_ascii_lowercase();
     if lower == "time" {
         VarKind::Time
+    } else if lower == "frequency" {
+        VarKind::Frequency
     } else if lower.starts_with("i(") {
         VarKind::Current
     } else {

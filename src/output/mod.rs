@@ -6,7 +6,7 @@
 //! file over an old one without waiting for the old one to be freed.
 
 pub mod background;
-mod cformat;
+pub mod cformat;
 pub mod compare;
 pub mod csv;
 pub mod plot;
@@ -28,6 +28,8 @@ use std::path::Path;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum VarKind {
     Time,
+    /// The scale of a small-signal (`.ac`) plot, Hz.
+    Frequency,
     Voltage,
     Current,
 }
@@ -39,13 +41,16 @@ pub struct Variable {
     pub kind: VarKind,
 }
 
-/// A whole plot held in memory: `data[var][point]`, variable 0 is the scale (time).
+/// A whole plot held in memory: `data[var][point]`, variable 0 is the scale (time,
+/// frequency, the swept value). A complex plot (`.ac`) keeps the real parts in `data` and
+/// the imaginary parts in `imag`, laid out alike; a real plot's `imag` is empty.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Waveforms {
     pub title: String,
     pub plotname: String,
     pub vars: Vec<Variable>,
     pub data: Vec<Vec<f64>>,
+    pub imag: Vec<Vec<f64>>,
 }
 
 /// Receives a simulation's output as it is computed, one point at a time.
@@ -55,8 +60,21 @@ pub struct Waveforms {
 pub trait OutputSink {
     fn begin(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> std::io::Result<()>;
     /// One point: `values[0]` is time, then one value per variable, in `begin`'s order.
+    /// In a complex plot, two values per variable: real and imaginary part.
     fn push(&mut self, values: &[f64]) -> std::io::Result<()>;
     fn finish(&mut self) -> std::io::Result<()>;
+    /// Begin a complex plot (`.ac`): each point then carries `(re, im)` per variable.
+    fn begin_complex(
+        &mut self,
+        _title: &str,
+        plotname: &str,
+        _vars: &[Variable],
+    ) -> std::io::Result<()> {
+        Err(std::io::Error::new(
+            std::io::ErrorKind::Unsupported,
+            format!("this output cannot hold the complex plot '{plotname}'"),
+        ))
+    }
 }
 
 impl OutputSink for Waveforms {
@@ -65,13 +83,33 @@ impl OutputSink for Waveforms {
         self.plotname = plotname.to_string();
         self.vars = vars.to_vec();
         self.data = vec![Vec::new(); vars.len()];
+        self.imag = Vec::new();
         Ok(())
     }
 
     fn push(&mut self, values: &[f64]) -> std::io::Result<()> {
+        if self.is_complex() {
+            let pairs = values.chunks_exact(2);
+            for ((re, im), pair) in self.data.iter_mut().zip(&mut self.imag).zip(pairs) {
+                re.push(pair[0]);
+                im.push(pair[1]);
+            }
+            return Ok(());
+        }
         for (column, &v) in self.data.iter_mut().zip(values) {
             column.push(v);
         }
+        Ok(())
+    }
+
+    fn begin_complex(
+        &mut self,
+        title: &str,
+        plotname: &str,
+        vars: &[Variable],
+    ) -> std::io::Result<()> {
+        self.begin(title, plotname, vars)?;
+        self.imag = vec![Vec::new(); vars.len()];
         Ok(())
     }
 
@@ -94,6 +132,11 @@ impl Waveforms {
 
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// Whether the plot holds complex values (`imag` laid out like `data`).
+    pub fn is_complex(&self) -> bool {
+        !self.imag.is_empty()
     }
 }
 

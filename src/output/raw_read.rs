@@ -1,7 +1,8 @@
-//! Reader of ngspice rawfiles: ASCII (`Values:`) and binary (`Binary:`), real data, any number
-//! of plots per file; ngspice's own files and [`RawWriter`](super::RawWriter)'s.
+//! Reader of ngspice rawfiles: ASCII (`Values:`) and binary (`Binary:`), real and complex
+//! (`Flags: complex`: two values per variable, `re,im` in ASCII) data, any number of plots
+//! per file; ngspice's own files and [`RawWriter`](super::RawWriter)'s.
 //!
-//! Every defect (truncated data, a header line that does not parse, complex data) is an
+//! Every defect (truncated data, a header line that does not parse) is an
 //! [`Error::Io`] naming the file and what is wrong; nothing here panics on bad input.
 //! Variable types other than `time`/`voltage`/`current` are read as voltages unless the name
 //! looks like a current (`i(…)` or `…#branch`).
@@ -33,15 +34,29 @@ pub fn parse_rawfile(bytes: &[u8]) -> Result<Vec<Waveforms>, String> {
             break;
         }
         let header = read_header(&mut cursor, plots.len() + 1)?;
-        let data = match header.encoding {
+        let mut data = match header.encoding {
             Encoding::Binary => read_binary(&mut cursor, &header)?,
             Encoding::Ascii => read_ascii(&mut cursor, &header)?,
+        };
+        // A complex plot was read as (re, im) columns side by side.
+        let imag = match header.complex {
+            true => {
+                let mut columns = std::mem::take(&mut data).into_iter();
+                let mut imag = Vec::with_capacity(header.vars.len());
+                while let (Some(re), Some(im)) = (columns.next(), columns.next()) {
+                    data.push(re);
+                    imag.push(im);
+                }
+                imag
+            }
+            false => Vec::new(),
         };
         plots.push(Waveforms {
             title: header.title,
             plotname: header.plotname,
             vars: header.vars,
             data,
+            imag,
         });
     }
     if plots.is_empty() {
@@ -63,6 +78,7 @@ struct Header {
     vars: Vec<Variable>,
     points: usize,
     encoding: Encoding,
+    complex: bool,
     /// 1-based plot number, for messages.
     number: usize,
 }
@@ -114,6 +130,7 @@ fn read_header(cursor: &mut Cursor<'_>, number: usize) -> Result<Header, String>
     let mut nvars: Option<usize> = None;
     let mut points: Option<usize> = None;
     let mut vars = Vec::new();
+    let mut complex = false;
     let first_line = cursor.line + 1;
     loop {
         let Some(line) = cursor.next_line() else {
@@ -127,13 +144,7 @@ fn read_header(cursor: &mut Cursor<'_>, number: usize) -> Result<Header, String>
         match key.trim().to_ascii_lowercase().as_str() {
             "title" => title = value.to_string(),
             "plotname" => plotname = value.to_string(),
-            "flags" => {
-                if value.to_ascii_lowercase().contains("complex") {
-                    return Err(format!(
-                        "line {at}: complex data not supported (plot '{plotname}' has `Flags: {value}`)"
-                    ));
-                }
-            }
+            "flags" => complex = value.to_ascii_lowercase().contains("complex"),
             "no. variables" => nvars = Some(parse_count(value, at, "No. Variables")?),
             "no. points" => points = Some(parse_count(value, at, "No. Points")?),
             "variables" => {
@@ -160,6 +171,7 @@ fn read_header(cursor: &mut Cursor<'_>, number: usize) -> Result<Header, String>
                     vars,
                     points,
                     encoding,
+                    complex,
                     number,
                 });
             }
@@ -217,6 +229,7 @@ fn var_kind(kind: &str, name: &str) -> VarKind {
     let lower = name.to_ascii_lowercase();
     match kind.to_ascii_lowercase().as_str() {
         "time" => VarKind::Time,
+        "frequency" => VarKind::Frequency,
         "current" => VarKind::Current,
         "voltage" => VarKind::Voltage,
         _ if lower.starts_with("i(") || lower.ends_with("#branch") => VarKind::Current,
@@ -224,8 +237,13 @@ fn var_kind(kind: &str, name: &str) -> VarKind {
     }
 }
 
+/// Values per point: one per variable, two in a complex plot.
+fn width(header: &Header) -> usize {
+    header.vars.len() * if header.complex { 2 } else { 1 }
+}
+
 fn read_binary(cursor: &mut Cursor<'_>, header: &Header) -> Result<Vec<Vec<f64>>, String> {
-    let nvars = header.vars.len();
+    let nvars = width(header);
     let point_bytes = nvars * 8;
     let available = cursor.bytes.len().saturating_sub(cursor.pos);
     let need = header.points.saturating_mul(point_bytes);
@@ -257,7 +275,7 @@ fn read_binary(cursor: &mut Cursor<'_>, header: &Header) -> Result<Vec<Vec<f64>>
 }
 
 fn read_ascii(cursor: &mut Cursor<'_>, header: &Header) -> Result<Vec<Vec<f64>>, String> {
-    let nvars = header.vars.len();
+    let nvars = width(header);
     // At least two bytes per value ("0\n"): reserve no more than the rest of the file holds.
     let room = cursor.bytes.len().saturating_sub(cursor.pos) / (2 * nvars + 2);
     let mut data = vec![Vec::with_capacity(header.points.min(room)); nvars];
@@ -271,7 +289,12 @@ fn read_ascii(cursor: &mut Cursor<'_>, header: &Header) -> Result<Vec<Vec<f64>>,
                 header.number, header.plotname, header.points
             ));
         };
-        pending.extend(line.split_whitespace().map(str::to_string));
+        let tokens = line.split_whitespace();
+        match header.complex {
+            // `re,im`; the point index has no comma.
+            true => pending.extend(tokens.flat_map(|t| t.split(',')).map(str::to_string)),
+            false => pending.extend(tokens.map(str::to_string)),
+        }
         while pending.len() > nvars {
             let index = pending.first().map(String::as_str).unwrap_or_default();
             if index.parse::<usize>().ok() != Some(point) {

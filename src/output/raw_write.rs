@@ -16,6 +16,8 @@
 //! ```
 //! Binary data: points back to back, each `nvars` native-endian `f64`. ASCII data: per point
 //! `index\t` then `\t%.15e\n` per variable (ngspice's batch `-r` layout, no blank lines).
+//! A complex plot (`.ac`, `Flags: complex`) has two `f64` per variable, real then imaginary
+//! part, and `\t%.15e,%.15e\n` per variable in ASCII.
 //!
 //! Points are buffered in memory only up to [`FLUSH_BYTES`] or [`FLUSH_INTERVAL`]; each flush
 //! writes the buffer, then seeks back and rewrites the `No. Points:` field, so the file on
@@ -60,6 +62,7 @@ pub struct RawWriter {
 #[derive(Debug)]
 struct OpenPlot {
     nvars: usize,
+    complex: bool,
     points: u64,
     /// Byte offset of the `No. Points:` value field.
     count_offset: u64,
@@ -107,6 +110,7 @@ impl RawWriter {
 fn kind_name(kind: VarKind) -> &'static str {
     match kind {
         VarKind::Time => "time",
+        VarKind::Frequency => "frequency",
         VarKind::Voltage => "voltage",
         VarKind::Current => "current",
     }
@@ -117,8 +121,14 @@ fn one_line(text: &str) -> String {
     text.replace(['\n', '\r'], " ")
 }
 
-impl OutputSink for RawWriter {
-    fn begin(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> io::Result<()> {
+impl RawWriter {
+    fn begin_plot(
+        &mut self,
+        title: &str,
+        plotname: &str,
+        vars: &[Variable],
+        complex: bool,
+    ) -> io::Result<()> {
         if self.plot.is_some() {
             self.finish()?;
         }
@@ -132,7 +142,10 @@ impl OutputSink for RawWriter {
         head.push_str(&format!("Title: {}\n", one_line(title)));
         head.push_str(&format!("Date: {}\n", rawfile_date_now()));
         head.push_str(&format!("Plotname: {}\n", one_line(plotname)));
-        head.push_str("Flags: real\n");
+        head.push_str(match complex {
+            true => "Flags: complex\n",
+            false => "Flags: real\n",
+        });
         head.push_str(&format!("No. Variables: {}\n", vars.len()));
         head.push_str("No. Points: ");
         let count_field = head.len() as u64;
@@ -151,24 +164,35 @@ impl OutputSink for RawWriter {
         self.file.flush()?;
         self.plot = Some(OpenPlot {
             nvars: vars.len(),
+            complex,
             points: 0,
             count_offset: start + count_field,
             last_flush: Instant::now(),
         });
         Ok(())
     }
+}
+
+impl OutputSink for RawWriter {
+    fn begin(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> io::Result<()> {
+        self.begin_plot(title, plotname, vars, false)
+    }
+
+    fn begin_complex(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> io::Result<()> {
+        self.begin_plot(title, plotname, vars, true)
+    }
 
     fn push(&mut self, values: &[f64]) -> io::Result<()> {
         let Some(plot) = self.plot.as_mut() else {
             return Err(io::Error::other("rawfile: push before begin"));
         };
-        if values.len() != plot.nvars {
+        let width = if plot.complex { 2 } else { 1 } * plot.nvars;
+        if values.len() != width {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
                 format!(
-                    "rawfile: point has {} values, the plot has {} variables",
+                    "rawfile: point has {} values, the plot has {width}",
                     values.len(),
-                    plot.nvars
                 ),
             ));
         }
@@ -176,6 +200,15 @@ impl OutputSink for RawWriter {
             RawFormat::Binary => {
                 for v in values {
                     self.buffer.extend_from_slice(&v.to_ne_bytes());
+                }
+            }
+            RawFormat::Ascii if plot.complex => {
+                self.buffer
+                    .extend_from_slice(format!("{}\t", plot.points).as_bytes());
+                for pair in values.chunks_exact(2) {
+                    let (re, im) = (format_c_e15(pair[0]), format_c_e15(pair[1]));
+                    self.buffer
+                        .extend_from_slice(format!("\t{re},{im}\n").as_bytes());
                 }
             }
             RawFormat::Ascii => {

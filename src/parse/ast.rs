@@ -139,6 +139,60 @@ pub enum Item {
         vectors: Vec<String>,
         span: Span,
     },
+    /// `.dc SRC start stop step [SRC2 start2 stop2 step2]`
+    Dc(DcCard),
+    /// `.ac dec|oct|lin N fstart fstop`
+    Ac(AcCard),
+    /// `.meas[ure] tran|ac|dc name …`
+    Meas(super::measure::MeasCard),
+}
+
+/// What one `.dc` sweep varies: an independent source's DC value, a `.param`, or the
+/// temperature (parsed so it can be refused with a clear message).
+#[derive(Debug, Clone, PartialEq)]
+pub enum DcTarget {
+    /// `V1`, `I2` as written.
+    Source(String),
+    /// `param NAME`
+    Param(String),
+    Temp,
+}
+
+/// One sweep of a `.dc` card.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DcSweepCard {
+    pub target: DcTarget,
+    pub start: Value,
+    pub stop: Value,
+    pub step: Value,
+}
+
+/// `.dc` with its sweeps, outermost last (the first sweep varies fastest, as in ngspice).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DcCard {
+    pub sweeps: Vec<DcSweepCard>,
+    pub span: Span,
+}
+
+/// How `.ac` spaces its frequencies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AcSpacing {
+    /// N points per decade.
+    Dec,
+    /// N points per octave.
+    Oct,
+    /// N points in all, evenly spaced.
+    Lin,
+}
+
+/// `.ac dec|oct|lin N fstart fstop`
+#[derive(Debug, Clone, PartialEq)]
+pub struct AcCard {
+    pub spacing: AcSpacing,
+    pub points: Value,
+    pub fstart: Value,
+    pub fstop: Value,
+    pub span: Span,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -279,6 +333,16 @@ pub struct SourceSpec {
     /// `DC v` or a bare leading value.
     pub dc: Option<Value>,
     pub transient: Option<TranFunction>,
+    /// `AC mag [phase]` (phase in degrees) for the small-signal analysis.
+    pub ac: Option<AcSource>,
+}
+
+/// `AC mag [phase]` of an independent source.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AcSource {
+    pub magnitude: Value,
+    /// Degrees.
+    pub phase: Option<Value>,
 }
 
 #[derive(Debug, Clone, PartialEq)]

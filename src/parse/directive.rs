@@ -1,6 +1,7 @@
 //! Dot cards: `.tran TSTEP TSTOP [TSTART [TMAX]] [UIC]`, `.ic v(n)=x …`,
 //! `.options`/`.option`/`.opt` (`name=value`, `name`, `method=gear`), `.op`, `.save …`,
-//! `.print ANALYSIS …`, `.model NAME TYPE[(]p=v …[)]`, `.param a=1 b={a*2}`,
+//! `.print ANALYSIS …`, `.model NAME TYPE[(]p=v …[)]`, `.param a=1 b={a*2}`, `.dc`, `.ac`
+//! ([`super::analysis`]), `.meas`/`.measure` ([`super::measure`]),
 //! `.subckt NAME ports… [params:] [p=v …]` and `.ends [NAME]`. Other dot cards are skipped
 //! with a warning (ngspice accepts many that do not matter here). `.include`, `.control` and
 //! `.end` are handled while reading lines (`super::cards`).
@@ -30,9 +31,8 @@ pub(crate) enum Directive {
 }
 
 /// Analyses and cards ngspice knows that hemospice does not run.
-const UNSUPPORTED: [&str; 20] = [
-    ".ac", ".dc", ".noise", ".tf", ".sens", ".pz", ".disto", ".four", ".meas", ".measure",
-    ".nodeset", ".func", ".global", ".temp", ".width", ".lib", ".csparam", ".probe", ".plot",
+const UNSUPPORTED: [&str; 16] = [
+    ".noise", ".tf", ".sens", ".pz", ".disto", ".four", ".nodeset", ".func", ".global", ".temp", ".width", ".lib", ".csparam", ".probe", ".plot",
     ".endl",
 ];
 
@@ -51,6 +51,9 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Directiv
             Item::Op(span)
         }
         ".save" => Item::Save(vectors(&mut f, ".save")?, span),
+        ".dc" => Item::Dc(super::analysis::dc(&mut f)?),
+        ".ac" => Item::Ac(super::analysis::ac(&mut f)?),
+        ".meas" | ".measure" => Item::Meas(super::measure::parse(&mut f)?),
         ".print" => {
             let analysis = f.word("expected an analysis after .print (e.g. .print tran v(out))")?;
             if f.peek().is_some_and(|t| t.is_punct('(')) {

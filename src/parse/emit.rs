@@ -9,8 +9,8 @@
 //! the same). A comment whose text has line breaks is printed as one `*` line per line.
 
 use super::ast::{
-    BinOp, ControlledOutput, Deck, Element, ElementKind, Expr, IcEntry, Item, ModelDef,
-    OptionValue, ParamAssign, SourceSpec, SubcktDef, TranCard, TranFunction, UnaryOp, Value,
+    AcSpacing, BinOp, ControlledOutput, DcCard, DcTarget, Deck, Element, ElementKind, Expr,
+    IcEntry, Item, ModelDef, OptionValue, ParamAssign, SourceSpec, SubcktDef, TranCard, TranFunction, UnaryOp, Value,
 };
 use std::fmt;
 
@@ -209,6 +209,13 @@ fn source_tokens(s: &SourceSpec) -> Vec<String> {
         t.push("DC".into());
         t.push(dc.to_string());
     }
+    if let Some(ac) = &s.ac {
+        t.push("AC".into());
+        t.push(ac.magnitude.to_string());
+        if let Some(phase) = &ac.phase {
+            t.push(phase.to_string());
+        }
+    }
     match &s.transient {
         None => {}
         Some(TranFunction::Pulse(v)) => t.extend(function_tokens(
@@ -287,6 +294,19 @@ fn write_wrapped(f: &mut fmt::Formatter<'_>, tokens: &[String]) -> fmt::Result {
     writeln!(f, "{line}")
 }
 
+fn dc_tokens(card: &DcCard) -> Vec<String> {
+    let mut t = vec![".dc".to_string()];
+    for s in &card.sweeps {
+        match &s.target {
+            DcTarget::Source(name) => t.push(name.clone()),
+            DcTarget::Param(name) => t.extend(["param".to_string(), name.clone()]),
+            DcTarget::Temp => t.push("temp".into()),
+        }
+        t.extend([&s.start, &s.stop, &s.step].map(Value::to_string));
+    }
+    t
+}
+
 fn write_subckt(f: &mut fmt::Formatter<'_>, s: &SubcktDef) -> fmt::Result {
     let mut t = vec![".subckt".to_string(), s.name.clone()];
     t.extend(s.ports.iter().cloned());
@@ -344,6 +364,18 @@ impl fmt::Display for Item {
                 t.extend(vectors.iter().cloned());
                 write_wrapped(f, &t)
             }
+            Item::Dc(card) => write_wrapped(f, &dc_tokens(card)),
+            Item::Ac(card) => {
+                let spacing = match card.spacing {
+                    AcSpacing::Dec => "dec",
+                    AcSpacing::Oct => "oct",
+                    AcSpacing::Lin => "lin",
+                };
+                let t = [".ac", spacing].map(String::from).into_iter();
+                let values = [&card.points, &card.fstart, &card.fstop].map(Value::to_string);
+                write_wrapped(f, &t.chain(values).collect::<Vec<_>>())
+            }
+            Item::Meas(card) => write_wrapped(f, &card.tokens()),
         }
     }
 }
@@ -393,6 +425,7 @@ mod tests {
             kind: ElementKind::VSource {
                 nodes: ["lv".into(), "0".into()],
                 source: SourceSpec {
+                    ac: None,
                     dc: None,
                     transient: Some(TranFunction::Pwl {
                         points,

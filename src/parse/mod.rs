@@ -13,6 +13,7 @@
 //! The leaves (numbers, expressions) are nom parsers; the card level is a small cursor over
 //! tokens ([`fields`]), since SPICE cards are flat sequences of fields with a few keywords.
 
+mod analysis;
 pub mod ast;
 mod cards;
 mod controlled;
@@ -23,6 +24,7 @@ mod element;
 pub mod emit;
 mod expr;
 mod fields;
+pub mod measure;
 mod number;
 mod source;
 

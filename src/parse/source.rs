@@ -2,10 +2,10 @@
 //! `[DC] v`, then at most one of `PULSE(V1 V2 [TD TR TF PW PER NP])`,
 //! `SIN(VO VA [FREQ TD THETA PHASE])`, `PWL(t1 v1 t2 v2 …) [r=t] [td=t]`.
 //! Parentheses and commas are optional, `r=`/`td=` may sit inside or after the PWL's
-//! parentheses, and every number may be a `{…}` expression. `AC …` is accepted and ignored
-//! with a warning (only transient analysis exists here).
+//! parentheses, and every number may be a `{…}` expression. `AC [mag [phase]]` (phase in
+//! degrees; a bare `AC` is a magnitude of 1) may stand anywhere among them.
 
-use super::ast::{SourceSpec, TranFunction, Value};
+use super::ast::{AcSource, SourceSpec, TranFunction, Value};
 use super::cards::Token;
 use super::diag::Diag;
 use super::fields::{Fields, Unit};
@@ -45,7 +45,6 @@ const UNSUPPORTED: [&str; 6] = ["exp", "sffm", "am", "trnoise", "trrandom", "ext
 pub(crate) fn parse(f: &mut Fields<'_, '_>, noun: &str, name: &str) -> Result<SourceSpec, Diag> {
     let who = format!("{noun} {name}");
     let mut spec = SourceSpec::default();
-    let mut ac_warned = false;
     loop {
         f.skip_commas();
         let Some(t) = f.peek() else {
@@ -62,21 +61,21 @@ pub(crate) fn parse(f: &mut Fields<'_, '_>, noun: &str, name: &str) -> Result<So
             )?);
         } else if t.is_keyword("ac") {
             f.next();
-            for _ in 0..2 {
-                f.skip_commas();
-                if f.value_ahead() {
-                    f.value("expected an AC value", Unit::Other)?;
-                }
+            if spec.ac.is_some() {
+                return Err(f.error_at(&t, format!("AC value given twice for {who}")));
             }
-            if !ac_warned {
-                f.warn(
-                    &t,
-                    format!(
-                        "AC specification of {name} ignored (only transient analysis is supported)"
-                    ),
-                );
-                ac_warned = true;
-            }
+            f.skip_commas();
+            let magnitude = match f.value_ahead() {
+                true => f.value("expected an AC magnitude", Unit::Other)?,
+                // ngspice: `AC` alone is a magnitude of 1.
+                false => Value::Number(1.0),
+            };
+            f.skip_commas();
+            let phase = match f.value_ahead() {
+                true => Some(f.value("expected an AC phase (degrees)", Unit::Other)?),
+                false => None,
+            };
+            spec.ac = Some(AcSource { magnitude, phase });
         } else if let Some(function) = Function::of(&t) {
             if spec.transient.is_some() {
                 return Err(f.error_at(&t, format!("{who} has more than one transient function")));

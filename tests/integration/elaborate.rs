@@ -97,6 +97,7 @@ fn v(name: &str, a: &str, b: &str, dc: f64, line: u32) -> Item {
         ElementKind::VSource {
             nodes: nodes2(a, b),
             source: SourceSpec {
+                ac: None,
                 dc: Some(num(dc)),
                 transient: None,
             },
@@ -111,6 +112,7 @@ fn i(name: &str, a: &str, b: &str, dc: f64, line: u32) -> Item {
         ElementKind::ISource {
             nodes: nodes2(a, b),
             source: SourceSpec {
+                ac: None,
                 dc: Some(num(dc)),
                 transient: None,
             },
@@ -760,6 +762,7 @@ fn source_values_and_waveform_errors_name_the_source() {
             ElementKind::VSource {
                 nodes: nodes2("in", "0"),
                 source: SourceSpec {
+                    ac: None,
                     dc: Some(pv("vs")),
                     transient: None,
                 },
@@ -792,6 +795,7 @@ fn source_values_and_waveform_errors_name_the_source() {
             ElementKind::VSource {
                 nodes: nodes2("in", "0"),
                 source: SourceSpec {
+                    ac: None,
                     dc: None,
                     transient: Some(TranFunction::Pwl {
                         points: vec![(num(1.0), num(0.0)), (num(0.5), num(1.0))],

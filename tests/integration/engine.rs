@@ -15,6 +15,7 @@ fn dc_source(name: &str, a: Node, b: Node, v: f64) -> Source {
         nodes: [a, b],
         dc: v,
         waveform: None,
+        ac: None,
     }
 }
 

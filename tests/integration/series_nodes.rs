@@ -34,6 +34,7 @@ fn rl_step(r: f64, inductor_from_mid: bool) -> Circuit {
             nodes: [Some(0), None],
             dc: 1.0,
             waveform: None,
+            ac: None,
         }],
         resistors: vec![resistor("r1", Some(0), Some(1), r)],
         inductors: vec![Inductor {
@@ -104,6 +105,7 @@ fn series_node_at_the_operating_point() {
             nodes: [Some(0), None],
             dc: 1.0,
             waveform: None,
+            ac: None,
         }],
         resistors: vec![
             resistor("r1", Some(0), Some(1), 1e3),

@@ -8,6 +8,9 @@
 //! | voltage, branch j: `v_a − v_b = f` | incidence of j (constant); −g_k at (j, u_k) | +r at j |
 //! | current from a through it to b | +g_k at (a, u_k), −g_k at (b, u_k) | −r at a, +r at b |
 //!
+//! In the small-signal analysis a nonlinear source is its gradient alone (the matrix column
+//! of the table above, at the operating point); a time-only source is a constant there.
+//!
 //! A source whose value depends on time alone puts `f(t)` on the right-hand side of the
 //! linear part, like an independent source; one that reads the solution is nonlinear and is
 //! loaded at every Newton iteration. Its convergence test is ngspice's: the value at the new
@@ -175,6 +178,17 @@ impl Behaviourals {
         rhs: &mut [f64],
     ) -> Result<(), EvalFault> {
         (self.nonlinear.iter_mut()).try_for_each(|b| b.load(x, time, values, rhs))
+    }
+
+    /// Stamp every nonlinear source's gradient at `x` into `values` (the small-signal
+    /// analysis: the right-hand side of the linearisation, `rhs`, is scratch).
+    pub fn stamp_gradients(
+        &mut self,
+        x: &[f64],
+        values: &mut [f64],
+        rhs: &mut [f64],
+    ) -> Result<(), EvalFault> {
+        self.load(x, 0.0, values, rhs)
     }
 
     /// The first nonlinear source whose value at `x` is not within tolerance of its last

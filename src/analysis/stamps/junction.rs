@@ -7,6 +7,9 @@
 //! conductance `area/RS` between its anode and an internal node, and the junction between
 //! that node and the cathode.
 //!
+//! In the small-signal analysis a junction is its conductance `gd` and capacitance `dq/dvd`
+//! at the operating point ([`Junction::stamp_small_signal`]).
+//!
 //! The families stay typed vectors (diodes, then ideal diodes); a junction is named by its
 //! index `k` over both, and [`Junctions::get`] is the one place that decodes it.
 
@@ -133,6 +136,25 @@ impl Junction<'_> {
             Junction::Diode(d) => &d.slots,
             Junction::Ideal(d) => &d.slots,
         }
+    }
+
+    /// Small-signal admittance at `vd`: the conductance `gd` (GMIN included) into `g`, the
+    /// capacitance `dq/dvd` (depletion and diffusion) into `c`, both between the junction's
+    /// terminals (an ideal diode has no capacitance).
+    pub fn stamp_small_signal(&self, vd: f64, gmin: f64, g: &mut [f64], c: &mut [f64]) {
+        let (conductance, capacitance) = match self {
+            Junction::Diode(d) => {
+                let op = d.junction.evaluate(vd, gmin);
+                let capacitance = match d.junction.stores_charge() {
+                    true => op.capacitance,
+                    false => 0.0,
+                };
+                (op.conductance, capacitance)
+            }
+            Junction::Ideal(d) => (sidiode::evaluate(&d.model, vd).1, 0.0),
+        };
+        super::stamp_conductance(g, self.slots(), conductance);
+        super::stamp_conductance(c, self.slots(), capacitance);
     }
 
     /// Stamp the linearisation at `vd` (current `j`).

@@ -24,6 +24,7 @@
 //! [`elimination`]: super::elimination
 
 pub mod numbering;
+pub mod small_signal;
 mod solve;
 
 use super::elimination::BranchElimination;

@@ -1,0 +1,69 @@
+//! The system linearised at an operating point, for the small-signal (`.ac`) analysis:
+//! `Y(ω) = G + jω·C` over the system's own pattern.
+//!
+//! - `G`: the constant part (resistors, incidences, controlled-source gains, the GMIN of
+//!   nodes without a DC path), each junction's conductance `gd` at the voltage of its last
+//!   Newton load (what ngspice's small-signal load reads from its state), and each nonlinear
+//!   behavioural source's gradient at the solution;
+//! - `C`: the a0-proportional part (capacitances on their conductance slots, `−L` on the
+//!   inductor branch diagonals) and each junction's capacitance `dq/dvd` at that voltage.
+//!
+//! A node eliminated in a series R–L pair ([`crate::analysis::series`]) is restored after
+//! each solve from its neighbours, `x[node] = x[across] − drop·x[branch]`, as in the real
+//! solves.
+
+use super::{JunctionState, System};
+use crate::analysis::stamps::behavioural::EvalFault;
+use crate::mna::complex::Complex;
+use crate::mna::Pattern;
+
+/// `G` and `C` of the linearised system, in the pattern's slot order.
+#[derive(Debug, Clone)]
+pub struct SmallSignal {
+    pub pattern: Pattern,
+    pub conductance: Vec<f64>,
+    pub capacitance: Vec<f64>,
+    /// `([node, across, branch], drop)` per eliminated series node.
+    series: Vec<([u32; 3], f64)>,
+}
+
+impl SmallSignal {
+    /// Complete a solution: the voltages of the eliminated series nodes.
+    pub fn restore_series_nodes(&self, x: &mut [Complex]) {
+        for &([node, across, branch], drop) in &self.series {
+            x[node as usize] = x[across as usize] - x[branch as usize] * drop;
+        }
+    }
+}
+
+impl System<'_> {
+    /// The system linearised at the operating point `x`, whose last Newton load left
+    /// `junctions`.
+    pub fn small_signal(
+        &mut self,
+        x: &[f64],
+        junctions: &JunctionState,
+    ) -> Result<SmallSignal, EvalFault> {
+        let mut conductance = self.constant.clone();
+        let mut capacitance = self.reactive.clone();
+        let gmin = self.circuit.options.gmin;
+        for (k, &vd) in junctions.vd.iter().enumerate().take(self.junction_count()) {
+            (self.junctions.get(k)).stamp_small_signal(vd, gmin, &mut conductance, &mut capacitance);
+        }
+        let mut scratch = vec![0.0; self.size + 1];
+        self.behavioural
+            .stamp_gradients(x, &mut conductance, &mut scratch)?;
+        let sink = conductance.len() - 1;
+        conductance[sink] = 0.0;
+        capacitance[sink] = 0.0;
+        let series = (self.series.unknowns.iter().copied())
+            .zip(self.series.drop.iter().copied())
+            .collect();
+        Ok(SmallSignal {
+            pattern: self.lu.pattern().clone(),
+            conductance,
+            capacitance,
+            series,
+        })
+    }
+}
