@@ -208,6 +208,7 @@ fn plot_flows(waves: &Waveforms, path: &Path) -> Result<(), Error> {
             kind: VarKind::Time,
         }],
         data: vec![time],
+        imag: Vec::new(),
     };
     for (label, name) in FLOWS {
         let i = indices(waves, &[name])?[0];

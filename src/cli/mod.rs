@@ -5,6 +5,7 @@
 use crate::error::Error;
 use std::io::Write;
 
+pub mod analyses;
 pub mod arterial;
 pub mod check;
 pub mod compare;

@@ -1,5 +1,7 @@
 //! `hemospice run DECK`: parse, elaborate and simulate a deck; stream the waveforms to a
-//! rawfile (binary, or ASCII with `--ascii`) or CSV, and optionally draw a PNG.
+//! rawfile (binary, or ASCII with `--ascii`) or CSV, and optionally draw a PNG. Every analysis
+//! of the deck runs, in ngspice's order ([`super::analyses`]); `.meas` results also go to
+//! `OUTPUT.meas.json`.
 //!
 //! A failed or interrupted (Ctrl-C) run still leaves a complete, valid file with every point
 //! computed so far, and its plot; the exit code is then 1.
@@ -57,10 +59,10 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         eprintln!("{w}");
     }
     let circuit = &loaded.circuit;
-    if circuit.tran.is_none() {
+    if circuit.analyses.is_empty() {
         return Err(Error::Usage(format!(
-            "{}: the deck has no .tran card; add e.g. `.tran 1u 1m` (use `hemospice check` \
-             to only validate a deck)",
+            "{}: the deck has no analysis card; add e.g. `.tran 1u 1m`, `.op`, `.dc V1 0 1 0.1` \
+             or `.ac dec 10 1 1meg` (use `hemospice check` to only validate a deck)",
             args.deck.display()
         )));
     }
@@ -77,18 +79,26 @@ pub fn execute(args: Args) -> Result<u8, Error> {
     // A second handler cannot be installed (e.g. in tests); the first one serves.
     let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
     INTERRUPTED.store(false, Ordering::SeqCst);
-    let result = {
-        let mut tee = Tee {
-            first: &mut file,
-            second: recorder.as_mut().map(|r| r as &mut dyn OutputSink),
-        };
-        let engine = match args.no_fast_paths {
-            true => EngineOptions::NONE,
-            false => EngineOptions::ALL,
-        };
-        crate::analysis::transient_with(circuit, &engine, &mut tee, &INTERRUPTED)
+    let engine = match args.no_fast_paths {
+        true => EngineOptions::NONE,
+        false => EngineOptions::ALL,
     };
+    let (outcome, result) = super::analyses::run_all(
+        circuit,
+        &engine,
+        &mut file,
+        recorder.as_mut().map(|r| r as &mut dyn OutputSink),
+        &INTERRUPTED,
+        &mut |text| {
+            let _ = super::print_stdout(text);
+        },
+    );
     drop(file);
+    if !circuit.measures.is_empty() {
+        let json = output.with_extension("meas.json");
+        std::fs::write(&json, crate::meas::to_json(&outcome.measures))
+            .map_err(|e| Error::io(json.display().to_string(), e))?;
+    }
     if let (Some(png), Some(recorder)) = (&args.plot, &recorder) {
         if let Some(missing) = &recorder.missing {
             return Err(Error::Usage(format!(
@@ -108,14 +118,8 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         }
     }
     match result {
-        Ok(stats) => {
-            eprintln!(
-                "wrote {}: {} time points ({} rejected steps, {} Newton iterations)",
-                output.display(),
-                stats.accepted_steps + 1,
-                stats.rejected_steps,
-                stats.newton_iterations
-            );
+        Ok(()) => {
+            eprintln!("wrote {}: {}", output.display(), outcome.summary.join("; "));
             Ok(0)
         }
         Err(e) => {
@@ -135,12 +139,12 @@ fn default_output(deck: &Path) -> PathBuf {
 }
 
 /// Forwards every call to two sinks.
-struct Tee<'a> {
-    first: &'a mut dyn OutputSink,
-    second: Option<&'a mut dyn OutputSink>,
+pub(super) struct Tee<'a, 'b, 'c> {
+    pub first: &'a mut (dyn OutputSink + 'b),
+    pub second: Option<&'a mut (dyn OutputSink + 'c)>,
 }
 
-impl OutputSink for Tee<'_> {
+impl OutputSink for Tee<'_, '_, '_> {
     fn begin(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> std::io::Result<()> {
         self.first.begin(title, plotname, vars)?;
         match &mut self.second {
@@ -153,6 +157,19 @@ impl OutputSink for Tee<'_> {
         self.first.push(values)?;
         match &mut self.second {
             Some(s) => s.push(values),
+            None => Ok(()),
+        }
+    }
+
+    fn begin_complex(
+        &mut self,
+        title: &str,
+        plotname: &str,
+        vars: &[Variable],
+    ) -> std::io::Result<()> {
+        self.first.begin_complex(title, plotname, vars)?;
+        match &mut self.second {
+            Some(s) => s.begin_complex(title, plotname, vars),
             None => Ok(()),
         }
     }

@@ -195,6 +195,7 @@ fn plot(outcome: &Outcome, path: &Path, title: &str) -> Result<(), Error> {
             kind: VarKind::Time,
         }],
         data: vec![times.iter().map(|t| t - shift).collect()],
+        imag: Vec::new(),
     };
     let mut pressures = Vec::new();
     let mut flows = Vec::new();

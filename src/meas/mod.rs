@@ -635,7 +635,7 @@ impl Measure {
             out.push(v.pos.clone());
             out.extend(v.neg.clone());
         };
-        let mut condition = |c: &Condition, add: &mut dyn FnMut(&Vector)| {
+        let condition = |c: &Condition, add: &mut dyn FnMut(&Vector)| {
             add(&c.vector);
             if let Level::Vector(v) = &c.level {
                 add(v);

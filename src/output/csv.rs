@@ -173,6 +173,7 @@ pub fn parse_csv(text: &str, title: String) -> Result<Waveforms, String> {
         plotname: plotname.into(),
         vars,
         data,
+        imag: Vec::new(),
     })
 }
 

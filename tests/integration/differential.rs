@@ -696,6 +696,7 @@ fn single(from: &Waveforms, col: usize, other: &Waveforms, other_col: usize) -> 
             keep.iter().map(|&k| from.data[0][k]).collect(),
             keep.iter().map(|&k| from.data[col][k]).collect(),
         ],
+        imag: Vec::new(),
     }
 }
 

@@ -40,6 +40,7 @@ fn sample_waves(points: usize) -> Waveforms {
         plotname: "Transient Analysis".into(),
         vars,
         data: vec![time, v, i],
+        imag: Vec::new(),
     }
 }
 
@@ -235,18 +236,21 @@ fn absurd_header_counts_are_errors_not_aborts() {
 }
 
 #[test]
-fn complex_rawfiles_are_refused_clearly() {
+fn complex_rawfiles_are_read_as_real_and_imaginary_parts() {
     let dir = tempfile::tempdir().unwrap();
     let path = temp_path(&dir, "ac.raw");
     std::fs::write(
         &path,
-        "Title: ac\nDate: x\nPlotname: AC Analysis\nFlags: complex\nNo. Variables: 1\n\
-         No. Points: 1\nVariables:\n\t0\tfrequency\tfrequency\nValues:\n0\t1.0,0.0\n",
+        "Title: ac\nDate: x\nPlotname: AC Analysis\nFlags: complex\nNo. Variables: 2\n\
+         No. Points: 1\nVariables:\n\t0\tfrequency\tfrequency\n\t1\tv(a)\tvoltage\n\
+         Values:\n0\t1.0,0.0\n\t0.5,-0.25\n",
     )
     .unwrap();
-    let message = read_rawfile(&path).unwrap_err().to_string();
-    assert!(message.contains("complex data not supported"), "{message}");
-    assert!(message.contains("ac.raw"), "{message}");
+    let plots = read_rawfile(&path).unwrap();
+    let w = &plots[0];
+    assert!(w.is_complex());
+    assert_eq!((w.data[0][0], w.imag[0][0]), (1.0, 0.0));
+    assert_eq!((w.data[1][0], w.imag[1][0]), (0.5, -0.25));
 }
 
 #[test]
@@ -546,6 +550,7 @@ fn sines(n: usize, t0: f64, gain: f64) -> Waveforms {
             var("V(B)", VarKind::Voltage),
         ],
         data: vec![time, a, b],
+        imag: Vec::new(),
     }
 }
 
@@ -782,6 +787,7 @@ fn plot_and_metrics_commands_run_on_results() {
             t.iter().map(|t| 93.0 + 27.0 * (w * t).sin()).collect(),
             t.iter().map(|t| 100.0 + 50.0 * (w * t).cos()).collect(),
         ],
+        imag: Vec::new(),
     };
     let results = temp_path(&dir, "beat.raw");
     let mut sink = open_sink(&results, true).unwrap();

@@ -232,10 +232,10 @@ fn end_stops_and_control_blocks_are_skipped_with_a_warning() {
 
 #[test]
 fn unknown_dot_cards_warn_and_are_skipped() {
-    let p = ok("t\n.ac dec 10 1 1k\n.frobnicate 1 2\nR1 a 0 1\n");
+    let p = ok("t\n.noise v(a) v1 dec 10 1 1k\n.frobnicate 1 2\nR1 a 0 1\n");
     assert_eq!(elements(&p).len(), 1);
     assert_eq!(p.warnings.len(), 2);
-    assert!(p.warnings[0].message.contains("'.ac' is not supported"));
+    assert!(p.warnings[0].message.contains("'.noise' is not supported"));
     assert!(p.warnings[1].message.contains("unknown card '.frobnicate'"));
     assert_eq!(p.warnings[1].location.as_deref(), Some("t.cir:3:1"));
 }
@@ -528,9 +528,11 @@ fn source_forms() {
         }
         t => panic!("{t:?}"),
     }
-    let p = ok("t\nV1 a 0 DC 1 AC 1 0\n");
-    assert_eq!(p.warnings.len(), 1);
-    assert!(p.warnings[0].message.contains("AC specification"));
+    let ac = source_of("V1 a 0 DC 1 AC 2 45").ac.unwrap();
+    assert_eq!(ac.magnitude, Value::Number(2.0));
+    assert_eq!(ac.phase, Some(Value::Number(45.0)));
+    assert_eq!(source_of("I1 a 0 AC").ac.unwrap().magnitude, Value::Number(1.0));
+    assert!(ok("t\nV1 a 0 DC 1 AC 1 0\n").warnings.is_empty());
 }
 
 #[test]
