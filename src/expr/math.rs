@@ -129,6 +129,7 @@ impl Arith {
 
     /// `a / b`; in a B source the divisor is moved away from 0 by the fudge (so 1/0 is 1e32
     /// at the default gmin), and a divisor that stays 0 gives +∞ (ngspice's `HUGE`).
+    #[inline]
     pub fn div(self, a: f64, b: f64) -> f64 {
         if !self.behavioural() {
             return a / b;
@@ -145,8 +146,8 @@ impl Arith {
         }
     }
 
-    /// ln in the dialect: B sources give −1e99 at 0 and +∞ (an error) below.
-    fn ln(self, x: f64) -> f64 {
+    /// A logarithm in the dialect: B sources give −1e99 at 0 and +∞ (an error) below.
+    fn log(self, x: f64, log: fn(f64) -> f64) -> f64 {
         if self.behavioural() {
             if x < 0.0 {
                 return f64::INFINITY;
@@ -155,19 +156,11 @@ impl Arith {
                 return LOG_OF_ZERO;
             }
         }
-        x.ln()
+        log(x)
     }
 
-    fn log10(self, x: f64) -> f64 {
-        if self.behavioural() {
-            if x < 0.0 {
-                return f64::INFINITY;
-            }
-            if x == 0.0 {
-                return LOG_OF_ZERO;
-            }
-        }
-        x.log10()
+    fn ln(self, x: f64) -> f64 {
+        self.log(x, f64::ln)
     }
 
     fn sqrt(self, x: f64) -> f64 {
@@ -209,6 +202,7 @@ impl Arith {
     }
 
     /// A one-argument function's value.
+    #[inline]
     pub fn call(self, f: Func, x: f64) -> f64 {
         match f {
             Func::Abs => x.abs(),
@@ -216,7 +210,7 @@ impl Arith {
             Func::Sqrt => self.sqrt(x),
             Func::Exp => self.exp(x),
             Func::Ln => self.ln(x),
-            Func::Log10 => self.log10(x),
+            Func::Log10 => self.log(x, f64::log10),
             Func::Sin => self.sin(x),
             Func::Cos => self.cos(x),
             Func::Tan => self.tan(x),
@@ -243,6 +237,12 @@ impl Arith {
             Func::Nint => x.round_ties_even(),
             Func::Int => x.trunc(),
             Func::Sqr => x * x,
+            Func::Eq0 => flag(x == 0.0),
+            Func::Ne0 => flag(x != 0.0),
+            Func::Gt0 => flag(x > 0.0),
+            Func::Lt0 => flag(x < 0.0),
+            Func::Ge0 => flag(x >= 0.0),
+            Func::Le0 => flag(x <= 0.0),
             // Not one-argument functions: never compiled to a one-argument call.
             Func::Pow | Func::Pwr | Func::Min | Func::Max | Func::Pwl | Func::TernaryFcn => {
                 f64::NAN
@@ -251,6 +251,7 @@ impl Arith {
     }
 
     /// d f(x) / dx of a one-argument function (ngspice's rule where it has one).
+    #[inline]
     pub fn call_derivative(self, f: Func, x: f64) -> f64 {
         let one_minus_sq = 1.0 - x * x;
         match f {
@@ -282,6 +283,12 @@ impl Arith {
             Func::Sqr => 2.0 * x,
             Func::Sgn
             | Func::U
+            | Func::Eq0
+            | Func::Ne0
+            | Func::Gt0
+            | Func::Lt0
+            | Func::Ge0
+            | Func::Le0
             | Func::Floor
             | Func::Ceil
             | Func::Nint
@@ -318,6 +325,7 @@ impl Arith {
     }
 
     /// A binary operation's value.
+    #[inline]
     pub fn binary(self, op: Bin, a: f64, b: f64) -> f64 {
         match op {
             Bin::Add => a + b,
@@ -356,6 +364,7 @@ impl Arith {
     /// The partial derivatives (∂/∂a, ∂/∂b) of a binary operation at (a, b), whose value is
     /// `value`. `a_const`/`b_const` say which operand is a compile-time constant: ngspice picks
     /// the rule for `^` by that (`c·pwr(a, c−1)` for a constant exponent).
+    #[inline]
     pub fn binary_partials(
         self,
         op: Bin,
@@ -412,12 +421,10 @@ impl Arith {
 
     /// Whether a result is a domain error: in a B source ngspice's `HUGE` (+∞) and NaN (which
     /// ngspice would carry into the matrix); in `.param` anything not finite.
+    #[inline(always)]
     pub fn is_error(self, x: f64) -> bool {
-        if self.behavioural() {
-            x == f64::INFINITY || x.is_nan()
-        } else {
-            !x.is_finite()
-        }
+        // `is_finite` is one comparison, which decides for every finite value.
+        !x.is_finite() && (x != f64::NEG_INFINITY || !self.behavioural())
     }
 }
 
