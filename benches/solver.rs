@@ -41,6 +41,7 @@ pub fn ladder(sections: usize, steps: usize) -> Circuit {
         nodes: [Some(0), None],
         dc: 1.0,
         waveform: None,
+        ac: None,
     });
     let mut prev = 0;
     for k in 1..=sections {

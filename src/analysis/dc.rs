@@ -170,8 +170,14 @@ fn sweep_point(
             gshunt: 0.0,
             init_junctions: false,
         };
-        if newton::solve(sys, state, &ctx, options, options.itl1.max(newton::MIN_ITERATIONS))
-            .is_ok()
+        if newton::solve(
+            sys,
+            state,
+            &ctx,
+            options,
+            options.itl1.max(newton::MIN_ITERATIONS),
+        )
+        .is_ok()
         {
             return Ok(());
         }
@@ -189,8 +195,12 @@ pub fn dc(
 ) -> Result<usize, SimError> {
     let first = spec.circuit_at(circuit, &[0, 0]);
     let plan = OutputPlan::new(&dc_system(first, engine)?).with_scale(Some(scale(spec)));
-    sink.begin(&circuit.title, "DC transfer characteristic", plan.variables())
-        .map_err(|e| io_error(&e))?;
+    sink.begin(
+        &circuit.title,
+        "DC transfer characteristic",
+        plan.variables(),
+    )
+    .map_err(|e| io_error(&e))?;
     let result = sweep(circuit, spec, engine, &plan, sink);
     let finished = sink.finish().map_err(|e| io_error(&e));
     let points = result?;
@@ -244,7 +254,11 @@ fn sweep(
         let scale_value = spec.sweeps[0].values[indices[0]];
         sweep_point(sys, state, !fresh).map_err(|f| {
             let mut e = op_error(&f, "the .dc sweep point did not converge");
-            e.message = format!("{} at {} = {scale_value}", e.message, plan.variables()[0].name);
+            e.message = format!(
+                "{} at {} = {scale_value}",
+                e.message,
+                plan.variables()[0].name
+            );
             e
         })?;
         plan.fill(scale_value, &state.x, &mut row);

@@ -228,8 +228,9 @@ fn ac_spec(env: &Env, card: &AcCard) -> Result<AcSpec, CardError> {
     let c = env.circuit;
     let excited = (c.vsources.iter().chain(&c.isources)).any(|s| s.ac.is_some());
     if !excited {
-        return Err(at(".ac: no source has an AC value (give one, e.g. `V1 in 0 DC 0 AC 1`)"
-            .into()));
+        return Err(at(
+            ".ac: no source has an AC value (give one, e.g. `V1 in 0 DC 0 AC 1`)".into(),
+        ));
     }
     let frequencies =
         frequencies(card.spacing, points, fstart, fstop, c.options.reltol).map_err(at)?;
@@ -255,9 +256,11 @@ fn dc_spec(env: &Env, card: &DcCard) -> Result<DcSpec, CardError> {
         let c = env.circuit;
         let target = match &s.target {
             DcTarget::Temp => {
-                return Err(at(".dc temp: temperature sweeps are not supported (no element \
+                return Err(at(
+                    ".dc temp: temperature sweeps are not supported (no element \
                      model here depends on the temperature); sweep a source or a .param"
-                    .into()))
+                        .into(),
+                ))
             }
             DcTarget::Param(name) => {
                 if !top_level_param(env.deck, name) {
@@ -342,7 +345,10 @@ fn without_analyses(deck: &Deck) -> Deck {
 fn set_param(deck: &mut Deck, name: &str, value: f64) {
     for item in &mut deck.items {
         if let Item::Param(list, _) = item {
-            for a in list.iter_mut().filter(|a| a.name.eq_ignore_ascii_case(name)) {
+            for a in list
+                .iter_mut()
+                .filter(|a| a.name.eq_ignore_ascii_case(name))
+            {
                 a.value = Value::Number(value);
             }
         }

@@ -47,8 +47,8 @@ pub fn run_all<'p>(
 ) -> (Outcome, Result<(), SimError>) {
     let mut outcome = Outcome::default();
     for analysis in &circuit.analyses {
-        let wanted = meas_analysis(analysis)
-            .filter(|&a| circuit.measures.iter().any(|m| m.analysis == a));
+        let wanted =
+            meas_analysis(analysis).filter(|&a| circuit.measures.iter().any(|m| m.analysis == a));
         let mut kept = Waveforms::default();
         let result = {
             let extra: Option<&mut (dyn OutputSink + 'p)> = match (wanted.is_some(), analysis) {

@@ -29,7 +29,8 @@ pub enum Part {
     Imag,
     Magnitude,
     Decibel,
-    PhaseDegrees,
+    /// Radians, as ngspice's `vp()` (its `units` default).
+    Phase,
 }
 
 /// A measured vector: the output vector(s) it reads and how.
@@ -198,11 +199,17 @@ pub fn elaborate(
             vector: vector(v)?,
             window: window(w)?,
         },
-        MeasKind::Find { vector: v, point: p } => Kind::Find {
+        MeasKind::Find {
+            vector: v,
+            point: p,
+        } => Kind::Find {
             vector: vector(v)?,
             point: point(p)?,
         },
-        MeasKind::Deriv { vector: v, point: p } => Kind::Deriv {
+        MeasKind::Deriv {
+            vector: v,
+            point: p,
+        } => Kind::Deriv {
             vector: vector(v)?,
             point: point(p)?,
         },
@@ -259,7 +266,7 @@ fn vector(v: &card::MeasVector, c: &MeasCard, names: &Names) -> Result<Vector, C
             let part = match &f[1..] {
                 "m" => Part::Magnitude,
                 "db" => Part::Decibel,
-                "p" => Part::PhaseDegrees,
+                "p" => Part::Phase,
                 "r" => Part::Real,
                 "i" => Part::Imag,
                 _ => return Err(at(unknown_function(v))),
@@ -282,7 +289,11 @@ fn vector(v: &card::MeasVector, c: &MeasCard, names: &Names) -> Result<Vector, C
             false => Err(at(format!(
                 ".meas {}: no such vector {v}: {} '{name}' is not in the circuit",
                 c.name,
-                if prefix == 'v' { "node" } else { "branch-current element" }
+                if prefix == 'v' {
+                    "node"
+                } else {
+                    "branch-current element"
+                }
             ))),
         }
     };
@@ -438,7 +449,7 @@ fn samples(plot: &Waveforms, v: &Vector) -> Option<Vec<f64>> {
                 Part::Imag => b,
                 Part::Magnitude => a.hypot(b),
                 Part::Decibel => 20.0 * a.hypot(b).log10(),
-                Part::PhaseDegrees => b.atan2(a).to_degrees(),
+                Part::Phase => b.atan2(a),
             }
         })
         .collect();
@@ -505,8 +516,10 @@ fn one(m: &Measure, plot: &Waveforms, done: &[MeasResult]) -> MeasResult {
                 let y = read(vector)?;
                 let w = *window;
                 let result = match func {
-                    StatFunc::Max | StatFunc::Min => series::extremum(d, x, &y, w, *func == StatFunc::Max)
-                        .map(|(v, at)| ok(v, vec![("at", at)], Style::Plain)),
+                    StatFunc::Max | StatFunc::Min => {
+                        series::extremum(d, x, &y, w, *func == StatFunc::Max)
+                            .map(|(v, at)| ok(v, vec![("at", at)], Style::Plain))
+                    }
                     StatFunc::MaxAt | StatFunc::MinAt => {
                         series::extremum(d, x, &y, w, *func == StatFunc::MaxAt)
                             .map(|(v, at)| ok(at, vec![("with", v)], Style::Plain))
@@ -562,7 +575,12 @@ fn one(m: &Measure, plot: &Waveforms, done: &[MeasResult]) -> MeasResult {
     run().unwrap_or_else(|why| MeasResult::failed(m, why))
 }
 
-fn param_value(m: &Measure, expr: &Expr, params: &[(String, f64)], done: &[MeasResult]) -> MeasResult {
+fn param_value(
+    m: &Measure,
+    expr: &Expr,
+    params: &[(String, f64)],
+    done: &[MeasResult],
+) -> MeasResult {
     let mut failed = None;
     let lookup = |n: &str| {
         let n = n.to_ascii_lowercase();

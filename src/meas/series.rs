@@ -306,12 +306,7 @@ fn almost_equal_ulps(a: f64, b: f64, max_ulps: i64) -> bool {
 
 /// The integral of `y` (`squared`: of y²) over the window, its edges interpolated, with
 /// where it starts and ends (see the module doc).
-pub fn integral(
-    x: &[f64],
-    y: &[f64],
-    window: Window,
-    squared: bool,
-) -> Option<(f64, f64, f64)> {
+pub fn integral(x: &[f64], y: &[f64], window: Window, squared: bool) -> Option<(f64, f64, f64)> {
     let interpolate = |i: usize, point: f64| {
         let slope = (y[i] - y[i - 1]) / (x[i] - x[i - 1]);
         y[i - 1] + slope * (point - x[i - 1])
@@ -430,7 +425,10 @@ mod tests {
             ..w
         };
         let (v, start, end) = integral(&x, &y, window, false).unwrap();
-        assert!((v - 0.5).abs() < 1e-12 && start == 0.25 && end == 0.75, "{v}");
+        assert!(
+            (v - 0.5).abs() < 1e-12 && start == 0.25 && end == 0.75,
+            "{v}"
+        );
         assert_eq!(extremum(d, &x, &y, w, true), Some((2.0, 1.0)));
         assert_eq!(extremum(d, &x, &y, w, false), Some((0.0, 0.0)));
     }

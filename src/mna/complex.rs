@@ -84,8 +84,14 @@ impl ComplexLu {
         let Some(unknowns) = rhs.get_mut(..n) else {
             return Err(Singular { unknown: None });
         };
-        lu.solve_in_place_with_conj(Conj::No, MatMut::from_column_major_slice_mut(unknowns, n, 1));
-        if let Some(bad) = unknowns.iter().position(|v| !(v.re.is_finite() && v.im.is_finite())) {
+        lu.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(unknowns, n, 1),
+        );
+        if let Some(bad) = unknowns
+            .iter()
+            .position(|v| !(v.re.is_finite() && v.im.is_finite()))
+        {
             return Err(Singular { unknown: Some(bad) });
         }
         if let Some(ground) = rhs.get_mut(n) {

@@ -58,7 +58,9 @@ pub(crate) fn dc(f: &mut Fields<'_, '_>) -> Result<DcCard, Diag> {
 
 pub(crate) fn ac(f: &mut Fields<'_, '_>) -> Result<AcCard, Diag> {
     let span = f.span();
-    let kind = f.word(format_args!("expected dec, oct or lin after .ac {AC_USAGE}"))?;
+    let kind = f.word(format_args!(
+        "expected dec, oct or lin after .ac {AC_USAGE}"
+    ))?;
     let spacing = match kind.text.to_ascii_lowercase().as_str() {
         "dec" => AcSpacing::Dec,
         "oct" => AcSpacing::Oct,
@@ -77,8 +79,14 @@ pub(crate) fn ac(f: &mut Fields<'_, '_>) -> Result<AcCard, Diag> {
         format_args!("expected the number of points of .ac {AC_USAGE}"),
         Unit::Other,
     )?;
-    let fstart = f.value(format_args!("expected fstart for .ac {AC_USAGE}"), Unit::Other)?;
-    let fstop = f.value(format_args!("expected fstop for .ac {AC_USAGE}"), Unit::Other)?;
+    let fstart = f.value(
+        format_args!("expected fstart for .ac {AC_USAGE}"),
+        Unit::Other,
+    )?;
+    let fstop = f.value(
+        format_args!("expected fstop for .ac {AC_USAGE}"),
+        Unit::Other,
+    )?;
     f.expect_end(".ac fstop")?;
     Ok(AcCard {
         spacing,

@@ -140,11 +140,11 @@ pub enum Item {
         span: Span,
     },
     /// `.dc SRC start stop step [SRC2 start2 stop2 step2]`
-    Dc(DcCard),
+    Dc(Box<DcCard>),
     /// `.ac dec|oct|lin N fstart fstop`
-    Ac(AcCard),
+    Ac(Box<AcCard>),
     /// `.meas[ure] tran|ac|dc name …`
-    Meas(super::measure::MeasCard),
+    Meas(Box<super::measure::MeasCard>),
 }
 
 /// What one `.dc` sweep varies: an independent source's DC value, a `.param`, or the
@@ -334,7 +334,7 @@ pub struct SourceSpec {
     pub dc: Option<Value>,
     pub transient: Option<TranFunction>,
     /// `AC mag [phase]` (phase in degrees) for the small-signal analysis.
-    pub ac: Option<AcSource>,
+    pub ac: Option<Box<AcSource>>,
 }
 
 /// `AC mag [phase]` of an independent source.

@@ -74,7 +74,7 @@ impl CardSink for DeckBuilder {
         }
         if head.text.starts_with('.') {
             match directive::parse(card, &mut self.warnings)? {
-                Directive::Item(item) => self.push(item),
+                Directive::Item(item) => self.push(*item),
                 Directive::SubcktStart(def) => self.open.push(def),
                 Directive::Ends { name, span } => self.close(name, span)?,
                 Directive::Ignored => {}

@@ -18,7 +18,7 @@ use super::number;
 /// What a dot card contributes to the deck.
 #[derive(Debug)]
 pub(crate) enum Directive {
-    Item(Item),
+    Item(Box<Item>),
     /// `.subckt`: a definition whose items follow, up to its `.ends`.
     SubcktStart(SubcktDef),
     /// `.ends [NAME]`: the name as written and where it is.
@@ -32,8 +32,8 @@ pub(crate) enum Directive {
 
 /// Analyses and cards ngspice knows that hemospice does not run.
 const UNSUPPORTED: [&str; 16] = [
-    ".noise", ".tf", ".sens", ".pz", ".disto", ".four", ".nodeset", ".func", ".global", ".temp", ".width", ".lib", ".csparam", ".probe", ".plot",
-    ".endl",
+    ".noise", ".tf", ".sens", ".pz", ".disto", ".four", ".nodeset", ".func", ".global", ".temp",
+    ".width", ".lib", ".csparam", ".probe", ".plot", ".endl",
 ];
 
 /// Parse a card whose first field starts with `.`.
@@ -51,9 +51,9 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Directiv
             Item::Op(span)
         }
         ".save" => Item::Save(vectors(&mut f, ".save")?, span),
-        ".dc" => Item::Dc(super::analysis::dc(&mut f)?),
-        ".ac" => Item::Ac(super::analysis::ac(&mut f)?),
-        ".meas" | ".measure" => Item::Meas(super::measure::parse(&mut f)?),
+        ".dc" => Item::Dc(Box::new(super::analysis::dc(&mut f)?)),
+        ".ac" => Item::Ac(Box::new(super::analysis::ac(&mut f)?)),
+        ".meas" | ".measure" => Item::Meas(Box::new(super::measure::parse(&mut f)?)),
         ".print" => {
             let analysis = f.word("expected an analysis after .print (e.g. .print tran v(out))")?;
             if f.peek().is_some_and(|t| t.is_punct('(')) {
@@ -93,7 +93,7 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Directiv
             return Ok(Directive::Ignored);
         }
     };
-    Ok(Directive::Item(item))
+    Ok(Directive::Item(Box::new(item)))
 }
 
 fn tran(f: &mut Fields<'_, '_>) -> Result<TranCard, Diag> {

@@ -10,7 +10,8 @@
 
 use super::ast::{
     AcSpacing, BinOp, ControlledOutput, DcCard, DcTarget, Deck, Element, ElementKind, Expr,
-    IcEntry, Item, ModelDef, OptionValue, ParamAssign, SourceSpec, SubcktDef, TranCard, TranFunction, UnaryOp, Value,
+    IcEntry, Item, ModelDef, OptionValue, ParamAssign, SourceSpec, SubcktDef, TranCard,
+    TranFunction, UnaryOp, Value,
 };
 use std::fmt;
 

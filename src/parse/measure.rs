@@ -129,14 +129,14 @@ pub struct Condition {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Edge {
     At(Value),
-    Cross(Condition),
+    Cross(Box<Condition>),
 }
 
 /// Where a FIND or DERIV reads its vector.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Point {
     At(Value),
-    When(Condition),
+    When(Box<Condition>),
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -224,7 +224,10 @@ fn kind(f: &mut Fields<'_, '_>, func: &Token<'_>, name: &str) -> Result<MeasKind
         if crossing.is_some() {
             return Err(f.error_at(
                 func,
-                format!("RISE=/FALL=/CROSS= do not apply to {} in .meas {name}", func.text),
+                format!(
+                    "RISE=/FALL=/CROSS= do not apply to {} in .meas {name}",
+                    func.text
+                ),
             ));
         }
         return Ok(MeasKind::Stat {
@@ -245,7 +248,7 @@ fn kind(f: &mut Fields<'_, '_>, func: &Token<'_>, name: &str) -> Result<MeasKind
                 Point::At(at)
             } else if f.peek().is_some_and(|t| t.is_keyword("when")) {
                 f.next();
-                Point::When(condition(f, name, &[])?)
+                Point::When(Box::new(condition(f, name, &[])?))
             } else {
                 return Err(f.expected(format_args!(
                     "expected AT=value or WHEN vector=value after {} {vector} in .meas {name}",
@@ -277,12 +280,7 @@ fn kind(f: &mut Fields<'_, '_>, func: &Token<'_>, name: &str) -> Result<MeasKind
 }
 
 /// `VEC VAL=v [options]` or `AT=t`, up to a word in `stop`.
-fn edge(
-    f: &mut Fields<'_, '_>,
-    name: &str,
-    head: &Token<'_>,
-    stop: &[&str],
-) -> Result<Edge, Diag> {
+fn edge(f: &mut Fields<'_, '_>, name: &str, head: &Token<'_>, stop: &[&str]) -> Result<Edge, Diag> {
     if let Some(key) = f.eat_assign_of("at") {
         let at = f.value(
             format_args!("expected a time after {}= in .meas {name}", key.text),
@@ -313,12 +311,12 @@ fn edge(
             ),
         ));
     }
-    Ok(Edge::Cross(Condition {
+    Ok(Edge::Cross(Box::new(Condition {
         vector,
         level: Level::Value(level),
         crossing,
         window,
-    }))
+    })))
 }
 
 /// `VEC=value` or `VEC=VEC2`, then its options.
@@ -329,16 +327,15 @@ fn condition(f: &mut Fields<'_, '_>, name: &str, stop: &[&str]) -> Result<Condit
             "expected '=' after WHEN {vector} in .meas {name}"
         )));
     }
-    let level = if f.peek_at(1).is_some_and(|t| t.is_punct('('))
-        && f.peek().is_some_and(|t| t.is_word())
-    {
-        Level::Vector(self::vector(f, name)?)
-    } else {
-        Level::Value(f.value(
-            format_args!("expected a value or a vector after WHEN {vector}= in .meas {name}"),
-            Unit::Other,
-        )?)
-    };
+    let level =
+        if f.peek_at(1).is_some_and(|t| t.is_punct('(')) && f.peek().is_some_and(|t| t.is_word()) {
+            Level::Vector(self::vector(f, name)?)
+        } else {
+            Level::Value(f.value(
+                format_args!("expected a value or a vector after WHEN {vector}= in .meas {name}"),
+                Unit::Other,
+            )?)
+        };
     let mut window = Window::default();
     let mut crossing = None;
     options(f, name, &mut window, &mut crossing, stop)?;

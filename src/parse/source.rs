@@ -75,7 +75,7 @@ pub(crate) fn parse(f: &mut Fields<'_, '_>, noun: &str, name: &str) -> Result<So
                 true => Some(f.value("expected an AC phase (degrees)", Unit::Other)?),
                 false => None,
             };
-            spec.ac = Some(AcSource { magnitude, phase });
+            spec.ac = Some(Box::new(AcSource { magnitude, phase }));
         } else if let Some(function) = Function::of(&t) {
             if spec.transient.is_some() {
                 return Err(f.error_at(&t, format!("{who} has more than one transient function")));

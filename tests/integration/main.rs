@@ -1,5 +1,6 @@
 //! All integration tests, one binary made of modules (one per area).
 
+mod analyses;
 mod arterial;
 mod cli;
 mod companion_inductors;

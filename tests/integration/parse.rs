@@ -531,7 +531,10 @@ fn source_forms() {
     let ac = source_of("V1 a 0 DC 1 AC 2 45").ac.unwrap();
     assert_eq!(ac.magnitude, Value::Number(2.0));
     assert_eq!(ac.phase, Some(Value::Number(45.0)));
-    assert_eq!(source_of("I1 a 0 AC").ac.unwrap().magnitude, Value::Number(1.0));
+    assert_eq!(
+        source_of("I1 a 0 AC").ac.unwrap().magnitude,
+        Value::Number(1.0)
+    );
     assert!(ok("t\nV1 a 0 DC 1 AC 1 0\n").warnings.is_empty());
 }
 

@@ -48,7 +48,12 @@ impl System<'_> {
         let mut capacitance = self.reactive.clone();
         let gmin = self.circuit.options.gmin;
         for (k, &vd) in junctions.vd.iter().enumerate().take(self.junction_count()) {
-            (self.junctions.get(k)).stamp_small_signal(vd, gmin, &mut conductance, &mut capacitance);
+            (self.junctions.get(k)).stamp_small_signal(
+                vd,
+                gmin,
+                &mut conductance,
+                &mut capacitance,
+            );
         }
         let mut scratch = vec![0.0; self.size + 1];
         self.behavioural
