@@ -38,12 +38,12 @@ fn unknown_subcommand_and_missing_argument_exit_2() {
 }
 
 #[test]
-fn run_without_tran_exits_2_with_advice() {
+fn run_without_an_analysis_exits_2_with_advice() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("op.cir"), "op\nV1 1 0 1\nR1 1 0 1k\n.end\n").unwrap();
     let (code, err) = run_in(dir.path(), &["run", "op.cir"]);
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("no .tran card"), "{err}");
+    assert!(err.contains("no analysis card"), "{err}");
 }
 
 #[test]
