@@ -307,6 +307,7 @@ mod tests {
             nodes,
             dc: 0.0,
             waveform,
+            ac: None,
         }
     }
 

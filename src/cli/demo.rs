@@ -264,6 +264,7 @@ fn plot_flows(waves: &Waveforms, path: &Path, flag: &str) -> Result<(), Error> {
             kind: VarKind::Time,
         }],
         data: vec![time],
+        imag: Vec::new(),
     };
     for (label, name) in FLOWS {
         let i = indices(waves, &[name])?[0];
