@@ -109,6 +109,14 @@ CASES = [
      "steps over the corners of later periods"),
     ("sources_mix", "SIN/PULSE/PWL/DC forms on V and I sources, .save, .print (ngspice "
      "ignores .print when it writes a rawfile).", None),
+    ("source_keyword_forms", "Source values in DC=/AC= keyword forms, SPICE2 bracketed parts, "
+     "the SINE alias, DC PWL without a DC value, PWL in (t v) groups, a micro sign.", None),
+    ("rc_instance_params", "R and C instance parameters at 27 C: tc1/tc2/TC= (no-ops), m=, "
+     "resistor model names, temp=27/dtemp=0, a 2µ capacitor.", None),
+    ("negative_resistor", "A negative resistor in parallel with positive ones: a stable RC "
+     "with Rth = 666.7 Ohm.", None),
+    ("func_lib_if", ".func, .lib FILE SECTION (nested), .if/.elseif/.else/.endif on .params, "
+     ".global, max/sqrt/ternary in .param.", None),
     ("arterial", "The generated arterial tree (hemospice arterial): 135 RLC segments, Shockley "
      "valves, PWL heart and wall-motion sources with r=0, the last two of ten 0.8 s cycles; "
      "12 vectors saved (aorta, periphery, i(vlv)). Reference deck made by golden/expand_deck.py.",

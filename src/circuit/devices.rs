@@ -1,18 +1,20 @@
 //! Flat elements ([`Leaf`]) → devices of the [`Circuit`]: values evaluated in the element's
-//! parameter scope and checked. R, L and C must be positive and finite (strict: ngspice
-//! accepts some zero or negative values, hemospice refuses them); a diode's area must be
-//! positive; initial conditions must be finite.
+//! parameter scope and checked. L and C must be positive and finite (strict: ngspice accepts
+//! some zero or negative values, hemospice refuses them), R finite and nonzero (a negative
+//! resistance is accepted, as in ngspice); a diode's area must be positive; initial
+//! conditions must be finite.
 
 use super::controlled::PendingBranch;
 use super::diag::{error_at, warning_at};
 use super::models::{ModelEnv, ModelUse, Models};
 use super::nodes::NodeTable;
 use super::params::Scopes;
+use super::resistor_model;
 use super::sources;
 use super::subckt::Leaf;
 use super::{Capacitor, Circuit, Diode, IdealDiode, Inductor, Resistor, Source, TranSpec};
 use crate::error::{ElabError, Warning};
-use crate::parse::ast::{ElementKind, Value};
+use crate::parse::ast::{ElementKind, Expr, Value};
 use std::fmt::Display;
 
 /// Everything building a device needs besides the leaf.
@@ -41,7 +43,18 @@ impl Display for Named<'_> {
     }
 }
 
-/// R, L, C value check: `what` like "resistor r1", `quantity` like "resistance".
+/// Resistance check: any finite value but 0.
+fn nonzero(what: &Named, r: f64) -> Result<f64, String> {
+    if r == 0.0 {
+        Err(format!(
+            "{what} has resistance 0; use a small value or a wire"
+        ))
+    } else {
+        Ok(r)
+    }
+}
+
+/// L, C value check: `what` like "resistor r1", `quantity` like "resistance".
 fn positive(what: &Named, quantity: &str, v: f64, zero_hint: &str) -> Result<f64, String> {
     if v > 0.0 {
         Ok(v)
@@ -91,9 +104,24 @@ impl Builder<'_, '_> {
                     noun: "resistor",
                     name: &leaf.name,
                 };
-                let r = self.eval(&leaf, value, &what)?;
-                let resistance = positive(&what, "resistance", r, "use a small value or a wire")
-                    .map_err(fail)?;
+                let model = match value {
+                    Value::Expr(Expr::Name(name))
+                        if self
+                            .env
+                            .scopes
+                            .lookup(leaf.scope, &name.to_lowercase())
+                            .is_none() =>
+                    {
+                        resistor_model::resistance(&self.env, leaf.defs, &leaf.name, name, span)?
+                    }
+                    _ => None,
+                };
+                let r = match model {
+                    Some(r) => r,
+                    None => self.eval(&leaf, value, &what)?,
+                };
+                // ngspice accepts a negative resistance (a gain element), not a zero one.
+                let resistance = nonzero(&what, r).map_err(fail)?;
                 circuit.resistors.push(Resistor {
                     name: leaf.name,
                     nodes,

@@ -1,5 +1,7 @@
 //! AST → [`Circuit`]: the elaboration pipeline.
 //!
+//! 0. `.func` calls expanded ([`super::funcs`]); `.if` blocks resolved on the global
+//!    `.param`s ([`super::conditional`]).
 //! 1. Global `.param`s, order-independent, cycles reported ([`super::params`]).
 //! 2. `.tran` (its TSTEP/TSTOP feed the waveform defaults).
 //! 3. Subcircuits flattened with ngspice's names, duplicates caught ([`super::subckt`]).
@@ -15,16 +17,24 @@ use super::directives::{self, OptionOutcome, Vector, VectorNames};
 use super::models::{ModelEnv, Models};
 use super::names::NameSet;
 use super::params::{ParamDef, Scopes};
-use super::{checks, controlled, subckt, Circuit, SimOptions, TranSpec};
+use super::{checks, conditional, controlled, funcs, subckt, Circuit, SimOptions, TranSpec};
 use crate::error::{ElabError, Warning};
 use crate::parse::ast::{Deck, Item, Span};
+use std::borrow::Cow;
 use std::collections::HashSet;
 
 /// Elaborate a parsed deck into a flat circuit, with the warnings met on the way.
 pub fn elaborate(deck: &Deck) -> Result<(Circuit, Vec<Warning>), ElabError> {
-    let mut warnings = Vec::new();
+    let expanded = funcs::expand(deck)?;
     let mut scopes = Scopes::default();
-    define_global_params(deck, &mut scopes)?;
+    define_global_params(&expanded, &mut scopes)?;
+    let selected = conditional::select(&expanded, &scopes)?;
+    let deck: &Deck = &selected;
+    if matches!(selected, Cow::Owned(_)) {
+        scopes = Scopes::default();
+        define_global_params(deck, &mut scopes)?;
+    }
+    let mut warnings = Vec::new();
     let tran = last_tran(deck, &scopes, &mut warnings)?;
 
     let flat = subckt::flatten(deck, &mut scopes, &mut warnings)?;

@@ -7,15 +7,18 @@
 //! Nodes are numbered 0.. in order of first appearance; ground (`0`, `gnd`) is `None`.
 
 mod checks;
+mod conditional;
 mod controlled;
 mod devices;
 mod diag;
 mod directives;
 pub mod elaborate;
+mod funcs;
 mod models;
 mod names;
 mod nodes;
 mod params;
+mod resistor_model;
 mod sources;
 mod subckt;
 pub mod topology;

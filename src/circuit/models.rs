@@ -105,10 +105,16 @@ impl Models {
                 return Err(error_at(
                     env.deck,
                     span,
-                    format!(
-                        "{element} uses model {lower} of type {kind}, which hemospice does not \
-                         support (supported: D, sidiode)"
-                    ),
+                    match usage {
+                        ModelUse::CodeModel => format!(
+                            "code model {kind} is not supported ({element} uses model {lower}; \
+                             the supported code model is sidiode)"
+                        ),
+                        ModelUse::Diode => format!(
+                            "{element} uses model {lower} of type {kind}; a D element needs a D \
+                             model"
+                        ),
+                    },
                 ))
             }
         }
@@ -135,7 +141,7 @@ impl Models {
 }
 
 /// Evaluate every parameter of a model card: (lowercase name, value).
-fn evaluated(
+pub(crate) fn evaluated(
     env: &ModelEnv,
     owner: usize,
     def: &ModelDef,

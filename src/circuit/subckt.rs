@@ -7,6 +7,7 @@
 //! | internal node `n1`                                           | `x2.x1.n1`     |
 //! | port node                                                    | the caller's actual node |
 //! | node `0` / `gnd`                                             | ground         |
+//! | a `.global` node `vdd`                                       | `vdd`          |
 //!
 //! Top-level names are only lowercased. The walk uses an explicit stack of frames (no
 //! recursion), bounded at [`MAX_DEPTH`] levels; a subckt that (indirectly) instantiates
@@ -22,7 +23,7 @@ use super::Node;
 use crate::error::{ElabError, Warning};
 use crate::parse::ast::{Deck, Element, ElementKind, Item, ModelDef, ParamAssign, Span, SubcktDef};
 use std::borrow::Cow;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::rc::Rc;
 
 /// Deepest allowed subcircuit nesting.
@@ -180,6 +181,8 @@ pub(crate) struct Namer {
     path: String,
     /// Port name (lowercase) → the caller's flat node name.
     ports: NameMap<String, String>,
+    /// `.global` nodes (lowercase): the same node in every instance.
+    globals: Rc<HashSet<String>>,
 }
 
 struct Frame<'d> {
@@ -203,6 +206,7 @@ impl Namer {
         }
         match self.ports.get(lower.as_ref()) {
             Some(actual) => Cow::Borrowed(actual),
+            None if self.globals.contains(lower.as_ref()) => lower,
             None => Cow::Owned(format!("{}.{lower}", self.path)),
         }
     }
@@ -255,6 +259,19 @@ fn card_name(item: &Item) -> Option<(&'static str, Span)> {
     }
 }
 
+/// The `.global` nodes of the top level, lowercase.
+fn global_nodes(items: &[Item]) -> HashSet<String> {
+    items
+        .iter()
+        .filter_map(|i| match i {
+            Item::Global(nodes, _) => Some(nodes),
+            _ => None,
+        })
+        .flatten()
+        .map(|n| n.to_lowercase())
+        .collect()
+}
+
 /// Flatten the deck; `scopes` must already hold the global parameters.
 pub(crate) fn flatten<'d>(
     deck: &'d Deck,
@@ -280,7 +297,10 @@ pub(crate) fn flatten<'d>(
     let mut stack = vec![Frame {
         items: &deck.items,
         next: 0,
-        namer: Rc::new(Namer::default()),
+        namer: Rc::new(Namer {
+            globals: Rc::new(global_nodes(&deck.items)),
+            ..Namer::default()
+        }),
         scope: GLOBAL,
         defs: top_defs,
         subckt: None,
@@ -455,13 +475,21 @@ fn instantiate<'d>(
         ));
     }
 
-    // Instance overrides, evaluated where the instance is written.
+    // Instance overrides, evaluated where the instance is written. As in ngspice, an
+    // instance may also set a `.param` of the body (its value then wins).
     let mut fixed = HashMap::new();
+    let body_params = || {
+        def.items.iter().flat_map(|i| match i {
+            Item::Param(assigns, _) => assigns.as_slice(),
+            _ => &[],
+        })
+    };
     for assign in call.params {
         let name = assign.name.to_lowercase();
         if !def
             .params
             .iter()
+            .chain(body_params())
             .any(|p| p.name.eq_ignore_ascii_case(&name))
         {
             return Err(error_at(
@@ -529,7 +557,11 @@ fn instantiate<'d>(
     Ok(Frame {
         items: &def.items,
         next: 0,
-        namer: Rc::new(Namer { path, ports }),
+        namer: Rc::new(Namer {
+            path,
+            ports,
+            globals: caller.namer.globals.clone(),
+        }),
         scope,
         defs: local_defs,
         subckt: Some(def),

@@ -351,7 +351,15 @@ impl Compiler<'_, '_> {
                         ))
                     }
                     Lookup::Unknown => {
-                        return Err(error(format!("unknown function '{name}'"), Some(*span)))
+                        let known: Vec<&str> = Func::names().collect();
+                        return Err(error(
+                            format!(
+                                "unknown function '{name}' (known: {}, v(), i(), and the \
+                                 deck's .func functions)",
+                                known.join(" ")
+                            ),
+                            Some(*span),
+                        ));
                     }
                 };
                 if !func.accepts(args.len()) {

@@ -139,6 +139,29 @@ pub enum Item {
         vectors: Vec<String>,
         span: Span,
     },
+    /// `.func name(args) {body}`
+    Func(FuncDef),
+    /// `.global n1 n2`: nodes that keep their name inside every subcircuit
+    Global(Vec<String>, Span),
+    /// `.if (cond)` … [`.elseif (cond)` …] [`.else` …] `.endif`
+    If(Conditional),
+}
+
+/// `.func name(p1, p2) {body}`: a user function of expressions (parameters as written).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FuncDef {
+    pub name: String,
+    pub params: Vec<String>,
+    pub body: Expr,
+    pub span: Span,
+}
+
+/// `.if` … `.endif`: branches in order, each with its condition (`None` for `.else`) and the
+/// items it holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Conditional {
+    pub branches: Vec<(Option<Value>, Vec<Item>)>,
+    pub span: Span,
 }
 
 #[derive(Debug, Clone, PartialEq)]

@@ -2,7 +2,9 @@
 //! `;`, `//` and a `$` starting a field begin inline comments (dropped); a line whose first
 //! non-blank character is `+` continues the previous card (comments and blank lines may sit in
 //! between); `.control … .endc` is skipped; `.end` stops the deck; `.include` splices a file in
-//! place (relative to the including file, cycles refused).
+//! place (relative to the including file, cycles refused), `.lib FILE SECTION` one section of
+//! a library file ([`super::library`]); a `.lib SECTION … .endl` block read otherwise is
+//! skipped.
 //!
 //! Each physical line is split into [`Token`]s that keep their own line and column, so a card
 //! assembled from continuation lines still points at the original text. Fields are separated by
@@ -12,6 +14,8 @@
 
 use super::ast::Span;
 use super::diag::{to_u32, Diag};
+use super::library;
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
@@ -160,6 +164,7 @@ impl Reader {
         let mut spare: Vec<Token> = Vec::new();
         let mut held_comments: Vec<(&str, Span)> = Vec::new();
         let mut control: Option<Span> = None;
+        let mut library_section: Option<Span> = None;
         for (index, raw) in text.split('\n').enumerate() {
             if has_title && index == 0 {
                 continue;
@@ -175,6 +180,22 @@ impl Reader {
                 if first_word(line).eq_ignore_ascii_case(".endc") {
                     control = None;
                 }
+                continue;
+            }
+            if library_section.is_some() {
+                if first_word(line).eq_ignore_ascii_case(".endl") {
+                    library_section = None;
+                }
+                continue;
+            }
+            if library::opens_section(line) {
+                // A section of a file read in full is skipped: only `.lib FILE SECTION`
+                // selects one.
+                library_section = Some(Span {
+                    file,
+                    line: line_no,
+                    col: 1,
+                });
                 continue;
             }
             let body = line.trim_start();
@@ -237,6 +258,9 @@ impl Reader {
             pending = Some(Card { file, tokens });
         }
         self.flush(pending, &mut held_comments, sink)?;
+        if let Some(open) = library_section {
+            return Err(Diag::new(file, open.line, open.col, library::UNTERMINATED));
+        }
         if let Some(open) = control {
             return Err(Diag::new(
                 file,
@@ -264,7 +288,9 @@ impl Reader {
         };
         let head = card.tokens.first();
         if head.is_some_and(|t| t.is_keyword(".include") || t.is_keyword(".inc")) {
-            self.include(&card, sink)?;
+            self.include(&card, false, sink)?;
+        } else if head.is_some_and(|t| t.is_keyword(".lib")) {
+            self.include(&card, true, sink)?;
         } else {
             sink.card(&card)?;
         }
@@ -276,9 +302,20 @@ impl Reader {
         Ok(Some(tokens))
     }
 
-    fn include(&mut self, card: &Card<'_>, sink: &mut dyn CardSink) -> Result<(), Diag> {
+    /// `.include FILE`, or `.lib FILE SECTION` when `library` (the section's cards only, see
+    /// [`super::library`]).
+    fn include(
+        &mut self,
+        card: &Card<'_>,
+        library: bool,
+        sink: &mut dyn CardSink,
+    ) -> Result<(), Diag> {
         let span = card.span();
-        let usage = ".include needs one file name: .include \"file.cir\"";
+        let usage = if library {
+            ".lib needs a file name and a section: .lib \"file.lib\" SECTION"
+        } else {
+            ".include needs one file name: .include \"file.cir\""
+        };
         let Some(arg) = card.tokens.get(1) else {
             let end = card.tokens.last().map_or(span.col, Token::end_col);
             return Err(Diag::new(card.file, span.line, end + 1, usage));
@@ -287,12 +324,26 @@ impl Reader {
         if arg.kind == Kind::Punct {
             return Err(Diag::new(card.file, arg.line, arg.col, usage));
         }
-        if let Some(extra) = card.tokens.get(2) {
+        let section = match card.tokens.get(2) {
+            Some(name) if library && name.is_word() => Some(name.text),
+            Some(name) if library => return Err(Diag::new(card.file, name.line, name.col, usage)),
+            _ => None,
+        };
+        let extra = if library { 3 } else { 2 };
+        if let Some(extra) = card.tokens.get(extra) {
             return Err(Diag::new(
                 card.file,
                 extra.line,
                 extra.col,
-                format!("extra field '{}' after .include file name", extra.display()),
+                format!(
+                    "extra field '{}' after {}",
+                    extra.display(),
+                    if library {
+                        ".lib file name and section"
+                    } else {
+                        ".include file name"
+                    }
+                ),
             ));
         }
         let at = |message: String| Diag::new(card.file, arg.line, arg.col, message);
@@ -314,7 +365,13 @@ impl Reader {
                 path.display()
             ))
         })?;
-        let canonical = path.canonicalize().unwrap_or_else(|_| path.clone());
+        let mut canonical = path.canonicalize().unwrap_or_else(|_| path.clone());
+        if let Some(section) = section {
+            // A library may read another section of itself: the guard is per section.
+            canonical
+                .as_mut_os_string()
+                .push(format!("#{}", section.to_lowercase()));
+        }
         if self.stack.contains(&canonical) {
             let chain: Vec<String> = self
                 .stack
@@ -333,7 +390,7 @@ impl Reader {
         self.dirs
             .push(path.parent().map(Path::to_path_buf).unwrap_or_default());
         let text: Rc<str> = match decode(&bytes) {
-            Ok(text) => Rc::from(text),
+            Ok(text) => Rc::from(text.as_ref()),
             Err(not_text) => {
                 self.texts
                     .push(Some(Rc::from(String::from_utf8_lossy(&bytes).as_ref())));
@@ -346,9 +403,16 @@ impl Reader {
             }
         };
         self.texts.push(Some(text.clone()));
+        let selected = match section {
+            Some(section) => Cow::Owned(
+                library::section(&text, section)
+                    .map_err(|m| Diag::new(card.file, arg.line, arg.col, m))?,
+            ),
+            None => Cow::Borrowed(text.as_ref()),
+        };
         self.stack.push(canonical);
         // `.end` in an included file ends that file only.
-        self.read_lines(index, &text, false, sink)?;
+        self.read_lines(index, &selected, false, sink)?;
         self.stack.pop();
         Ok(())
     }
@@ -362,26 +426,19 @@ pub(crate) struct NotText {
     pub message: String,
 }
 
-/// The text of a file, or where it stops being text: the first invalid UTF-8 byte, or the
-/// first control character other than tab, newline, carriage return and form feed (a NUL
-/// inside a word would otherwise be read as part of a node name or number).
-pub(crate) fn decode(bytes: &[u8]) -> Result<&str, NotText> {
-    let at = |valid: &str, message: String| {
-        let line_start = valid.rfind('\n').map_or(0, |i| i + 1);
-        NotText {
-            line: to_u32(valid.matches('\n').count() + 1),
-            col: to_u32(valid[line_start..].chars().count() + 1),
-            message,
-        }
+/// The text of a file, or where it stops being text: the first control character other than
+/// tab, newline, carriage return and form feed (a NUL inside a word would otherwise be read as
+/// part of a node name or number). Bytes that are not UTF-8 are read as Latin-1, as ngspice
+/// reads them (a `µ` byte 0xB5 is then the micro sign, `é` in a comment is a letter), and the
+/// DOS end-of-file byte 0x1A is a blank, as in ngspice.
+pub(crate) fn decode(bytes: &[u8]) -> Result<Cow<'_, str>, NotText> {
+    let mut text = match std::str::from_utf8(bytes) {
+        Ok(text) => Cow::Borrowed(text),
+        Err(_) => Cow::Owned(bytes.iter().copied().map(char::from).collect()),
     };
-    let text = std::str::from_utf8(bytes).map_err(|e| {
-        let valid = bytes.get(..e.valid_up_to()).unwrap_or_default();
-        // The prefix is valid UTF-8 by construction.
-        at(
-            std::str::from_utf8(valid).unwrap_or_default(),
-            invalid_utf8_message(),
-        )
-    })?;
+    if text.contains(DOS_EOF) {
+        text = Cow::Owned(text.replace(DOS_EOF, " "));
+    }
     let is_stray_control = |c: char| c.is_control() && !matches!(c, '\t' | '\n' | '\r' | '\x0c');
     // Skip whole 64-byte blocks of plain ASCII (a branch-free test the compiler vectorises),
     // then check by chars from the first block with a control or a non-ASCII byte: all bytes
@@ -395,20 +452,24 @@ pub(crate) fn decode(bytes: &[u8]) -> Result<&str, NotText> {
     let rest = text.get(ascii..).unwrap_or_default();
     match rest.char_indices().find(|&(_, c)| is_stray_control(c)) {
         None => Ok(text),
-        Some((i, c)) => Err(at(
-            &text[..ascii + i],
-            format!(
-                "control character U+{:04X} in the text (binary data or a corrupted file): \
-                 netlists must be plain text",
-                u32::from(c)
-            ),
-        )),
+        Some((i, c)) => {
+            let valid = &text[..ascii + i];
+            let line_start = valid.rfind('\n').map_or(0, |i| i + 1);
+            Err(NotText {
+                line: to_u32(valid.matches('\n').count() + 1),
+                col: to_u32(valid[line_start..].chars().count() + 1),
+                message: format!(
+                    "control character U+{:04X} in the text (binary data or a corrupted file): \
+                     netlists must be plain text",
+                    u32::from(c)
+                ),
+            })
+        }
     }
 }
 
-fn invalid_utf8_message() -> String {
-    "invalid UTF-8 (binary data, or a file in another encoding): netlists must be UTF-8 text".into()
-}
+/// The DOS end-of-file byte (Ctrl-Z), which old editors append to text files.
+const DOS_EOF: char = '\x1a';
 
 fn first_word(line: &str) -> &str {
     line.split_whitespace().next().unwrap_or_default()
@@ -633,7 +694,8 @@ mod tests {
     #[test]
     fn block_scan_finds_what_a_char_scan_finds() {
         let by_chars = |text: &str| {
-            let stray = |c: char| c.is_control() && !matches!(c, '\t' | '\n' | '\r' | '\x0c');
+            let stray =
+                |c: char| c.is_control() && !matches!(c, '\t' | '\n' | '\r' | '\x0c' | '\x1a');
             text.char_indices().find(|&(_, c)| stray(c)).map(|(i, _)| i)
         };
         let found = |text: &str| match decode(text.as_bytes()) {
@@ -661,16 +723,27 @@ mod tests {
     }
 
     #[test]
-    fn invalid_utf8_position() {
-        fn at(bytes: &[u8]) -> Result<&str, (u32, u32)> {
+    fn latin1_dos_eof_and_control_positions() {
+        fn at(bytes: &[u8]) -> Result<Cow<'_, str>, (u32, u32)> {
             decode(bytes).map_err(|e| (e.line, e.col))
         }
-        assert_eq!(at(b"title\nR1 a \xff b"), Err((2, 6)));
+        assert_eq!(
+            at(b"title\n* caf\xe9\nR1 a b 2\xb5"),
+            Ok("title\n* café\nR1 a b 2µ".into())
+        );
+        assert_eq!(
+            at(b"title\nR1 a b 1k\x1a\n\x1a"),
+            Ok("title\nR1 a b 1k \n ".into())
+        );
+        assert_eq!(at(b"title\nR1 a \xff\x85 b"), Err((2, 7)));
         assert_eq!(at(b"title\nR1 a\0\0 b 1k"), Err((2, 5)));
-        assert_eq!(at(b"t\r\n\tR1 a b 1k\x0c\n"), Ok("t\r\n\tR1 a b 1k\x0c\n"));
+        assert_eq!(
+            at(b"t\r\n\tR1 a b 1k\x0c\n"),
+            Ok("t\r\n\tR1 a b 1k\x0c\n".into())
+        );
         assert_eq!(at("t\nµ1 é\x7f".as_bytes()), Err((2, 5)));
         assert_eq!(at("t\nµ1 é\u{85}".as_bytes()), Err((2, 5)));
         assert_eq!(at("t\nµ1\x01 é".as_bytes()), Err((2, 3)));
-        assert_eq!(at("t\nµ1 é ü".as_bytes()), Ok("t\nµ1 é ü"));
+        assert_eq!(at("t\nµ1 é ü".as_bytes()), Ok("t\nµ1 é ü".into()));
     }
 }

@@ -1,8 +1,9 @@
 //! Cards → [`Deck`] items: dispatches each card to the element or directive grammar and keeps
 //! the stack of open `.subckt` definitions, so items land in the innermost open definition
-//! (nesting allowed) and `.ends` closes it.
+//! (nesting allowed) and `.ends` closes it; `.if` … `.endif` blocks nest the same way (a block
+//! must close in the definition it opened in).
 
-use super::ast::{Item, Span, SubcktDef};
+use super::ast::{Conditional, Item, Span, SubcktDef};
 use super::cards::{Card, CardSink, Kind};
 use super::diag::Diag;
 use super::directive::{self, Directive};
@@ -13,19 +14,98 @@ use super::fields::Warnings;
 pub(crate) struct DeckBuilder {
     items: Vec<Item>,
     open: Vec<SubcktDef>,
+    /// Open `.if` blocks, each with the number of `.subckt`s open when it began.
+    conditions: Vec<(Conditional, usize)>,
     pub warnings: Warnings,
 }
 
 impl DeckBuilder {
     fn push(&mut self, item: Item) {
+        if let Some((block, depth)) = self.conditions.last_mut() {
+            if *depth == self.open.len() {
+                if let Some((_, items)) = block.branches.last_mut() {
+                    items.push(item);
+                    return;
+                }
+            }
+        }
         match self.open.last_mut() {
             Some(def) => def.items.push(item),
             None => self.items.push(item),
         }
     }
 
+    /// The innermost open `.if` block, when nothing opened after it is still open.
+    fn open_condition(&mut self, card: &str, span: Span) -> Result<&mut Conditional, Diag> {
+        match self.conditions.last_mut() {
+            Some((block, depth)) if *depth == self.open.len() => Ok(block),
+            _ => Err(Diag::new(
+                span.file,
+                span.line,
+                span.col,
+                format!("{card} without a matching .if"),
+            )),
+        }
+    }
+
+    fn condition_card(&mut self, directive: Directive) -> Result<(), Diag> {
+        match directive {
+            Directive::If(condition, span) => {
+                let block = Conditional {
+                    branches: vec![(Some(condition), Vec::new())],
+                    span,
+                };
+                self.conditions.push((block, self.open.len()));
+            }
+            Directive::ElseIf(condition, span) => {
+                let block = self.open_condition(".elseif", span)?;
+                if block.branches.last().is_some_and(|(c, _)| c.is_none()) {
+                    return Err(Diag::new(
+                        span.file,
+                        span.line,
+                        span.col,
+                        ".elseif after .else",
+                    ));
+                }
+                block.branches.push((Some(condition), Vec::new()));
+            }
+            Directive::Else(span) => {
+                let block = self.open_condition(".else", span)?;
+                if block.branches.last().is_some_and(|(c, _)| c.is_none()) {
+                    return Err(Diag::new(
+                        span.file,
+                        span.line,
+                        span.col,
+                        ".else given twice",
+                    ));
+                }
+                block.branches.push((None, Vec::new()));
+            }
+            Directive::EndIf(span) => {
+                self.open_condition(".endif", span)?;
+                if let Some((block, _)) = self.conditions.pop() {
+                    self.push(Item::If(block));
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
     /// The top-level items, or an error at the first `.subckt` left open.
     pub fn finish(mut self) -> Result<(Vec<Item>, Warnings), Diag> {
+        if let Some((block, _)) = self.conditions.first() {
+            let span = block.span;
+            return Err(Diag::new(
+                span.file,
+                span.line,
+                span.col,
+                format!(
+                    "unterminated .if (opened at line {}): missing .endif",
+                    span.line
+                ),
+            ));
+        }
         if let Some(def) = self.open.drain(..).next() {
             return Err(Diag::new(
                 def.span.file,
@@ -42,6 +122,15 @@ impl DeckBuilder {
 
     fn close(&mut self, name: Option<String>, span: Span) -> Result<(), Diag> {
         let at = |message: String| Diag::new(span.file, span.line, span.col, message);
+        if self
+            .conditions
+            .last()
+            .is_some_and(|(_, depth)| *depth == self.open.len())
+        {
+            return Err(at(
+                ".ends inside an .if block that is still open (missing .endif)".into(),
+            ));
+        }
         let Some(def) = self.open.pop() else {
             return Err(at(".ends without a matching .subckt".into()));
         };
@@ -78,6 +167,7 @@ impl CardSink for DeckBuilder {
                 Directive::SubcktStart(def) => self.open.push(def),
                 Directive::Ends { name, span } => self.close(name, span)?,
                 Directive::Ignored => {}
+                other => self.condition_card(other)?,
             }
         } else {
             let element = element::parse(card, &mut self.warnings)?;

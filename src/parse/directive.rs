@@ -1,8 +1,10 @@
 //! Dot cards: `.tran TSTEP TSTOP [TSTART [TMAX]] [UIC]`, `.ic v(n)=x …`,
 //! `.options`/`.option`/`.opt` (`name=value`, `name`, `method=gear`), `.op`, `.save …`,
 //! `.print ANALYSIS …`, `.model NAME TYPE[(]p=v …[)]`, `.param a=1 b={a*2}`,
-//! `.subckt NAME ports… [params:] [p=v …]` and `.ends [NAME]`. Other dot cards are skipped
-//! with a warning (ngspice accepts many that do not matter here). `.include`, `.control` and
+//! `.subckt NAME ports… [params:] [p=v …]` and `.ends [NAME]`, `.func` ([`super::func`]),
+//! `.global n…`, `.temp 27`, `.if`/`.elseif`/`.else`/`.endif` ([`super::conditional`]).
+//! Analyses hemospice does not have (`.pz`, `.noise`, …) are refused by name; other dot cards
+//! are skipped with a warning (ngspice accepts many that do not matter here). `.include`, `.control` and
 //! `.end` are handled while reading lines (`super::cards`).
 
 use super::ast::{
@@ -10,8 +12,10 @@ use super::ast::{
     Value,
 };
 use super::cards::{Card, Kind};
+use super::conditional;
 use super::diag::Diag;
 use super::fields::{Fields, Unit, Warnings};
+use super::instance::NOMINAL_CELSIUS;
 use super::number;
 
 /// What a dot card contributes to the deck.
@@ -25,15 +29,25 @@ pub(crate) enum Directive {
         name: Option<String>,
         span: Span,
     },
+    /// `.if (cond)`: a conditional block opens.
+    If(Value, Span),
+    /// `.elseif (cond)`
+    ElseIf(Value, Span),
+    /// `.else`
+    Else(Span),
+    /// `.endif`
+    EndIf(Span),
     /// Skipped (with a warning).
     Ignored,
 }
 
+/// Analyses hemospice does not run: a deck that asks for one is refused.
+const UNSUPPORTED_ANALYSES: [&str; 7] = [".pz", ".noise", ".sp", ".sens", ".disto", ".tf", ".pss"];
+
 /// Analyses and cards ngspice knows that hemospice does not run.
-const UNSUPPORTED: [&str; 20] = [
-    ".ac", ".dc", ".noise", ".tf", ".sens", ".pz", ".disto", ".four", ".meas", ".measure",
-    ".nodeset", ".func", ".global", ".temp", ".width", ".lib", ".csparam", ".probe", ".plot",
-    ".endl",
+const UNSUPPORTED: [&str; 11] = [
+    ".ac", ".dc", ".four", ".meas", ".measure", ".nodeset", ".width", ".csparam", ".probe",
+    ".plot", ".endl",
 ];
 
 /// Parse a card whose first field starts with `.`.
@@ -77,6 +91,27 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Directiv
             f.expect_end(".ends NAME")?;
             return Ok(Directive::Ends { name, span });
         }
+        ".func" => Item::Func(super::func::parse(&mut f)?),
+        ".global" => Item::Global(node_list(&mut f, ".global")?, span),
+        ".temp" => {
+            temperature(&mut f)?;
+            return Ok(Directive::Ignored);
+        }
+        ".if" => return conditional::condition(&mut f, &head).map(|c| Directive::If(c, span)),
+        ".elseif" => {
+            return conditional::condition(&mut f, &head).map(|c| Directive::ElseIf(c, span))
+        }
+        ".else" => {
+            f.expect_end(".else")?;
+            return Ok(Directive::Else(span));
+        }
+        ".endif" => {
+            f.expect_end(".endif")?;
+            return Ok(Directive::EndIf(span));
+        }
+        analysis if UNSUPPORTED_ANALYSES.contains(&analysis) => {
+            return Err(f.error_at(&head, format!("{analysis} analysis is not supported")));
+        }
         _ => {
             let message = if UNSUPPORTED.contains(&keyword.as_str()) {
                 format!(
@@ -91,6 +126,42 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Directiv
         }
     };
     Ok(Directive::Item(item))
+}
+
+/// `.global n1 n2 …`: at least one node name.
+fn node_list(f: &mut Fields<'_, '_>, card: &str) -> Result<Vec<String>, Diag> {
+    let mut nodes = vec![f
+        .word(format_args!("expected a node name after {card}"))?
+        .text
+        .to_string()];
+    while !f.at_end() {
+        nodes.push(
+            f.word(format_args!("expected a node name in {card}"))?
+                .text
+                .to_string(),
+        );
+    }
+    Ok(nodes)
+}
+
+/// `.temp T`: only the nominal temperature is simulated, so only it is accepted.
+fn temperature(f: &mut Fields<'_, '_>) -> Result<(), Diag> {
+    let Some(t) = f.peek() else {
+        return Err(f.error_here("expected a temperature (°C) after .temp"));
+    };
+    let value = f.value("expected a temperature (°C) after .temp", Unit::Other)?;
+    f.expect_end(".temp T")?;
+    if value == Value::Number(NOMINAL_CELSIUS) {
+        Ok(())
+    } else {
+        Err(f.error_at(
+            &t,
+            format!(
+                ".temp {}: a circuit temperature other than the nominal 27 °C is not supported",
+                t.display()
+            ),
+        ))
+    }
 }
 
 fn tran(f: &mut Fields<'_, '_>) -> Result<TranCard, Diag> {
@@ -315,6 +386,29 @@ fn params(f: &mut Fields<'_, '_>) -> Result<Vec<ParamAssign>, Diag> {
         let Some(t) = f.next() else {
             return Err(f.error_here(format!("expected a value for '{}' in .param", name.text)));
         };
+        // Fields up to the next `name=` make one expression (`.param p = agauss(0, 1, 1)`).
+        let mut more = vec![t];
+        let mut depth = 0_usize;
+        while let Some(next) = f.peek() {
+            let at_depth_zero = depth == 0 && (f.assign_ahead().is_some() || next.is_punct(','));
+            if at_depth_zero {
+                break;
+            }
+            if next.is_punct('(') {
+                depth += 1;
+            } else if next.is_punct(')') {
+                depth = depth.saturating_sub(1);
+            }
+            more.push(next);
+            f.next();
+        }
+        if more.len() > 1 {
+            out.push(ParamAssign {
+                name: name.text.to_string(),
+                value: conditional::tokens_as_expression(f, &more)?,
+            });
+            continue;
+        }
         // In `.param` a bare word is an expression already (`.param b=a*2`).
         let value = match f.value_of(&t, Unit::Other)? {
             Some(v) => v,

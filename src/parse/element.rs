@@ -1,15 +1,17 @@
 //! Element cards, chosen by the first letter of the name (case-insensitive):
-//! `R n+ n- value` (or `r=value`), `C n+ n- value [ic=v]`, `L n+ n- value [ic=i]`,
+//! `R n+ n- [model] value` (or `r=value`), `C n+ n- value [ic=v]` (their instance parameters:
+//! [`super::instance`]), `L n+ n- value [ic=i]`,
 //! `D n+ n- model [area] [off] [ic=v]`, `A [%d(]n+ n-[)] model` (XSPICE code model),
 //! `V`/`I n+ n- …` (see [`super::source`]), `X nodes… subckt [params:] [p=v …]`, and the
 //! dependent sources `B`, `E`, `F`, `G`, `H` (see [`super::controlled`]).
 //! Names and nodes are kept as written; nothing is evaluated here.
 
-use super::ast::{ControlledOutput, Element, ElementKind, ParamAssign, Value};
+use super::ast::{ControlledOutput, Element, ElementKind, ParamAssign};
 use super::cards::{Card, Kind};
 use super::controlled;
 use super::diag::Diag;
 use super::fields::{Fields, Unit, Warnings};
+use super::instance::{self, Family};
 use super::source;
 
 const SUPPORTED: &str = "supported elements are R (resistor), C (capacitor), L (inductor), \
@@ -55,17 +57,12 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Element,
     let letter = name.chars().next().unwrap_or(' ').to_ascii_uppercase();
     let form = |noun, usage| Form { noun, name, usage };
     let kind = match letter {
-        'R' => resistor(&mut f, &form("resistor", "R n+ n- value"))?,
-        'C' => {
-            let form = form("capacitor", "C n+ n- value [ic=v]");
-            let (nodes, value, ic) = storage(&mut f, &form, Unit::Farad)?;
-            ElementKind::Capacitor { nodes, value, ic }
-        }
-        'L' => {
-            let form = form("inductor", "L n+ n- value [ic=i]");
-            let (nodes, value, ic) = storage(&mut f, &form, Unit::Other)?;
-            ElementKind::Inductor { nodes, value, ic }
-        }
+        'R' => resistor(
+            &mut f,
+            &form("resistor", "R n+ n- [model] value [m=n] [tc1=…]"),
+        )?,
+        'C' => capacitor(&mut f, &form("capacitor", "C n+ n- value [ic=v] [m=n]"))?,
+        'L' => inductor(&mut f, &form("inductor", "L n+ n- value [ic=i]"))?,
         'D' => diode(&mut f, &form("diode", "D n+ n- model [area] [off] [ic=v]"))?,
         'A' => code_model(&mut f, &form("code model", "A n+ n- model"))?,
         'V' | 'I' => {
@@ -120,8 +117,10 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Element,
             ControlledOutput::Voltage,
         )?,
         _ => {
-            let what = if letter.is_ascii_alphabetic() {
-                format!("unsupported element type '{letter}' in '{name}'")
+            let what = if let Some(device) = unsupported_device(letter) {
+                format!("{device} element {name} is not supported")
+            } else if letter.is_ascii_alphabetic() {
+                format!("element type '{letter}' of {name} is not supported")
             } else {
                 format!("'{name}' is not an element name (it must start with a letter)")
             };
@@ -132,6 +131,25 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Element,
         name: name.to_string(),
         kind,
         span: f.span(),
+    })
+}
+
+/// What ngspice's element letters that hemospice lacks stand for.
+fn unsupported_device(letter: char) -> Option<&'static str> {
+    Some(match letter {
+        'Q' => "BJT",
+        'M' => "MOSFET",
+        'J' => "JFET",
+        'Z' => "MESFET",
+        'K' => "coupled-inductor",
+        'S' => "voltage-controlled switch",
+        'W' => "current-controlled switch",
+        'T' | 'Y' => "transmission-line",
+        'O' => "lossy transmission-line",
+        'U' => "uniform RC line",
+        'P' => "coupled multiconductor line",
+        'N' => "OSDI (Verilog-A)",
+        _ => return None,
     })
 }
 
@@ -163,21 +181,45 @@ fn resistor(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, Diag
     let _ = f
         .eat_assign_of("r")
         .or_else(|| f.eat_assign_of("resistance"));
-    let value = f.value(form.expected("a value"), Unit::Other)?;
+    let at = f.peek();
+    let value = instance::resistor_value(f, form)?;
+    if let Some(at) = at {
+        instance::constant_value(f, &value, form, &at)?;
+    }
+    let params = instance::parameters(f, form, Family::Resistor)?;
     if !f.at_end() {
         return Err(leftover(f, form, "value"));
     }
+    let value = instance::multiplied(value, params.multiplier, Family::Resistor);
     Ok(ElementKind::Resistor { nodes, value })
 }
 
-/// Capacitor and inductor: `n+ n- value [ic=x]`.
-fn storage(
-    f: &mut Fields<'_, '_>,
-    form: &Form<'_>,
-    unit: Unit,
-) -> Result<([String; 2], Value, Option<Value>), Diag> {
+fn capacitor(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, Diag> {
     let nodes = two_nodes(f, form)?;
-    let value = f.value(form.expected("a value"), unit)?;
+    let _ = f
+        .eat_assign_of("c")
+        .or_else(|| f.eat_assign_of("capacitance"));
+    let at = f.peek();
+    let value = f.value(form.expected("a value"), Unit::Farad)?;
+    if let Some(at) = at {
+        instance::constant_value(f, &value, form, &at)?;
+    }
+    let params = instance::parameters(f, form, Family::Capacitor)?;
+    if !f.at_end() {
+        return Err(leftover(f, form, "value"));
+    }
+    let value = instance::multiplied(value, params.multiplier, Family::Capacitor);
+    Ok(ElementKind::Capacitor {
+        nodes,
+        value,
+        ic: params.ic,
+    })
+}
+
+/// Inductor: `n+ n- value [ic=x]`.
+fn inductor(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, Diag> {
+    let nodes = two_nodes(f, form)?;
+    let value = f.value(form.expected("a value"), Unit::Other)?;
     let mut ic = None;
     while !f.at_end() {
         if ic.is_none() && f.eat_assign_of("ic").is_some() {
@@ -186,7 +228,7 @@ fn storage(
             return Err(leftover(f, form, if ic.is_some() { "ic" } else { "value" }));
         }
     }
-    Ok((nodes, value, ic))
+    Ok(ElementKind::Inductor { nodes, value, ic })
 }
 
 fn diode(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, Diag> {

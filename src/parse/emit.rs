@@ -344,6 +344,33 @@ impl fmt::Display for Item {
                 t.extend(vectors.iter().cloned());
                 write_wrapped(f, &t)
             }
+            Item::Func(def) => {
+                writeln!(
+                    f,
+                    ".func {}({}) {{{}}}",
+                    def.name,
+                    def.params.join(", "),
+                    def.body
+                )
+            }
+            Item::Global(nodes, _) => {
+                let mut t = vec![".global".to_string()];
+                t.extend(nodes.iter().cloned());
+                write_wrapped(f, &t)
+            }
+            Item::If(c) => {
+                for (i, (condition, items)) in c.branches.iter().enumerate() {
+                    match (i, condition) {
+                        (0, Some(v)) => writeln!(f, ".if ({v})")?,
+                        (_, Some(v)) => writeln!(f, ".elseif ({v})")?,
+                        (_, None) => writeln!(f, ".else")?,
+                    }
+                    for item in items {
+                        write!(f, "{item}")?;
+                    }
+                }
+                writeln!(f, ".endif")
+            }
         }
     }
 }

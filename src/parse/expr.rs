@@ -167,6 +167,10 @@ impl Parser<'_, '_> {
             None => self
                 .error_here("expression ends where a number, name, function or '(' was expected"),
             Some('=') => self.error_here("unexpected '=' in expression (write '==' to compare)"),
+            Some('~') => self.error_here(
+                "LTspice's '~' (logical not, read by ngspice in its ltpsa compatibility mode) is \
+                 not supported: write '!'",
+            ),
             Some(c) => self.error_here(format!(
                 "unexpected '{c}' in expression (expected a number, name, function, operator \
                  or parenthesis)"
@@ -380,21 +384,14 @@ impl Parser<'_, '_> {
         if name.eq_ignore_ascii_case("v") || name.eq_ignore_ascii_case("i") {
             return self.probe(start, name.eq_ignore_ascii_case("v"));
         }
+        // A name that is no built-in may be a `.func` of the deck: whether it is one is
+        // known once the deck is read (`crate::circuit`, which refuses unknown functions).
         let func = match Func::lookup(&name) {
-            Lookup::Known(f) => f,
+            Lookup::Known(f) => Some(f),
             Lookup::Unsupported(n) => {
                 return Err(self.error_at(start, format!("function '{n}' is not supported")))
             }
-            Lookup::Unknown => {
-                let known: Vec<&str> = Func::names().collect();
-                return Err(self.error_at(
-                    start,
-                    format!(
-                        "unknown function '{name}' (known: {}, and v(), i())",
-                        known.join(" ")
-                    ),
-                ));
-            }
+            Lookup::Unknown => None,
         };
         let open = self.pos;
         self.pos += 1;
@@ -422,7 +419,18 @@ impl Parser<'_, '_> {
                 }
             }
         }
-        if !func.accepts(args.len()) {
+        if let Some(func) = func.filter(|f| !f.accepts(args.len())) {
+            if args.len() == 1 && matches!(func, Func::Min | Func::Max) {
+                // Measured: ngspice's `.param` evaluator reads `max(0.5)` as 1, `min(7)` as 1.
+                return Err(self.error_at(
+                    start,
+                    format!(
+                        "function '{}' with one argument is not supported (ngspice reads the \
+                         missing one as 1; write both)",
+                        func.name()
+                    ),
+                ));
+            }
             return Err(self.error_at(
                 start,
                 format!(
@@ -724,13 +732,11 @@ mod tests {
             (e.offset, e.message.as_str()),
             (3, "unmatched ')' in expression")
         );
-        let e = b("1 + foo(2)").unwrap_err();
-        assert_eq!(e.offset, 4);
-        assert!(
-            e.message.contains("unknown function 'foo'"),
-            "{}",
-            e.message
-        );
+        // Not a built-in: perhaps a `.func` of the deck, which elaboration knows.
+        assert!(matches!(
+            b("1 + foo(2)"),
+            Ok(Expr::Binary(BinOp::Add, _, call)) if matches!(&*call, Expr::Call { name, .. } if name == "foo")
+        ));
         let e = b("ddt(v(a))").unwrap_err();
         assert_eq!(e.message, "function 'ddt' is not supported");
         let e = b("min(1, 2, 3)").unwrap_err();

@@ -15,6 +15,7 @@
 
 pub mod ast;
 mod cards;
+mod conditional;
 mod controlled;
 mod deck;
 mod diag;
@@ -23,6 +24,9 @@ mod element;
 pub mod emit;
 mod expr;
 mod fields;
+mod func;
+mod instance;
+mod library;
 mod number;
 mod source;
 
@@ -54,11 +58,11 @@ pub fn parse_file(path: &Path) -> Result<Parsed, ParseError> {
     parse_bytes(&bytes, &name)
 }
 
-/// Parse deck bytes: text must be UTF-8 without stray control characters; the first offending
-/// byte is reported by position.
+/// Parse deck bytes: UTF-8 text (or Latin-1, when the bytes are not UTF-8) without stray
+/// control characters; the first offending character is reported by position.
 pub fn parse_bytes(bytes: &[u8], file_name: &str) -> Result<Parsed, ParseError> {
     match cards::decode(bytes) {
-        Ok(text) => parse_str(text, file_name),
+        Ok(text) => parse_str(&text, file_name),
         Err(not_text) => {
             let lossy = String::from_utf8_lossy(bytes);
             Err(Diag::new(0, not_text.line, not_text.col, not_text.message)

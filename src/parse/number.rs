@@ -1,6 +1,7 @@
 //! SPICE numbers: `[+-]digits[.digits][e[+-]digits]` followed by an optional scale suffix
 //! (case-insensitive `T`=1e12, `G`=1e9, `MEG`=1e6, `K`=1e3, `MIL`=25.4e-6, `M`=1e-3, `U`=1e-6,
-//! `N`=1e-9, `P`=1e-12, `F`=1e-15) and then any letters, which are ignored (`10uF`, `2kOhm`).
+//! `N`=1e-9, `P`=1e-12, `F`=1e-15, the micro sign `µ`=1e-6) and then any letters, which are
+//! ignored (`10uF`, `2kOhm`).
 //!
 //! Besides the value, a scan reports the two classic traps ([`Trap`]): `1F` (femto, not farad)
 //! and `1MOhm` (milli, not mega). Whether a trap deserves a warning depends on the field, so the
@@ -30,6 +31,10 @@ const UNIT_WORDS: &[&str] = &[
     "a", "amp", "amps", "ampere", "amperes", "s", "sec", "secs", "second", "seconds", "hz", "deg",
     "degree", "degrees", "w", "watt", "watts",
 ];
+
+/// The micro sign U+00B5, which ngspice 39 reads as the scale factor `u` (a Latin-1 byte 0xB5
+/// is decoded to it); the Greek letter mu U+03BC is not a scale factor there and is ignored.
+const MICRO: char = '\u{b5}';
 
 /// A number read from text: the scaled value and the trap its suffix may hide.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,8 +89,10 @@ pub(crate) fn consumed<'a>(input: &'a str, rest: &str) -> &'a str {
 /// Scan a number and its letters from the start of `input` (used inside expressions too);
 /// returns the rest of the input.
 pub(crate) fn scan_prefix(input: &str) -> IResult<&str, (f64, &str)> {
-    let (rest, digits) = mantissa_exponent(input)?;
-    let (rest, letters) = alpha0(rest)?;
+    let (after_digits, digits) = mantissa_exponent(input)?;
+    let (rest, _) = opt(char(MICRO)).parse(after_digits)?;
+    let (rest, _) = alpha0(rest)?;
+    let letters = consumed(after_digits, rest);
     Ok((rest, (apply_scale(digits, split_scale(letters).0), letters)))
 }
 
@@ -181,6 +188,9 @@ pub(crate) fn parse_word(word: &str) -> Result<Scanned<'_>, NumberError> {
 /// The factor a suffix starts with and the length of its letters (`(Pow10(0), 0)` when the
 /// letters are not a scale factor).
 fn split_scale(letters: &str) -> (Scale, usize) {
+    if letters.starts_with(MICRO) {
+        return (Scale::Pow10(-6), MICRO.len_utf8());
+    }
     if starts_with_ignoring_case(letters, "meg") {
         return (Scale::Pow10(6), 3);
     }
@@ -232,6 +242,27 @@ mod tests {
             Ok(s) => s.value,
             Err(e) => panic!("{word}: {e:?}"),
         }
+    }
+
+    /// ngspice 39.3 reads `2µ`, `2µF` and `1µs` as micro (see golden/NGSPICE-FACTS.md), and
+    /// ignores a Greek mu and what follows the scale factor (`2µ5`, `2Mµ`).
+    #[test]
+    fn micro_sign_is_the_micro_scale_factor() {
+        assert_eq!(value("2µ"), 2e-6);
+        assert_eq!(value("2µF"), 2e-6);
+        assert_eq!(value("1µs"), 1e-6);
+        assert_eq!(
+            parse_word("2µ5").map(|s| (s.value, s.ignored)),
+            Ok((2e-6, Some("5")))
+        );
+        assert_eq!(
+            parse_word("2Mµ").map(|s| (s.value, s.ignored)),
+            Ok((2e-3, Some("µ")))
+        );
+        assert_eq!(
+            parse_word("2μ").map(|s| (s.value, s.ignored)),
+            Ok((2.0, Some("μ")))
+        );
     }
 
     fn close(a: f64, b: f64) -> bool {

@@ -1,14 +1,18 @@
 //! The value part of independent sources (`V`, `I`), after the two nodes:
-//! `[DC] v`, then at most one of `PULSE(V1 V2 [TD TR TF PW PER NP])`,
-//! `SIN(VO VA [FREQ TD THETA PHASE])`, `PWL(t1 v1 t2 v2 …) [r=t] [td=t]`.
+//! `[DC[=]] v`, then at most one of `PULSE(V1 V2 [TD TR TF PW PER NP])`,
+//! `SIN(VO VA [FREQ TD THETA PHASE])` (or `SINE(…)`), `PWL(t1 v1 t2 v2 …) [r=t] [td=t]`.
 //! Parentheses and commas are optional, `r=`/`td=` may sit inside or after the PWL's
-//! parentheses, and every number may be a `{…}` expression. `AC …` is accepted and ignored
-//! with a warning (only transient analysis exists here).
+//! parentheses, a PWL may be written in groups `PWL (t1 v1) (t2 v2)`, and every number may be
+//! a `{…}` expression. `DC` with no value is DC 0 (`DC PWL(…)`, as in ngspice). SPICE2's
+//! parenthesised parts (`0v (PULSE 0 1 …) (AC 1v)`) are read as the same parts unbracketed.
+//! `AC[=] …` and `DISTOF1`/`DISTOF2 …` are accepted and ignored with a warning (only transient
+//! analysis exists here).
 
 use super::ast::{SourceSpec, TranFunction, Value};
-use super::cards::Token;
+use super::cards::{Kind, Token};
 use super::diag::Diag;
 use super::fields::{Fields, Unit};
+use super::number;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Function {
@@ -22,6 +26,7 @@ impl Function {
         [
             ("pulse", Self::Pulse),
             ("sin", Self::Sin),
+            ("sine", Self::Sin),
             ("pwl", Self::Pwl),
         ]
         .into_iter()
@@ -38,7 +43,7 @@ impl Function {
     }
 }
 
-const UNSUPPORTED: [&str; 6] = ["exp", "sffm", "am", "trnoise", "trrandom", "ext"];
+const UNSUPPORTED: [&str; 7] = ["exp", "sffm", "am", "trnoise", "trrandom", "ext", "file"];
 
 /// Parse what follows a source's nodes; `noun` and `name` ("voltage source", "V1") are for
 /// messages.
@@ -46,22 +51,36 @@ pub(crate) fn parse(f: &mut Fields<'_, '_>, noun: &str, name: &str) -> Result<So
     let who = format!("{noun} {name}");
     let mut spec = SourceSpec::default();
     let mut ac_warned = false;
+    // SPICE2 writes each part in parentheses: `0v (PULSE 0 1 …) (AC 1)`.
+    let mut brackets = Vec::new();
     loop {
         f.skip_commas();
         let Some(t) = f.peek() else {
-            return Ok(spec);
+            return match brackets.pop() {
+                Some(open) => Err(f.error_at(&open, format!("unclosed '(' in {who}"))),
+                None => Ok(spec),
+            };
         };
-        if t.is_keyword("dc") {
+        if t.is_punct('(') && f.peek_at(1).is_some_and(|k| k.is_word()) {
             f.next();
+            brackets.push(t);
+        } else if t.is_punct(')') && brackets.pop().is_some() {
+            f.next();
+        } else if t.is_keyword("dc") {
+            f.next();
+            f.eat_punct('=');
             if spec.dc.is_some() {
                 return Err(f.error_at(&t, format!("DC value given twice for {who}")));
             }
-            spec.dc = Some(f.value(
-                format_args!("expected a value after DC for {who}"),
-                Unit::Other,
-            )?);
-        } else if t.is_keyword("ac") {
+            // `DC PWL(…)`: a DC keyword without a value is DC 0 in ngspice.
+            spec.dc = Some(if f.value_ahead() {
+                f.value("expected a value after DC", Unit::Other)?
+            } else {
+                Value::Number(0.0)
+            });
+        } else if ["ac", "distof1", "distof2"].iter().any(|k| t.is_keyword(k)) {
             f.next();
+            f.eat_punct('=');
             for _ in 0..2 {
                 f.skip_commas();
                 if f.value_ahead() {
@@ -72,11 +91,18 @@ pub(crate) fn parse(f: &mut Fields<'_, '_>, noun: &str, name: &str) -> Result<So
                 f.warn(
                     &t,
                     format!(
-                        "AC specification of {name} ignored (only transient analysis is supported)"
+                        "{} specification of {name} ignored (only transient analysis is \
+                         supported)",
+                        t.text.to_ascii_uppercase()
                     ),
                 );
                 ac_warned = true;
             }
+        } else if t.is_keyword("portnum") {
+            return Err(f.error_at(
+                &t,
+                format!("{who}: an S-parameter port (portnum) is not supported"),
+            ));
         } else if let Some(function) = Function::of(&t) {
             if spec.transient.is_some() {
                 return Err(f.error_at(&t, format!("{who} has more than one transient function")));
@@ -87,8 +113,9 @@ pub(crate) fn parse(f: &mut Fields<'_, '_>, noun: &str, name: &str) -> Result<So
             return Err(f.error_at(
                 &t,
                 format!(
-                    "unsupported source function '{}' for {who} (supported: DC, PULSE, SIN, PWL)",
-                    t.text
+                    "source function {} of {who} is not supported (supported: DC, PULSE, SIN, \
+                     PWL)",
+                    t.text.to_ascii_uppercase()
                 ),
             ));
         } else if let Some(key) = f
@@ -148,7 +175,16 @@ fn transient(
     let label = function.label();
     let mut values = Vec::new();
     let (mut repeat, mut delay) = (None, None);
-    if let Some(open) = f.peek().filter(|t| t.is_punct('(')) {
+    // `PWL (t1 v1) (t2 v2) …`: a PWL may go on in further groups of values.
+    let mut groups = 0;
+    while let Some(open) = f.peek().filter(|t| t.is_punct('(')) {
+        let more_pairs = function == Function::Pwl
+            && f.peek_at(1)
+                .is_some_and(|t| t.kind != Kind::Word || number::looks_numeric(t.text));
+        if groups > 0 && !more_pairs {
+            break;
+        }
+        groups += 1;
         f.next();
         loop {
             f.skip_commas();
@@ -172,7 +208,8 @@ fn transient(
                 )?),
             }
         }
-    } else {
+    }
+    if groups == 0 {
         loop {
             f.skip_commas();
             if !f.value_ahead() {

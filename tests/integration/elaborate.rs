@@ -550,7 +550,7 @@ fn nesting_is_bounded_not_a_stack_overflow() {
 // ---------------------------------------------------------------- element values
 
 #[test]
-fn zero_and_negative_values_are_errors_naming_the_element() {
+fn zero_and_negative_storage_values_are_errors_naming_the_element() {
     let base = || vec![v("V1", "in", "0", 1.0, 2)];
     let with = |item: Item| {
         let mut items = base();
@@ -563,11 +563,6 @@ fn zero_and_negative_values_are_errors_naming_the_element() {
         "resistor r1 has resistance 0; use a small value or a wire"
     );
     assert_eq!(e.location.as_deref(), Some("deck.cir:3:1"));
-    let e = with(r("R2", "in", "0", num(-5.0), 3));
-    assert!(
-        e.message.contains("resistor r2 has negative resistance -5"),
-        "{e}"
-    );
     let e = with(c("C1", "in", "0", num(0.0), 3));
     assert!(
         e.message.starts_with("capacitor c1 has capacitance 0"),

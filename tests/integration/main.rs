@@ -3,6 +3,7 @@
 mod arterial;
 mod cli;
 mod companion_inductors;
+mod corpus;
 mod devices;
 mod differential;
 mod elaborate;
@@ -17,4 +18,5 @@ mod robustness;
 mod series_nodes;
 mod support;
 mod sweep;
+mod syntax;
 mod zerod;

@@ -659,7 +659,7 @@ const MALFORMED: &[(&str, usize, usize, &str)] = &[
         "t\nQ1 c b e qmod\n",
         2,
         1,
-        "unsupported element type 'Q' in 'Q1': supported elements are R",
+        "BJT element Q1 is not supported: supported elements are R",
     ),
     ("t\nV1 a 0 PWL(0 1 2 3\n", 2, 11, "unclosed '(' in PWL"),
     (
@@ -673,7 +673,7 @@ const MALFORMED: &[(&str, usize, usize, &str)] = &[
         "t\nV1 a 0 EXP(0 1)\n",
         2,
         8,
-        "unsupported source function 'EXP'",
+        "source function EXP of voltage source V1 is not supported",
     ),
     (
         "t\nV1 a 0 5 r=1\n",
@@ -755,7 +755,7 @@ fn error_display_shows_the_line_and_a_caret() {
 }
 
 #[test]
-fn empty_title_only_and_invalid_utf8() {
+fn empty_title_only_and_binary() {
     let e = err("");
     assert!(e.message.contains("empty deck"));
     assert!(err("  \n\n").message.contains("empty deck"));
@@ -763,9 +763,9 @@ fn empty_title_only_and_invalid_utf8() {
     assert_eq!(p.deck.title, "just a title");
     assert!(p.deck.items.is_empty());
 
-    let e = parse_bytes(b"title\nR1 a b 1k\nR2 a \xc3\x28 b\n", "bin.cir").unwrap_err();
-    assert_eq!((e.file.as_str(), e.line, e.col), ("bin.cir", 3, 6));
-    assert!(e.message.contains("invalid UTF-8"));
+    let e = parse_bytes(b"title\nR1 a b 1k\nR2 a \xc3\x28 b\x00\n", "bin.cir").unwrap_err();
+    assert_eq!((e.file.as_str(), e.line, e.col), ("bin.cir", 3, 10));
+    assert!(e.message.contains("control character U+0000"));
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("garbage.cir");
     fs::write(
@@ -774,8 +774,8 @@ fn empty_title_only_and_invalid_utf8() {
     )
     .unwrap();
     let e = parse_file(&path).unwrap_err();
-    assert_eq!((e.line, e.col), (2, 1));
-    assert!(e.message.contains("invalid UTF-8"));
+    assert_eq!((e.line, e.col), (1, 1));
+    assert!(e.message.contains("control character U+007F"));
 }
 
 #[test]
@@ -1080,7 +1080,6 @@ const CONTROLLED_ERRORS: &[(&str, usize, usize, &str)] = &[
         11,
         "expected an expression for behavioural source B1",
     ),
-    ("t\nB1 a 0 V=1 + foo(2)\n", 2, 14, "unknown function 'foo'"),
     ("t\nB1 a 0 V=(1+2\n", 2, 10, "unclosed '(' in expression"),
     ("t\nB1 a 0 V=1+2)\n", 2, 13, "unmatched ')'"),
     ("t\nB1 a 0 V=v(a) > 0 ? 2\n", 2, 19, "'?' without ':'"),

@@ -93,7 +93,7 @@ const CATALOGUE: &[Case] = &[
     parse_case(
         "unknown element letter",
         "t\nR1 1 0 1k\nQ1 1 2 3 mod\n.end\n",
-        &["unsupported element type 'Q'", "Q1"],
+        &["BJT element Q1 is not supported"],
         3,
         1,
     ),
@@ -284,12 +284,6 @@ const CATALOGUE: &[Case] = &[
         3,
     ),
     elab_case(
-        "negative resistance",
-        "t\nV1 1 0 1\nR1 1 0 -1k\n.end\n",
-        &["resistor r1 has negative resistance -1000"],
-        3,
-    ),
-    elab_case(
         "zero capacitance",
         "t\nV1 1 0 1\nR1 1 0 1k\nC1 1 0 0\n.end\n",
         &["capacitor c1 has capacitance 0"],
@@ -367,11 +361,15 @@ fn every_catalogued_bad_deck_exits_2_with_a_located_message() {
 }
 
 #[test]
-fn invalid_utf8_is_located_at_its_first_bad_byte() {
-    let (code, err) = check(b"title\nR1 1 0 1k\nR2 1 0 \xe9t\n");
+fn latin1_text_and_a_dos_eof_byte_are_read_as_ngspice_reads_them() {
+    let (code, err) = check(b"title\n* caf\xe9 \xb0C\nV1 1 0 2\xb5 ; \xe9t\xe9\nR1 1 0 1k\n\x1a");
+    assert_eq!(code, 0, "{err}");
+    let (code, err) = check(b"title\n* caf\xe9\nR1 1 0 1k\nR2 1 0 1k\x85\n");
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("deck.cir:3:8: error: invalid UTF-8"), "{err}");
-    assert!(err.lines().any(|l| l.trim_start() == "|        ^"), "{err}");
+    assert!(
+        err.contains("deck.cir:4:11: error: control character U+0085"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -388,7 +386,7 @@ fn binary_garbage_is_rejected_not_crashed_on() {
     let (code, err) = check(&bytes);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("deck.cir:1:"), "{err}");
-    assert!(err.contains("invalid UTF-8"), "{err}");
+    assert!(err.contains("control character"), "{err}");
 }
 
 #[test]

@@ -1,0 +1,264 @@
+//! ngspice's own example and test decks as the yardstick of "SPICE-compatible".
+//!
+//! The corpus lives outside the project (`../shared/ngspice-corpus/`, or the directory named by
+//! `HEMOSPICE_NGSPICE_CORPUS`): it is ngspice's data, read in place and never copied here. When
+//! it is absent the tests say so and pass.
+//!
+//! `every_syntax_deck_is_accepted_or_refused_by_feature` runs `hemospice check` on every deck of
+//! `syntax/decks.json`. A deck is either accepted (exit 0) or refused with a message that names
+//! an unsupported feature: every such refusal says "… is not supported". Anything else — a
+//! complaint about syntax that ngspice accepts, a crash, another exit code — fails the test. The
+//! counts by outcome are printed (they are the README's verification table).
+
+use serde::Deserialize;
+use std::path::PathBuf;
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_hemospice");
+
+/// The corpus directory, when it exists.
+pub(crate) fn corpus_dir() -> Option<PathBuf> {
+    let dir = std::env::var_os("HEMOSPICE_NGSPICE_CORPUS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/ngspice-corpus")
+        });
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        eprintln!("skipping: no ngspice corpus at {}", dir.display());
+        None
+    }
+}
+
+#[derive(Debug, Deserialize)]
+struct SyntaxList {
+    decks: Vec<String>,
+}
+
+/// What `hemospice check` made of one deck.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Outcome {
+    Accepted,
+    /// Refused, naming a feature hemospice does not have: the first line of the message.
+    Unsupported(String),
+    /// Anything else: exit code and message.
+    Complaint(String),
+}
+
+fn check(deck: &std::path::Path) -> Outcome {
+    let out = Command::new(BIN)
+        .arg("check")
+        .arg(deck)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {BIN}: {e}"));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let message = stderr
+        .lines()
+        .find(|l| l.starts_with("error") || l.contains(": error"))
+        .or_else(|| stderr.lines().next())
+        .unwrap_or("")
+        .to_string();
+    match out.status.code() {
+        Some(0) => Outcome::Accepted,
+        Some(2) if message.contains("is not supported") => Outcome::Unsupported(message),
+        code => Outcome::Complaint(format!("exit {code:?}: {stderr}")),
+    }
+}
+
+#[test]
+fn every_syntax_deck_is_accepted_or_refused_by_feature() {
+    let Some(dir) = corpus_dir() else {
+        return;
+    };
+    let list = dir.join("syntax/decks.json");
+    let text = std::fs::read_to_string(&list)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", list.display()));
+    let list: SyntaxList = serde_json::from_str(&text).expect("decks.json");
+    assert!(!list.decks.is_empty(), "decks.json lists no decks");
+    let mut accepted = 0;
+    let mut unsupported: Vec<(String, String)> = Vec::new();
+    let mut complaints: Vec<(String, String)> = Vec::new();
+    for deck in &list.decks {
+        match check(&dir.join("syntax").join(deck)) {
+            Outcome::Accepted => accepted += 1,
+            Outcome::Unsupported(m) => unsupported.push((deck.clone(), m)),
+            Outcome::Complaint(m) => complaints.push((deck.clone(), m)),
+        }
+    }
+    eprintln!("refused decks, by the feature they name:");
+    for (deck, m) in &unsupported {
+        eprintln!("  {deck}: {m}");
+    }
+    for (deck, m) in &complaints {
+        eprintln!("COMPLAINT {deck}: {m}");
+    }
+    eprintln!(
+        "ngspice syntax corpus: {} decks: {accepted} accepted, {} refused naming an \
+         unsupported feature, {} refused with another complaint",
+        list.decks.len(),
+        unsupported.len(),
+        complaints.len()
+    );
+    assert!(
+        complaints.is_empty(),
+        "{} decks refused with a complaint that names no unsupported feature (listed above)",
+        complaints.len()
+    );
+}
+
+#[derive(Debug, Deserialize)]
+struct Manifest {
+    decks: Vec<RunDeck>,
+}
+
+#[derive(Debug, Deserialize)]
+struct RunDeck {
+    id: String,
+    subset: String,
+    run: String,
+    ngspice_self_check: SelfCheck,
+}
+
+#[derive(Debug, Deserialize)]
+struct SelfCheck {
+    nrms: f64,
+}
+
+/// A deck whose ngspice run at its own settings is this far (nRMS) from ngspice at tight
+/// tolerances is not a yardstick for another simulator (the manifest's advice).
+const SELF_CHECK_LIMIT: f64 = 2e-3;
+/// The manifest's agreement rule: every common vector within this nRMS.
+const AGREE_NRMS: f64 = 2e-3;
+
+/// The reference CSV (gzip): names, kinds (`time`, `voltage`, `current`), columns.
+fn read_reference(path: &std::path::Path) -> (Vec<String>, Vec<String>, Vec<Vec<f64>>) {
+    let out = Command::new("gzip")
+        .arg("-dc")
+        .arg(path)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run gzip on {}: {e}", path.display()));
+    let text = String::from_utf8(out.stdout).expect("reference CSV is UTF-8");
+    let mut lines = text.lines();
+    let split = |l: Option<&str>| -> Vec<String> {
+        l.unwrap_or_default()
+            .split(',')
+            .map(str::to_string)
+            .collect()
+    };
+    let names = split(lines.next());
+    let kinds = split(lines.next());
+    let mut columns = vec![Vec::new(); names.len()];
+    for line in lines {
+        for (column, field) in columns.iter_mut().zip(line.split(',')) {
+            column.push(field.parse::<f64>().expect("a number in the reference CSV"));
+        }
+    }
+    (names, kinds, columns)
+}
+
+/// `ys(t)` interpolated linearly in the increasing `ts`.
+fn interpolate(ts: &[f64], ys: &[f64], t: f64) -> f64 {
+    let i = ts.partition_point(|&x| x < t);
+    match (i.checked_sub(1), ts.get(i)) {
+        (Some(a), Some(&tb)) if tb > ts[a] => ys[a] + (ys[i] - ys[a]) * (t - ts[a]) / (tb - ts[a]),
+        (_, Some(_)) => ys[i],
+        (Some(a), None) => ys[a],
+        (None, None) => f64::NAN,
+    }
+}
+
+/// Subsets a and b of the corpus run and agree with ngspice's stored results by the
+/// manifest's rule: nRMS = RMS(ours on ngspice's time points − ngspice) / max(largest range
+/// of that kind of vector, 1e-3 · largest |value| of that kind) ≤ 2e-3 for every vector,
+/// ours having all of ngspice's vectors and spanning its time range.
+#[test]
+fn corpus_subsets_a_and_b_agree_with_ngspice() {
+    let Some(dir) = corpus_dir() else {
+        return;
+    };
+    let text = std::fs::read_to_string(dir.join("manifest.json")).expect("manifest.json");
+    let manifest: Manifest = serde_json::from_str(&text).expect("manifest.json");
+    let mut failures = Vec::new();
+    let mut ran = 0;
+    for deck in manifest
+        .decks
+        .iter()
+        .filter(|d| d.subset == "a" || d.subset == "b")
+    {
+        if deck.ngspice_self_check.nrms > SELF_CHECK_LIMIT {
+            eprintln!(
+                "excluded {}: ngspice's own nRMS at the deck's settings is {:.2e} > {SELF_CHECK_LIMIT:e}",
+                deck.id, deck.ngspice_self_check.nrms
+            );
+            continue;
+        }
+        let ours = match super::golden::simulate(
+            &dir.join(&deck.run),
+            &hemospice::analysis::EngineOptions::ALL,
+        ) {
+            Ok(w) => w,
+            Err(e) => {
+                failures.push(format!("{} ({}): {e}", deck.id, deck.subset));
+                continue;
+            }
+        };
+        let (names, kinds, columns) = read_reference(&dir.join(format!("ref/{}.csv.gz", deck.id)));
+        let (Some(ref_time), Some(our_time)) = (columns.first(), ours.data.first()) else {
+            failures.push(format!("{}: no data", deck.id));
+            continue;
+        };
+        let span = |ts: &[f64]| (ts.first().copied(), ts.last().copied());
+        let ((Some(r0), Some(r1)), (Some(o0), Some(o1))) = (span(ref_time), span(our_time)) else {
+            failures.push(format!("{}: empty time vector", deck.id));
+            continue;
+        };
+        let slack = 1e-9 * (r1 - r0).abs();
+        if o0 > r0 + slack || o1 < r1 - slack {
+            failures.push(format!(
+                "{}: ours spans [{o0}, {o1}], ngspice [{r0}, {r1}]",
+                deck.id
+            ));
+            continue;
+        }
+        let mut scale = std::collections::HashMap::<&str, (f64, f64)>::new();
+        for (kind, column) in kinds.iter().zip(&columns).skip(1) {
+            let (lo, hi) = column
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(l, h), &y| (l.min(y), h.max(y)));
+            let peak = column.iter().fold(0.0_f64, |m, y| m.max(y.abs()));
+            let entry = scale.entry(kind.as_str()).or_insert((0.0, 0.0));
+            entry.0 = entry.0.max(hi - lo);
+            entry.1 = entry.1.max(peak);
+        }
+        let mut worst = 0.0_f64;
+        for ((name, kind), column) in names.iter().zip(&kinds).zip(&columns).skip(1) {
+            let Some(k) = ours.find(name) else {
+                failures.push(format!("{}: hemospice has no vector {name}", deck.id));
+                continue;
+            };
+            let (range, peak) = scale[kind.as_str()];
+            let denominator = range.max(1e-3 * peak).max(f64::MIN_POSITIVE);
+            let sum: f64 = ref_time
+                .iter()
+                .zip(column)
+                .map(|(&t, &y)| (interpolate(our_time, &ours.data[k], t) - y).powi(2))
+                .sum();
+            let nrms = (sum / column.len() as f64).sqrt() / denominator;
+            worst = worst.max(nrms);
+            if !(nrms <= AGREE_NRMS) {
+                failures.push(format!(
+                    "{} ({}): {name} nRMS {nrms:.3e} > {AGREE_NRMS:e}",
+                    deck.id, deck.subset
+                ));
+            }
+        }
+        eprintln!("{} ({}): worst nRMS {worst:.2e}", deck.id, deck.subset);
+        ran += 1;
+    }
+    eprintln!(
+        "ngspice corpus subsets a and b: {ran} decks run, {} disagreements",
+        failures.len()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
