@@ -54,7 +54,7 @@ fn nonzero(what: &Named, r: f64) -> Result<f64, String> {
     }
 }
 
-/// L, C value check: `what` like "resistor r1", `quantity` like "resistance".
+/// L, C value check: `what` like "capacitor c1", `quantity` like "capacitance".
 fn positive(what: &Named, quantity: &str, v: f64, zero_hint: &str) -> Result<f64, String> {
     if v > 0.0 {
         Ok(v)

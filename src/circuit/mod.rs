@@ -36,7 +36,7 @@ pub type Node = Option<usize>;
 pub struct Resistor {
     pub name: String,
     pub nodes: [Node; 2],
-    /// Ohms, > 0.
+    /// Ohms, nonzero (negative: a negative resistance, as ngspice allows).
     pub resistance: f64,
 }
 

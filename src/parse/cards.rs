@@ -327,6 +327,9 @@ impl Reader {
         let section = match card.tokens.get(2) {
             Some(name) if library && name.is_word() => Some(name.text),
             Some(name) if library => return Err(Diag::new(card.file, name.line, name.col, usage)),
+            None if library => {
+                return Err(Diag::new(card.file, arg.line, arg.end_col() + 1, usage));
+            }
             _ => None,
         };
         let extra = if library { 3 } else { 2 };
