@@ -3,7 +3,7 @@
 //! (nesting allowed) and `.ends` closes it; `.if` … `.endif` blocks nest the same way (a block
 //! must close in the definition it opened in).
 
-use super::ast::{Conditional, Item, Span, SubcktDef};
+use super::ast::{Conditional, Item, Span, SubcktDef, Value};
 use super::cards::{Card, CardSink, Kind};
 use super::diag::Diag;
 use super::directive::{self, Directive};
@@ -48,6 +48,22 @@ impl DeckBuilder {
         }
     }
 
+    /// A new branch of the open block (`.elseif` with its condition, `.else` without); none
+    /// may follow an `.else`.
+    fn branch(&mut self, card: &str, condition: Option<Value>, span: Span) -> Result<(), Diag> {
+        let block = self.open_condition(card, span)?;
+        if block.branches.last().is_some_and(|(c, _)| c.is_none()) {
+            return Err(Diag::new(
+                span.file,
+                span.line,
+                span.col,
+                format!("{card} after .else"),
+            ));
+        }
+        block.branches.push((condition, Vec::new()));
+        Ok(())
+    }
+
     fn condition_card(&mut self, directive: Directive) -> Result<(), Diag> {
         match directive {
             Directive::If(condition, span) => {
@@ -58,29 +74,9 @@ impl DeckBuilder {
                 self.conditions.push((block, self.open.len()));
             }
             Directive::ElseIf(condition, span) => {
-                let block = self.open_condition(".elseif", span)?;
-                if block.branches.last().is_some_and(|(c, _)| c.is_none()) {
-                    return Err(Diag::new(
-                        span.file,
-                        span.line,
-                        span.col,
-                        ".elseif after .else",
-                    ));
-                }
-                block.branches.push((Some(condition), Vec::new()));
+                self.branch(".elseif", Some(condition), span)?;
             }
-            Directive::Else(span) => {
-                let block = self.open_condition(".else", span)?;
-                if block.branches.last().is_some_and(|(c, _)| c.is_none()) {
-                    return Err(Diag::new(
-                        span.file,
-                        span.line,
-                        span.col,
-                        ".else given twice",
-                    ));
-                }
-                block.branches.push((None, Vec::new()));
-            }
+            Directive::Else(span) => self.branch(".else", None, span)?,
             Directive::EndIf(span) => {
                 self.open_condition(".endif", span)?;
                 if let Some((block, _)) = self.conditions.pop() {

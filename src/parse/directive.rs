@@ -4,8 +4,8 @@
 //! `.subckt NAME ports… [params:] [p=v …]` and `.ends [NAME]`, `.func` ([`super::func`]),
 //! `.global n…`, `.temp 27`, `.if`/`.elseif`/`.else`/`.endif` ([`super::conditional`]).
 //! Analyses hemospice does not have (`.pz`, `.noise`, …) are refused by name; other dot cards
-//! are skipped with a warning (ngspice accepts many that do not matter here). `.include`, `.control` and
-//! `.end` are handled while reading lines (`super::cards`).
+//! are skipped with a warning (ngspice accepts many that do not matter here). `.include`,
+//! `.lib`, `.control` and `.end` are handled while reading lines (`super::cards`).
 
 use super::ast::{
     IcEntry, Item, ModelDef, OptionEntry, OptionValue, ParamAssign, Span, SubcktDef, TranCard,

@@ -57,11 +57,16 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Element,
     let letter = name.chars().next().unwrap_or(' ').to_ascii_uppercase();
     let form = |noun, usage| Form { noun, name, usage };
     let kind = match letter {
-        'R' => resistor(
+        'R' => resistor_or_capacitor(
             &mut f,
             &form("resistor", "R n+ n- [model] value [m=n] [tc1=…]"),
+            Family::Resistor,
         )?,
-        'C' => capacitor(&mut f, &form("capacitor", "C n+ n- value [ic=v] [m=n]"))?,
+        'C' => resistor_or_capacitor(
+            &mut f,
+            &form("capacitor", "C n+ n- value [ic=v] [m=n]"),
+            Family::Capacitor,
+        )?,
         'L' => inductor(&mut f, &form("inductor", "L n+ n- value [ic=i]"))?,
         'D' => diode(&mut f, &form("diode", "D n+ n- model [area] [off] [ic=v]"))?,
         'A' => code_model(&mut f, &form("code model", "A n+ n- model"))?,
@@ -176,43 +181,40 @@ pub(super) fn leftover(f: &Fields<'_, '_>, form: &Form<'_>, last: &str) -> Diag 
     }
 }
 
-fn resistor(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, Diag> {
+/// R or C: `n+ n- [r=|c=]value [params…]`, the value multiplied out; a capacitor's `ic=`.
+fn resistor_or_capacitor(
+    f: &mut Fields<'_, '_>,
+    form: &Form<'_>,
+    family: Family,
+) -> Result<ElementKind, Diag> {
     let nodes = two_nodes(f, form)?;
+    let names = match family {
+        Family::Resistor => ["r", "resistance"],
+        Family::Capacitor => ["c", "capacitance"],
+    };
     let _ = f
-        .eat_assign_of("r")
-        .or_else(|| f.eat_assign_of("resistance"));
+        .eat_assign_of(names[0])
+        .or_else(|| f.eat_assign_of(names[1]));
     let at = f.peek();
-    let value = instance::resistor_value(f, form)?;
+    let value = match family {
+        Family::Resistor => instance::resistor_value(f, form)?,
+        Family::Capacitor => f.value(form.expected("a value"), Unit::Farad)?,
+    };
     if let Some(at) = at {
         instance::constant_value(f, &value, form, &at)?;
     }
-    let params = instance::parameters(f, form, Family::Resistor)?;
+    let params = instance::parameters(f, form, family)?;
     if !f.at_end() {
         return Err(leftover(f, form, "value"));
     }
-    let value = instance::multiplied(value, params.multiplier, Family::Resistor);
-    Ok(ElementKind::Resistor { nodes, value })
-}
-
-fn capacitor(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<ElementKind, Diag> {
-    let nodes = two_nodes(f, form)?;
-    let _ = f
-        .eat_assign_of("c")
-        .or_else(|| f.eat_assign_of("capacitance"));
-    let at = f.peek();
-    let value = f.value(form.expected("a value"), Unit::Farad)?;
-    if let Some(at) = at {
-        instance::constant_value(f, &value, form, &at)?;
-    }
-    let params = instance::parameters(f, form, Family::Capacitor)?;
-    if !f.at_end() {
-        return Err(leftover(f, form, "value"));
-    }
-    let value = instance::multiplied(value, params.multiplier, Family::Capacitor);
-    Ok(ElementKind::Capacitor {
-        nodes,
-        value,
-        ic: params.ic,
+    let value = instance::multiplied(value, params.multiplier, family);
+    Ok(match family {
+        Family::Resistor => ElementKind::Resistor { nodes, value },
+        Family::Capacitor => ElementKind::Capacitor {
+            nodes,
+            value,
+            ic: params.ic,
+        },
     })
 }
 

@@ -735,7 +735,8 @@ mod tests {
         // Not a built-in: perhaps a `.func` of the deck, which elaboration knows.
         assert!(matches!(
             b("1 + foo(2)"),
-            Ok(Expr::Binary(BinOp::Add, _, call)) if matches!(&*call, Expr::Call { name, .. } if name == "foo")
+            Ok(Expr::Binary(BinOp::Add, _, call))
+                if matches!(&*call, Expr::Call { name, .. } if name == "foo")
         ));
         let e = b("ddt(v(a))").unwrap_err();
         assert_eq!(e.message, "function 'ddt' is not supported");
