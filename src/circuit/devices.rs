@@ -112,7 +112,15 @@ impl Builder<'_, '_> {
                             .lookup(leaf.scope, &name.to_lowercase())
                             .is_none() =>
                     {
-                        resistor_model::resistance(&self.env, leaf.defs, &leaf.name, name, span)?
+                        let r = resistor_model::resistance(
+                            &self.env, leaf.defs, &leaf.name, name, span,
+                        )?;
+                        Some(r.ok_or_else(|| {
+                            fail(format!(
+                                "{what}: {} is neither a .param nor a resistor model",
+                                name.to_lowercase()
+                            ))
+                        })?)
                     }
                     _ => None,
                 };

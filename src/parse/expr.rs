@@ -425,8 +425,8 @@ impl Parser<'_, '_> {
                 return Err(self.error_at(
                     start,
                     format!(
-                        "function '{}' with one argument is not supported (ngspice reads the \
-                         missing one as 1; write both)",
+                        "function '{}' with one argument is not supported (ngspice's .param \
+                         evaluator reads the missing one as 1; write both)",
                         func.name()
                     ),
                 ));

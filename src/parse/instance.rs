@@ -103,12 +103,12 @@ pub(super) fn parameters(
     let mut instance = Instance::default();
     while let Some(key) = f.assign_ahead() {
         let lower = key.text.to_ascii_lowercase();
-        let known = match (lower.as_str(), family) {
-            ("tc1" | "tc2" | "tc" | "temp" | "dtemp" | "m" | "scale", _) => true,
-            ("ac" | "noisy" | "tce" | "l" | "w", Family::Resistor) => true,
-            ("ic", Family::Capacitor) => true,
-            _ => false,
-        };
+        let known = matches!(
+            (lower.as_str(), family),
+            ("tc1" | "tc2" | "tc" | "temp" | "dtemp" | "m" | "scale", _)
+                | ("ac" | "noisy" | "tce" | "l" | "w", Family::Resistor)
+                | ("ic", Family::Capacitor)
+        );
         if !known {
             break;
         }

@@ -258,7 +258,8 @@ fn corpus_subsets_a_and_b_agree_with_ngspice() {
                 .sum();
             let nrms = (sum / column.len() as f64).sqrt() / denominator;
             worst = worst.max(nrms);
-            if !(nrms <= AGREE_NRMS) {
+            // A NaN (no common points) fails too.
+            if nrms.is_nan() || nrms > AGREE_NRMS {
                 failures.push((
                     deck.subset.clone(),
                     format!(

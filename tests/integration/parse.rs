@@ -172,13 +172,13 @@ fn continuation_lines_join_cards_and_keep_their_own_positions() {
     // The comment inside the card is kept, after the card.
     assert!(matches!(&p.deck.items[1], Item::Comment(c) if c == " a comment between"));
     // An error on a continuation line points at that line.
-    let e = err("t\nR1 a\n+ b\n+   zz\n");
+    let e = err("t\nR1 a\n+ b\n+   (\n");
     assert_eq!((e.line, e.col), (4, 5), "{e}");
     assert!(
         e.message.contains("expected a value for resistor R1"),
         "{e}"
     );
-    assert_eq!(e.source_line, "+   zz");
+    assert_eq!(e.source_line, "+   (");
     // A long chain of continuations is fine.
     let mut long = String::from("t\nV1 a 0 PWL(\n");
     for i in 0..20_000 {
@@ -642,16 +642,10 @@ const MALFORMED: &[(&str, usize, usize, &str)] = &[
         "extra field 'zz' after resistor R1 value",
     ),
     (
-        "t\nR1 a b 1k tc1=0.1\n",
+        "t\nR1 a b 1k foo=0.1\n",
         2,
         11,
-        "unknown parameter 'tc1' for resistor R1",
-    ),
-    (
-        "t\nR1 a b xyz\n",
-        2,
-        8,
-        "expected a value for resistor R1 (R n+ n- value), found 'xyz'",
+        "unknown parameter 'foo' for resistor R1",
     ),
     ("t\nR1 a b 1e999\n", 2, 8, "out of range"),
     ("t\nR1 a b inf\n", 2, 8, "'inf' is not a finite number"),
@@ -1088,7 +1082,7 @@ const CONTROLLED_ERRORS: &[(&str, usize, usize, &str)] = &[
         "t\nB1 a 0 V=min(1)\n",
         2,
         10,
-        "function 'min' takes 2 arguments, found 1",
+        "function 'min' with one argument is not supported",
     ),
     (
         "t\nB1 a 0 V=ddt(v(a))\n",

@@ -118,19 +118,17 @@ const CATALOGUE: &[Case] = &[
         2,
         11,
     ),
-    parse_case(
-        "malformed number",
+    elab_case(
+        "a word that is no parameter or model as a resistor value",
         "t\nR1 1 0 abc\n.end\n",
-        &["expected a value for resistor R1", "'abc'"],
+        &["resistor r1: abc is neither a .param nor a resistor model"],
         2,
-        8,
     ),
-    parse_case(
+    elab_case(
         "suffix with no digits",
         "t\nR1 1 0 k\n.end\n",
-        &["expected a value for resistor R1", "'k'"],
+        &["resistor r1: k is neither a .param nor a resistor model"],
         2,
-        8,
     ),
     parse_case(
         "number overflow",
