@@ -290,10 +290,6 @@ fn param_errors_name_the_element() {
         ),
         ("{1/0}", "division by zero in resistor r1"),
         (
-            "{v(a)}",
-            "v(a) is only available in behavioural-source expressions",
-        ),
-        (
             "{pow(-8, 1/3)}",
             "pow(-8, 0.3333333333333333) is out of range",
         ),

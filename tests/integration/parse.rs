@@ -632,7 +632,7 @@ const MALFORMED: &[(&str, usize, usize, &str)] = &[
         "t\nR1 a b\n",
         2,
         8,
-        "expected a value for resistor R1 (R n+ n- value)",
+        "expected a value for resistor R1 (R n+ n- [model] value [m=n] [tc1=…])",
     ),
     ("t\nR1 a\n", 2, 6, "expected node n- for resistor R1"),
     (
@@ -700,7 +700,12 @@ const MALFORMED: &[(&str, usize, usize, &str)] = &[
     ("t\n.param a\n", 2, 10, "expected '=' after 'a' in .param"),
     ("t\nR1 a b {(1+2}\n", 2, 9, "unclosed '(' in expression"),
     ("t\nR1 a b {1+2\n", 2, 8, "unclosed '{'"),
-    ("t\nC1 a b 1u ic=\n", 2, 15, "expected a value after ic="),
+    (
+        "t\nC1 a b 1u ic=\n",
+        2,
+        15,
+        "expected a value after 'ic=' for capacitor C1",
+    ),
     (
         "t\nX1\n",
         2,

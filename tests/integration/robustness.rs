@@ -158,7 +158,7 @@ const CATALOGUE: &[Case] = &[
     elab_case(
         "unknown parameter",
         "t\nV1 1 0 1\nR1 1 0 {rr}\n.end\n",
-        &["unknown parameter rr", "resistor r1"],
+        &["resistor r1: rr is neither a .param nor a resistor model"],
         3,
     ),
     elab_case(
@@ -365,7 +365,7 @@ fn latin1_text_and_a_dos_eof_byte_are_read_as_ngspice_reads_them() {
     let (code, err) = check(b"title\n* caf\xe9\nR1 1 0 1k\nR2 1 0 1k\x85\n");
     assert_eq!(code, 2, "{err}");
     assert!(
-        err.contains("deck.cir:4:11: error: control character U+0085"),
+        err.contains("deck.cir:4:10: error: control character U+0085"),
         "{err}"
     );
 }

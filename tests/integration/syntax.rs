@@ -191,6 +191,10 @@ fn unsupported_features_are_refused_in_one_line_naming_them() {
             "t\nR1 a 0 1\nV1 a 0 1\n.sp lin 10 1 10\n",
             ".sp analysis is not supported",
         ),
+        (
+            "t\nV1 a 0 1\nR1 a 0 {v(a)}\n",
+            "a behavioural resistor) is not supported",
+        ),
         ("t\nQ1 c b e qmod\n", "BJT element Q1 is not supported"),
         ("t\nM1 d g s b nmod\n", "MOSFET element M1 is not supported"),
         ("t\nJ1 d g s jmod\n", "JFET element J1 is not supported"),
