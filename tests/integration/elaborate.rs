@@ -3,6 +3,7 @@
 //! below were observed with `ngspice -n -b -r out.raw` and `listing expand`, and
 //! `flattened_names_match_ngspice_rawfile` re-runs ngspice when it is on PATH.
 
+use super::support::resistance;
 use hemospice::circuit::elaborate::elaborate;
 use hemospice::circuit::{Circuit, Method};
 use hemospice::error::{ElabError, Warning};
@@ -198,14 +199,6 @@ fn err(items: Vec<Item>) -> ElabError {
         Ok(_) => panic!("elaboration should have failed"),
         Err(e) => e,
     }
-}
-
-fn resistance(c: &Circuit, name: &str) -> f64 {
-    c.resistors
-        .iter()
-        .find(|r| r.name == name)
-        .map(|r| r.resistance)
-        .unwrap_or_else(|| panic!("no resistor {name}"))
 }
 
 fn node_name(c: &Circuit, node: Option<usize>) -> &str {

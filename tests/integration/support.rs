@@ -1,6 +1,6 @@
 //! Helpers shared by the test modules.
 
-use hemospice::circuit::{Node, Resistor};
+use hemospice::circuit::{Circuit, Node, Resistor};
 use hemospice::output::Waveforms;
 use std::process::{Command, Stdio};
 
@@ -42,4 +42,13 @@ pub fn max_error(w: &Waveforms, name: &str, exact: impl Fn(f64) -> f64) -> f64 {
         .zip(&w.data[0])
         .map(|(v, &t)| (v - exact(t)).abs())
         .fold(0.0, f64::max)
+}
+
+/// The resistance of the flat resistor `name`; panics naming it when it is missing.
+pub fn resistance(c: &Circuit, name: &str) -> f64 {
+    c.resistors
+        .iter()
+        .find(|r| r.name == name)
+        .map(|r| r.resistance)
+        .unwrap_or_else(|| panic!("no resistor {name}"))
 }

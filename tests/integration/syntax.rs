@@ -3,6 +3,7 @@
 //! R/C instance parameters, resistor models, negative resistances, `.func`, `.lib` sections,
 //! `.if` blocks, `.global`, `.temp`, and the one-line refusals of unsupported features.
 
+use super::support::resistance;
 use hemospice::circuit::elaborate::elaborate;
 use hemospice::circuit::Circuit;
 use hemospice::parse::{parse_bytes, parse_file, parse_str};
@@ -22,14 +23,6 @@ fn refusal(text: &str) -> String {
             Ok(_) => panic!("accepted: {text}"),
         },
     }
-}
-
-fn resistance(c: &Circuit, name: &str) -> f64 {
-    c.resistors
-        .iter()
-        .find(|r| r.name == name)
-        .map(|r| r.resistance)
-        .unwrap_or_else(|| panic!("no resistor {name}"))
 }
 
 fn dc(c: &Circuit, name: &str) -> f64 {
