@@ -117,11 +117,32 @@ CASES = [
      "with Rth = 666.7 Ohm.", None),
     ("func_lib_if", ".func, .lib FILE SECTION (nested), .if/.elseif/.else/.endif on .params, "
      ".global, max/sqrt/ternary in .param.", None),
+    ("bsource_voltage", "B voltage sources: a square law, a tanh, a ternary on time, a B "
+     "source in a feedback loop.", None),
+    ("bsource_current", "B current sources: a square-law transconductor, a cubic "
+     "conductance, a sine gated by u(time).", None),
+    ("bsource_functions", "pwl(time), exp, ln, pow, ** and u() in B sources with .param "
+     "parameters.", None),
+    ("controlled_rc", "E, F, G and H around an RC network; an E-source integrator.", None),
+    ("controlled_rectifier", "E, F, G and H around a Shockley-diode half-wave rectifier.",
+     None),
+    ("stenosis_pulsatile", "Flow-dependent (Young-Tsai) stenosis drop Rv*i + Kt*|i|*i "
+     "through a 0 V sensor, in an RLC line driven by a periodic pressure.", None),
+    ("elastance_chamber_f", "Time-varying-elastance chamber with diode valves, its volume a "
+     "1 F capacitor fed by two F sources.", None),
+    ("elastance_chamber_b", "The elastance chamber with its volume fed by one B current "
+     "source of the two sensor currents.", None),
     ("arterial", "The generated arterial tree (hemospice arterial): 135 RLC segments, Shockley "
      "valves, PWL heart and wall-motion sources with r=0, the last two of ten 0.8 s cycles; "
      "12 vectors saved (aorta, periphery, i(vlv)). Reference deck made by golden/expand_deck.py.",
      "does not repeat the PWL breakpoints in later periods (r=), so it steps over the heart "
      "waveform's corners (0.05 mmHg in the mean pressure)"),
+    ("arterial_60", "The arterial tree as `arterial` but run for 60 cycles (`hemospice arterial "
+     "--cycles 60`), the last two saved: the periodic steady state, against which `hemospice "
+     "run --periodic` is judged (tests/integration/periodic.rs). Reference deck made by "
+     "golden/expand_deck.py.",
+     "does not repeat the PWL breakpoints in later periods (r=), so it steps over the heart "
+     "waveform's corners"),
 ]
 
 
@@ -162,7 +183,7 @@ def run_ngspice(deck_rel, raw_rel, cwd):
 # 0.1 ms, ngspice 39.3 stops the arterial deck at t = 1e-5 s ("Timestep too small", node
 # abd_upper_in); with TSTEP = TMAX = 0.1 ms it runs. In regress_diode_tt_chain the first
 # step (TSTEP/100) would not resolve the fast start-up transient of the TT diodes.
-TIGHT_TSTEP_TOO = {"arterial", "regress_diode_tt_chain"}
+TIGHT_TSTEP_TOO = {"arterial", "arterial_60", "regress_diode_tt_chain"}
 
 
 def tight_copy(deck_path, out_path, shrink_tstep=False):

@@ -2,6 +2,10 @@
 //! both as one expression (in the B-source and in the `.param` grammar) and as a deck, whose
 //! B/E/F/G/H cards and `{…}` values are compiled and evaluated.
 //!
+//! Seeds: `fuzz/seeds/expressions` (every operator, function and variable, ternaries, deep
+//! nesting, the Young–Tsai drop and the double-Hill elastance); dictionary:
+//! `fuzz/expressions.dict`.
+//!
 //! Any panic, abort or hang is a finding. Checked on every run: an expression that parses
 //! prints (`Display`) as text that parses back to the same tree; a compiled program's value
 //! is the same with and without derivatives; a successful value is not a domain error (+∞ or
@@ -39,7 +43,10 @@ fn exercise(program: &Program, behavioural: bool, data: &[u8]) {
         (Ok(a), Ok(b)) => {
             assert!(a == b || (a.is_nan() && b.is_nan()), "{a} vs {b}");
             if behavioural {
-                assert!(a != f64::INFINITY && !a.is_nan(), "domain error passed: {a}");
+                assert!(
+                    a != f64::INFINITY && !a.is_nan(),
+                    "domain error passed: {a}"
+                );
             } else {
                 assert!(a.is_finite(), "non-finite .param value passed: {a}");
             }

@@ -238,7 +238,19 @@ fn for_each_expr(items: &mut [Item], visit: &mut dyn FnMut(&mut Expr, Span)) {
                 }
                 c.span
             }
-            Item::Comment(_)
+            Item::Dc(card) => {
+                for sweep in &mut card.sweeps {
+                    values.extend([&mut sweep.start, &mut sweep.stop, &mut sweep.step]);
+                }
+                card.span
+            }
+            Item::Ac(card) => {
+                values.extend([&mut card.points, &mut card.fstart, &mut card.fstop]);
+                card.span
+            }
+            // A measure's PARAM= expression is compiled in the measure's own dialect.
+            Item::Meas(_)
+            | Item::Comment(_)
             | Item::Op(_)
             | Item::Save(..)
             | Item::Print { .. }
@@ -254,6 +266,10 @@ fn for_each_expr(items: &mut [Item], visit: &mut dyn FnMut(&mut Expr, Span)) {
 
 fn source_values<'a>(source: &'a mut SourceSpec, values: &mut Vec<&'a mut Value>) {
     values.extend(source.dc.as_mut());
+    if let Some(ac) = source.ac.as_deref_mut() {
+        values.push(&mut ac.magnitude);
+        values.extend(ac.phase.as_mut());
+    }
     match &mut source.transient {
         Some(TranFunction::Pulse(list) | TranFunction::Sin(list)) => values.extend(list.iter_mut()),
         Some(TranFunction::Pwl {

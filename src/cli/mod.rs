@@ -5,11 +5,13 @@
 use crate::error::Error;
 use std::io::Write;
 
+pub mod analyses;
 pub mod arterial;
 pub mod check;
 pub mod compare;
 pub mod demo;
 pub mod metrics;
+pub mod periodic;
 pub mod plot;
 pub mod run;
 pub mod sweep;

@@ -1,12 +1,17 @@
 //! `hemospice run DECK`: parse, elaborate and simulate a deck; stream the waveforms to a
-//! rawfile (binary, or ASCII with `--ascii`) or CSV, and optionally draw a PNG.
+//! rawfile (binary, or ASCII with `--ascii`) or CSV, and optionally draw a PNG. Every analysis
+//! of the deck runs, in ngspice's order ([`super::analyses`]); `.meas` results also go to
+//! `OUTPUT.meas.json`.
 //!
 //! A failed or interrupted (Ctrl-C) run still leaves a complete, valid file with every point
 //! computed so far, and its plot; the exit code is then 1.
 
+use crate::analysis::periodic::{sources::Drive, PeriodicSpec};
 use crate::analysis::EngineOptions;
+use crate::cli::periodic::{self, StateUnits, DEFAULT_MAX_PERIODS};
 use crate::cli::plot::UnitsArg;
 use crate::error::Error;
+use crate::error::SimError;
 use crate::output::plot::default_vectors;
 use crate::output::{
     open_sink, plot_png, BackgroundSink, OutputSink, PlotOptions, Units, Variable, Waveforms,
@@ -46,6 +51,32 @@ pub struct Args {
     /// and snap-off guards): the plain SPICE methods, slower, to cross-check a result
     #[arg(long)]
     pub no_fast_paths: bool,
+    /// Solve for the periodic steady state and write its converged cycle instead of the
+    /// run from the deck's start; PERIOD in seconds, TOL in the deck's voltage unit
+    /// (mmHg in the arterial deck) [default TOL: 1e-3]
+    ///
+    /// PERIOD must be a whole number of every source's period (e.g. 0.8 for the arterial
+    /// deck at 75 beats/min). From the deck's initial state, each period is integrated as in
+    /// the plain run, and Anderson acceleration corrects the states (capacitor voltages,
+    /// inductor currents) at every period boundary. It stops when both ends of the last
+    /// period are estimated to lie within TOL of the periodic state, in every capacitor
+    /// voltage (a deck without capacitors: every inductor current, in the deck's current
+    /// unit), and prints the periods and time steps it took and the residual
+    /// |Φ(x0) − x0| of that period per kind (voltages, currents). That period is written,
+    /// then --write-cycles − 1 more, continued plainly, with times shifted by a whole number
+    /// of periods so that they end at the last period boundary at or before TSTOP (TSTART
+    /// is not used). Not converged within --max-periods: the last period is written and
+    /// the exit code is 1.
+    #[arg(long, value_name = "PERIOD[:TOL]")]
+    pub periodic: Option<String>,
+    /// With --periodic: the converged cycles written
+    #[arg(long, value_name = "N", default_value_t = 1, requires = "periodic",
+          value_parser = clap::value_parser!(u32).range(1..))]
+    pub write_cycles: u32,
+    /// With --periodic: the periods integrated at most
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_PERIODS as u32,
+          requires = "periodic", value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_periods: u32,
 }
 
 /// Set by Ctrl-C: the transient stops at its next step and the output is finished.
@@ -57,13 +88,22 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         eprintln!("{w}");
     }
     let circuit = &loaded.circuit;
-    if circuit.tran.is_none() {
+    if circuit.analyses.is_empty() {
         return Err(Error::Usage(format!(
-            "{}: the deck has no .tran card; add e.g. `.tran 1u 1m` (use `hemospice check` \
-             to only validate a deck)",
+            "{}: the deck has no analysis card; add e.g. `.tran 1u 1m`, `.op`, `.dc V1 0 1 0.1` \
+             or `.ac dec 10 1 1meg` (use `hemospice check` to only validate a deck)",
             args.deck.display()
         )));
     }
+    let periodic = match &args.periodic {
+        Some(text) => Some(periodic::spec_for(
+            circuit,
+            text,
+            args.write_cycles as usize,
+            args.max_periods as usize,
+        )?),
+        None => None,
+    };
     let output = args
         .output
         .clone()
@@ -77,18 +117,41 @@ pub fn execute(args: Args) -> Result<u8, Error> {
     // A second handler cannot be installed (e.g. in tests); the first one serves.
     let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
     INTERRUPTED.store(false, Ordering::SeqCst);
-    let result = {
-        let mut tee = Tee {
-            first: &mut file,
-            second: recorder.as_mut().map(|r| r as &mut dyn OutputSink),
-        };
-        let engine = match args.no_fast_paths {
-            true => EngineOptions::NONE,
-            false => EngineOptions::ALL,
-        };
-        crate::analysis::transient_with(circuit, &engine, &mut tee, &INTERRUPTED)
+    let engine = match args.no_fast_paths {
+        true => EngineOptions::NONE,
+        false => EngineOptions::ALL,
+    };
+    let (measures, result) = match &periodic {
+        Some((spec, drive)) => {
+            let mut tee = Tee {
+                first: &mut file,
+                second: recorder.as_mut().map(|r| r as &mut dyn OutputSink),
+            };
+            let units = state_units(&args);
+            let written = run_periodic(circuit, &engine, (spec, *drive), &mut tee, units);
+            (None, written)
+        }
+        None => {
+            let (outcome, result) = super::analyses::run_all(
+                circuit,
+                &engine,
+                &mut file,
+                recorder.as_mut().map(|r| r as &mut dyn OutputSink),
+                &INTERRUPTED,
+                &mut |text| {
+                    let _ = super::print_stdout(text);
+                },
+            );
+            let written = result.map(|()| outcome.summary.join("; "));
+            (Some(outcome.measures), written)
+        }
     };
     drop(file);
+    if let Some(measures) = measures.filter(|_| !circuit.measures.is_empty()) {
+        let json = output.with_extension("meas.json");
+        std::fs::write(&json, crate::meas::to_json(&measures))
+            .map_err(|e| Error::io(json.display().to_string(), e))?;
+    }
     if let (Some(png), Some(recorder)) = (&args.plot, &recorder) {
         if let Some(missing) = &recorder.missing {
             return Err(Error::Usage(format!(
@@ -108,14 +171,8 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         }
     }
     match result {
-        Ok(stats) => {
-            eprintln!(
-                "wrote {}: {} time points ({} rejected steps, {} Newton iterations)",
-                output.display(),
-                stats.accepted_steps + 1,
-                stats.rejected_steps,
-                stats.newton_iterations
-            );
+        Ok(written) => {
+            eprintln!("wrote {}: {written}", output.display());
             Ok(0)
         }
         Err(e) => {
@@ -128,6 +185,36 @@ pub fn execute(args: Args) -> Result<u8, Error> {
     }
 }
 
+fn state_units(args: &Args) -> StateUnits {
+    match args.units {
+        UnitsArg::Si => StateUnits::SI,
+        UnitsArg::Mmhg => StateUnits::ARTERIAL,
+    }
+}
+
+/// The periodic solve, its report printed; what was written, or, for a solve that missed
+/// its tolerance, a simulation failure (its last period written).
+fn run_periodic(
+    circuit: &crate::circuit::Circuit,
+    engine: &EngineOptions,
+    (spec, drive): (&PeriodicSpec, Drive),
+    sink: &mut dyn OutputSink,
+    units: StateUnits,
+) -> Result<String, SimError> {
+    let outcome = crate::analysis::periodic_with(circuit, engine, spec, drive, sink, &INTERRUPTED)?;
+    eprint!("{}", periodic::report(&outcome, spec, units));
+    match outcome.converged {
+        true => Ok(format!(
+            "{} cycle{} of the periodic state from t = {} s ({} time points)",
+            spec.cycles,
+            if spec.cycles == 1 { "" } else { "s" },
+            outcome.written_from,
+            outcome.written_points
+        )),
+        false => Err(periodic::not_converged(&outcome, spec, units)),
+    }
+}
+
 /// `deck.cir` → `deck.raw` in the current directory.
 fn default_output(deck: &Path) -> PathBuf {
     let stem = deck.file_stem().unwrap_or(deck.as_os_str());
@@ -135,12 +222,12 @@ fn default_output(deck: &Path) -> PathBuf {
 }
 
 /// Forwards every call to two sinks.
-struct Tee<'a> {
-    first: &'a mut dyn OutputSink,
-    second: Option<&'a mut dyn OutputSink>,
+pub(super) struct Tee<'a, 'b, 'c> {
+    pub first: &'a mut (dyn OutputSink + 'b),
+    pub second: Option<&'a mut (dyn OutputSink + 'c)>,
 }
 
-impl OutputSink for Tee<'_> {
+impl OutputSink for Tee<'_, '_, '_> {
     fn begin(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> std::io::Result<()> {
         self.first.begin(title, plotname, vars)?;
         match &mut self.second {
@@ -153,6 +240,19 @@ impl OutputSink for Tee<'_> {
         self.first.push(values)?;
         match &mut self.second {
             Some(s) => s.push(values),
+            None => Ok(()),
+        }
+    }
+
+    fn begin_complex(
+        &mut self,
+        title: &str,
+        plotname: &str,
+        vars: &[Variable],
+    ) -> std::io::Result<()> {
+        self.first.begin_complex(title, plotname, vars)?;
+        match &mut self.second {
+            Some(s) => s.begin_complex(title, plotname, vars),
             None => Ok(()),
         }
     }

@@ -13,6 +13,7 @@
 //! The leaves (numbers, expressions) are nom parsers; the card level is a small cursor over
 //! tokens ([`fields`]), since SPICE cards are flat sequences of fields with a few keywords.
 
+mod analysis;
 pub mod ast;
 mod cards;
 mod conditional;
@@ -27,6 +28,7 @@ mod fields;
 mod func;
 mod instance;
 mod library;
+pub mod measure;
 mod number;
 mod source;
 

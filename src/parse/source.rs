@@ -5,10 +5,11 @@
 //! parentheses, a PWL may be written in groups `PWL (t1 v1) (t2 v2)`, and every number may be
 //! a `{…}` expression. `DC` with no value is DC 0 (`DC PWL(…)`, as in ngspice). SPICE2's
 //! parenthesised parts (`0v (PULSE 0 1 …) (AC 1v)`) are read as the same parts unbracketed.
-//! `AC[=] …` and `DISTOF1`/`DISTOF2 …` are accepted and ignored with a warning (only transient
-//! analysis exists here).
+//! `AC[=] [mag [phase]]` (phase in degrees; a bare `AC` is a magnitude of 1) may stand anywhere
+//! among them; `DISTOF1`/`DISTOF2 …` are accepted and ignored with a warning (there is no
+//! distortion analysis).
 
-use super::ast::{SourceSpec, TranFunction, Value};
+use super::ast::{AcSource, SourceSpec, TranFunction, Value};
 use super::cards::{Kind, Token};
 use super::diag::Diag;
 use super::fields::{Fields, Unit};
@@ -50,7 +51,7 @@ const UNSUPPORTED: [&str; 7] = ["exp", "sffm", "am", "trnoise", "trrandom", "ext
 pub(crate) fn parse(f: &mut Fields<'_, '_>, noun: &str, name: &str) -> Result<SourceSpec, Diag> {
     let who = format!("{noun} {name}");
     let mut spec = SourceSpec::default();
-    let mut ac_warned = false;
+    let mut distof_warned = false;
     // SPICE2 writes each part in parentheses: `0v (PULSE 0 1 …) (AC 1)`.
     let mut brackets = Vec::new();
     loop {
@@ -81,22 +82,40 @@ pub(crate) fn parse(f: &mut Fields<'_, '_>, noun: &str, name: &str) -> Result<So
         } else if ["ac", "distof1", "distof2"].iter().any(|k| t.is_keyword(k)) {
             f.next();
             f.eat_punct('=');
+            if t.is_keyword("ac") {
+                if spec.ac.is_some() {
+                    return Err(f.error_at(&t, format!("AC value given twice for {who}")));
+                }
+                f.skip_commas();
+                let magnitude = match f.value_ahead() {
+                    true => f.value("expected an AC magnitude", Unit::Other)?,
+                    // ngspice: `AC` alone is a magnitude of 1.
+                    false => Value::Number(1.0),
+                };
+                f.skip_commas();
+                let phase = match f.value_ahead() {
+                    true => Some(f.value("expected an AC phase (degrees)", Unit::Other)?),
+                    false => None,
+                };
+                spec.ac = Some(Box::new(AcSource { magnitude, phase }));
+                continue;
+            }
             for _ in 0..2 {
                 f.skip_commas();
                 if f.value_ahead() {
-                    f.value("expected an AC value", Unit::Other)?;
+                    f.value("expected a DISTOF value", Unit::Other)?;
                 }
             }
-            if !ac_warned {
+            if !distof_warned {
                 f.warn(
                     &t,
                     format!(
-                        "{} specification of {name} ignored (only transient analysis is \
+                        "{} specification of {name} ignored (distortion analysis is not \
                          supported)",
                         t.text.to_ascii_uppercase()
                     ),
                 );
-                ac_warned = true;
+                distof_warned = true;
             }
         } else if t.is_keyword("portnum") {
             return Err(f.error_at(

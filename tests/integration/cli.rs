@@ -9,7 +9,8 @@ const BIN: &str = env!("CARGO_BIN_EXE_hemospice");
 const RC: &str =
     "rc\nV1 in 0 PULSE(0 1 0 1u 1u 1m 2m)\nR1 in out 1k\nC1 out 0 1u\n.tran 10u 1m\n.end\n";
 
-fn run_in(dir: &Path, args: &[&str]) -> (Option<i32>, String) {
+/// Run the binary in `dir`: its exit code and standard error.
+pub fn run_in(dir: &Path, args: &[&str]) -> (Option<i32>, String) {
     let out: Output = Command::new(BIN)
         .args(args)
         .current_dir(dir)
@@ -38,12 +39,12 @@ fn unknown_subcommand_and_missing_argument_exit_2() {
 }
 
 #[test]
-fn run_without_tran_exits_2_with_advice() {
+fn run_without_an_analysis_exits_2_with_advice() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("op.cir"), "op\nV1 1 0 1\nR1 1 0 1k\n.end\n").unwrap();
     let (code, err) = run_in(dir.path(), &["run", "op.cir"]);
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("no .tran card"), "{err}");
+    assert!(err.contains("no analysis card"), "{err}");
 }
 
 #[test]

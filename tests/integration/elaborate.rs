@@ -98,6 +98,7 @@ fn v(name: &str, a: &str, b: &str, dc: f64, line: u32) -> Item {
         ElementKind::VSource {
             nodes: nodes2(a, b),
             source: SourceSpec {
+                ac: None,
                 dc: Some(num(dc)),
                 transient: None,
             },
@@ -112,6 +113,7 @@ fn i(name: &str, a: &str, b: &str, dc: f64, line: u32) -> Item {
         ElementKind::ISource {
             nodes: nodes2(a, b),
             source: SourceSpec {
+                ac: None,
                 dc: Some(num(dc)),
                 transient: None,
             },
@@ -748,6 +750,7 @@ fn source_values_and_waveform_errors_name_the_source() {
             ElementKind::VSource {
                 nodes: nodes2("in", "0"),
                 source: SourceSpec {
+                    ac: None,
                     dc: Some(pv("vs")),
                     transient: None,
                 },
@@ -780,6 +783,7 @@ fn source_values_and_waveform_errors_name_the_source() {
             ElementKind::VSource {
                 nodes: nodes2("in", "0"),
                 source: SourceSpec {
+                    ac: None,
                     dc: None,
                     transient: Some(TranFunction::Pwl {
                         points: vec![(num(1.0), num(0.0)), (num(0.5), num(1.0))],

@@ -2,7 +2,7 @@
 //! (no parser), so each test isolates the analysis.
 
 use crate::support::resistor;
-use hemospice::analysis::{transient, transient_with, EngineOptions};
+use hemospice::analysis::{transient, transient_with, EngineOptions, TranStats};
 use hemospice::circuit::{
     Capacitor, Circuit, Diode, Inductor, Method, Node, SimOptions, Source, TranSpec,
 };
@@ -15,6 +15,7 @@ fn dc_source(name: &str, a: Node, b: Node, v: f64) -> Source {
         nodes: [a, b],
         dc: v,
         waveform: None,
+        ac: None,
     }
 }
 
@@ -355,7 +356,7 @@ fn deck(text: &str) -> Circuit {
 }
 
 /// Runs with the fast paths as given, and the stats.
-fn run_with(c: &Circuit, engine: &EngineOptions) -> (Waveforms, hemospice::analysis::TranStats) {
+fn run_with(c: &Circuit, engine: &EngineOptions) -> (Waveforms, TranStats) {
     let mut w = Waveforms::default();
     let stop = std::sync::atomic::AtomicBool::new(false);
     let stats = transient_with(c, engine, &mut w, &stop).unwrap_or_else(|e| panic!("{e}"));
@@ -368,21 +369,6 @@ fn worst_difference(a: &Waveforms, b: &Waveforms, name: &str) -> f64 {
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max)
 }
-
-/// A pulsed filling source, a diode valve, a B quadratic (stenosis-like) drop through a
-/// 0 V sensor, an RC load: junctions and a flow-controlled drop, all in the reduced space.
-const FLOW_CONTROLLED_DROP: &str = "flow-controlled drop in the junction-space Newton
-Vfill fill 0 PULSE(0 10 0 10m 10m 0.3 0.8)
-Din fill ch dv
-Rch ch 0 100
-Vmeter ch m 0
-Bdrop m load V = 0.01*i(vmeter) + 0.001*abs(i(vmeter))*i(vmeter)
-Rload load 0 1
-Cload load 0 1
-.model dv D(is=1e-6 n=2)
-.tran 1m 2.4
-.end
-";
 
 /// A pulsed elastance-like chamber: a B pressure source reading a volume node and a time
 /// law, diode valves, a B quadratic drop through a 0 V sensor, an RC load.
@@ -410,11 +396,12 @@ const FULL_NEWTON: EngineOptions = EngineOptions {
     ..EngineOptions::ALL
 };
 
-/// The reduced Newton, taking junctions and a flow-controlled behavioural drop, solves most
-/// points and gives full Newton's waveforms.
+/// The reduced Newton, taking the junctions and both behavioural voltage sources (one
+/// reading node voltages, one a branch current), solves most points and gives full
+/// Newton's waveforms.
 #[test]
-fn reduced_newton_takes_flow_controlled_drops_and_matches_full_newton() {
-    let c = deck(FLOW_CONTROLLED_DROP);
+fn reduced_newton_takes_behavioural_voltage_sources_and_matches_full_newton() {
+    let c = deck(ELASTANCE_CHAMBER);
     let (fast, fast_stats) = run_with(&c, &EngineOptions::ALL);
     let (full, full_stats) = run_with(&c, &FULL_NEWTON);
     assert!(
@@ -422,7 +409,7 @@ fn reduced_newton_takes_flow_controlled_drops_and_matches_full_newton() {
         "{fast_stats:?}"
     );
     assert_eq!(full_stats.reduced_solves, 0);
-    for name in ["v(ch)", "v(load)", "i(vmeter)"] {
+    for name in ["v(ch)", "v(vol)", "v(load)", "i(vmeter)"] {
         let scale = column(&full, name)
             .iter()
             .fold(0.0f64, |m, v| m.max(v.abs()));
@@ -431,30 +418,95 @@ fn reduced_newton_takes_flow_controlled_drops_and_matches_full_newton() {
     }
 }
 
-/// A behavioural source reading a node voltage keeps the circuit on full Newton (see
-/// `analysis::reduced`); full Newton solves it, and the chamber ejects: its volume falls.
+/// A behavioural current source (a tanh valve into an inductor) keeps the circuit on full
+/// Newton (see `analysis::reduced`), which solves it: the valve passes the forward flow.
 #[test]
-fn reduced_newton_steps_aside_for_node_controlled_sources() {
-    let (waves, stats) = run_with(&deck(ELASTANCE_CHAMBER), &EngineOptions::ALL);
+fn reduced_newton_steps_aside_for_behavioural_current_sources() {
+    let text = "tanh valve into an inductor
+V1 in 0 SIN(0 10 1)
+Bvalve in mid I = (v(in)-v(mid))/(100+49950*(1+tanh(100*(v(mid)-v(in)))))
+L1 mid out 1m
+R1 out 0 100
+.tran 1m 2
+.end
+";
+    let (waves, stats) = run_with(&deck(text), &EngineOptions::ALL);
     assert_eq!(stats.reduced_solves, 0, "{stats:?}");
-    let volume = column(&waves, "v(vol)");
-    let (first, last) = (volume[0], volume[volume.len() - 1]);
-    assert!(last.is_finite() && last < first, "volume {first} -> {last}");
+    let flow = column(&waves, "i(l1)");
+    let forward = flow.iter().fold(0.0f64, |m, &q| m.max(q));
+    let backward = flow.iter().fold(0.0f64, |m, &q| m.max(-q));
+    // Open: 10 V over 200 Ω; closed: over ~10⁵ Ω.
+    assert!((forward - 0.05).abs() < 1e-3, "forward peak {forward}");
+    assert!(backward < 2e-4, "backward peak {backward}");
 }
 
-/// More controls than the dense reduced space takes: the reduced Newton steps aside, and
-/// full Newton solves every point.
-#[test]
-fn reduced_newton_steps_aside_for_too_many_controls() {
-    let mut text = String::from("many behavioural drops\nV1 n0 0 SIN(0 1 50)\n");
-    let count = hemospice::analysis::reduced::MAX_CONTROLS + 1;
+/// A chain of `count` sections, each a behavioural drop `law(i)` behind a 0 V sensor, then
+/// `series` (an element card from the drop's output `d{k}` to the next node `{b}`), and
+/// a capacitor to ground; driven by a 50 Hz sine into a 10 Ω load, at RELTOL 1e-5 so that
+/// runs taking different steps agree closely.
+fn drop_chain(count: usize, law: &str, series: &str) -> String {
+    let mut text = String::from("behavioural drop chain\nV1 n0 0 SIN(0 1 50)\n");
     for k in 0..count {
         let (a, b) = (format!("n{k}"), format!("n{}", k + 1));
-        text += &format!("Vs{k} {a} s{k} 0\nB{k} s{k} {b} V = 0.1*i(vs{k}) + 0.01*i(vs{k})**3\n");
-        text += &format!("C{k} {b} 0 1m\n");
+        let law = law.replace("{i}", &format!("i(vs{k})"));
+        text += &format!("Vs{k} {a} s{k} 0\nB{k} s{k} d{k} V = {law}\n");
+        let series = series.replace("{k}", &k.to_string()).replace("{b}", &b);
+        text += &format!("{series}\nC{k} {b} 0 1m\n");
     }
-    text += &format!("R n{count} 0 10\n.tran 1m 40m\n.end\n");
-    let (_, stats) = run_with(&deck(&text), &EngineOptions::ALL);
-    assert_eq!(stats.reduced_solves, 0, "{stats:?}");
-    assert!(stats.accepted_steps > 40, "{stats:?}");
+    text + &format!("R n{count} 0 10\n.options reltol=1e-5\n.tran 1m 40m\n.end\n")
+}
+
+/// Full Newton's and the default engine's waveforms of `text` agree within `fraction` of
+/// each vector's peak; returns the default engine's statistics.
+fn agrees_with_full_newton(text: &str, names: &[&str], fraction: f64) -> TranStats {
+    let c = deck(text);
+    let (fast, fast_stats) = run_with(&c, &EngineOptions::ALL);
+    let (full, full_stats) = run_with(&c, &FULL_NEWTON);
+    assert_eq!(full_stats.reduced_solves, 0);
+    for name in names {
+        let scale = column(&full, name)
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = interpolated_difference(&fast, &full, name);
+        assert!(worst <= fraction * scale, "{name}: {worst} of {scale}");
+    }
+    fast_stats
+}
+
+/// The largest difference of `name` between `a`, interpolated linearly, and `b` at `b`'s
+/// time points (the two runs may take different steps).
+fn interpolated_difference(a: &Waveforms, b: &Waveforms, name: &str) -> f64 {
+    let (ta, va) = (column(a, "time"), column(a, name));
+    let (tb, vb) = (column(b, "time"), column(b, name));
+    let at = |t: f64| {
+        let k = ta.partition_point(|&x| x < t).clamp(1, ta.len() - 1);
+        let f = (t - ta[k - 1]) / (ta[k] - ta[k - 1]);
+        va[k - 1] + f * (va[k] - va[k - 1])
+    };
+    (tb.iter().zip(vb))
+        .map(|(&t, &v)| (at(t) - v).abs())
+        .fold(0.0, f64::max)
+}
+
+/// More behavioural drops than the dense reduced space takes, each in series with an
+/// inductor: they are lagged (held at a value per linear solve, then updated), most points
+/// solve that way, and the waveforms are full Newton's.
+#[test]
+fn reduced_newton_lags_sources_beyond_the_dense_space() {
+    let count = hemospice::analysis::reduced::MAX_CONTROLS + 1;
+    let text = drop_chain(count, "0.1*{i} + 0.01*abs({i})*{i}", "L{k} d{k} {b} 10m");
+    let last = format!("v(n{count})");
+    let stats = agrees_with_full_newton(&text, &["v(n1)", &last, "i(vs0)"], 1e-3);
+    assert!(stats.reduced_solves > stats.accepted_steps / 2, "{stats:?}");
+}
+
+/// The same drops straight between capacitors: the lagged iteration diverges at
+/// short steps and full Newton takes those steps; the waveforms are still full Newton's.
+#[test]
+fn diverging_lagged_sources_hand_their_steps_to_full_newton() {
+    let count = hemospice::analysis::reduced::MAX_CONTROLS + 1;
+    let text = drop_chain(count, "0.1*{i} + 0.01*abs({i})*{i}", "Rd{k} d{k} {b} 1e-6");
+    let last = format!("v(n{count})");
+    let stats = agrees_with_full_newton(&text, &["v(n1)", &last, "i(vs0)"], 1e-3);
+    assert!(stats.reduced_solves < stats.accepted_steps, "{stats:?}");
 }

@@ -1,5 +1,6 @@
 //! All integration tests, one binary made of modules (one per area).
 
+mod analyses;
 mod arterial;
 mod cli;
 mod companion_inductors;
@@ -13,6 +14,7 @@ mod expr;
 mod golden;
 mod output;
 mod parse;
+mod periodic;
 mod readme;
 mod robustness;
 mod series_nodes;
