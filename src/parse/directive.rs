@@ -67,7 +67,10 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Directiv
         ".save" => Item::Save(vectors(&mut f, ".save")?, span),
         ".dc" => Item::Dc(Box::new(super::analysis::dc(&mut f)?)),
         ".ac" => Item::Ac(Box::new(super::analysis::ac(&mut f)?)),
-        ".meas" | ".measure" => Item::Meas(Box::new(super::measure::parse(&mut f)?)),
+        ".meas" | ".measure" => match super::measure::parse(&mut f)? {
+            Some(card) => Item::Meas(Box::new(card)),
+            None => return Ok(Directive::Ignored),
+        },
         ".print" => {
             let analysis = f.word("expected an analysis after .print (e.g. .print tran v(out))")?;
             if f.peek().is_some_and(|t| t.is_punct('(')) {

@@ -175,8 +175,9 @@ pub struct MeasCard {
 const USAGE: &str =
     "(.meas tran|ac|dc NAME MAX|MIN|AVG|RMS|PP|INTEG|FIND|WHEN|DERIV|TRIG|PARAM= …)";
 
-/// Parse the fields after `.meas`.
-pub(crate) fn parse(f: &mut Fields<'_, '_>) -> Result<MeasCard, Diag> {
+/// Parse the fields after `.meas`; `None` (with a warning) for an analysis other than tran,
+/// ac or dc, which ngspice too reports and skips.
+pub(crate) fn parse(f: &mut Fields<'_, '_>) -> Result<Option<MeasCard>, Diag> {
     let span = f.span();
     let analysis = f.word(format_args!("expected tran, ac or dc after .meas {USAGE}"))?;
     let analysis = match analysis.text.to_ascii_lowercase().as_str() {
@@ -184,13 +185,12 @@ pub(crate) fn parse(f: &mut Fields<'_, '_>) -> Result<MeasCard, Diag> {
         "ac" => MeasAnalysis::Ac,
         "dc" => MeasAnalysis::Dc,
         _ => {
-            return Err(f.error_at(
-                &analysis,
-                format!(
-                    "unknown .meas analysis '{}' (expected tran, ac or dc)",
-                    analysis.text
-                ),
-            ))
+            let message = format!(
+                "unknown .meas analysis '{}' (expected tran, ac or dc); measure ignored",
+                analysis.text
+            );
+            f.warn(&analysis, message);
+            return Ok(None);
         }
     };
     let name = f.word(format_args!("expected a measure name {USAGE}"))?;
@@ -206,12 +206,12 @@ pub(crate) fn parse(f: &mut Fields<'_, '_>) -> Result<MeasCard, Diag> {
         let func = f.word(format_args!("expected a measure function {USAGE}"))?;
         kind(f, &func, &name_text)?
     };
-    Ok(MeasCard {
+    Ok(Some(MeasCard {
         analysis,
         name: name_text,
         kind,
         span,
-    })
+    }))
 }
 
 fn kind(f: &mut Fields<'_, '_>, func: &Token<'_>, name: &str) -> Result<MeasKind, Diag> {
@@ -444,6 +444,12 @@ fn vector(f: &mut Fields<'_, '_>, name: &str) -> Result<MeasVector, Diag> {
         match f.next() {
             Some(t) if t.is_punct(')') => break,
             Some(t) if t.is_word() => args.push(t.text.to_ascii_lowercase()),
+            Some(t) if head.text.eq_ignore_ascii_case("par") => {
+                return Err(f.error_at(
+                    &t,
+                    format!("a par('…') expression in .meas {name} is not supported"),
+                ))
+            }
             Some(t) => {
                 return Err(f.error_at(
                     &t,

@@ -31,6 +31,13 @@ pub(crate) fn corpus_dir() -> Option<PathBuf> {
     }
 }
 
+/// Decks ngspice ships to exercise its own error messages: their faults are errors here too
+/// (exit 2 naming the fault), counted apart.
+const DELIBERATELY_MALFORMED: [(&str, &str); 1] = [(
+    "examples/measure/buggy-meas-tran.sp",
+    "a measure written `RIG` for `TRIG` (ngspice reports it and skips the measure)",
+)];
+
 #[derive(Debug, Deserialize)]
 struct SyntaxList {
     decks: Vec<String>,
@@ -79,11 +86,18 @@ fn every_syntax_deck_is_accepted_or_refused_by_feature() {
     let mut accepted = 0;
     let mut unsupported: Vec<(String, String)> = Vec::new();
     let mut complaints: Vec<(String, String)> = Vec::new();
+    let mut malformed = 0;
     for deck in &list.decks {
-        match check(&dir.join("syntax").join(deck)) {
-            Outcome::Accepted => accepted += 1,
-            Outcome::Unsupported(m) => unsupported.push((deck.clone(), m)),
-            Outcome::Complaint(m) => complaints.push((deck.clone(), m)),
+        let outcome = check(&dir.join("syntax").join(deck));
+        let fault = DELIBERATELY_MALFORMED.iter().find(|(d, _)| d == deck);
+        match (outcome, fault) {
+            (Outcome::Complaint(m), Some((_, why))) if m.contains("exit Some(2)") => {
+                eprintln!("  {deck}: refused as malformed, as meant ({why})");
+                malformed += 1;
+            }
+            (Outcome::Accepted, _) => accepted += 1,
+            (Outcome::Unsupported(m), _) => unsupported.push((deck.clone(), m)),
+            (Outcome::Complaint(m), _) => complaints.push((deck.clone(), m)),
         }
     }
     eprintln!("refused decks, by the feature they name:");
@@ -95,7 +109,8 @@ fn every_syntax_deck_is_accepted_or_refused_by_feature() {
     }
     eprintln!(
         "ngspice syntax corpus: {} decks: {accepted} accepted, {} refused naming an \
-         unsupported feature, {} refused with another complaint",
+         unsupported feature, {malformed} deliberately malformed and refused, {} refused with \
+         another complaint",
         list.decks.len(),
         unsupported.len(),
         complaints.len()

@@ -232,10 +232,10 @@ fn end_stops_and_control_blocks_are_skipped_with_a_warning() {
 
 #[test]
 fn unknown_dot_cards_warn_and_are_skipped() {
-    let p = ok("t\n.noise v(a) v1 dec 10 1 1k\n.frobnicate 1 2\nR1 a 0 1\n");
+    let p = ok("t\n.four 1k v(a)\n.frobnicate 1 2\nR1 a 0 1\n");
     assert_eq!(elements(&p).len(), 1);
     assert_eq!(p.warnings.len(), 2);
-    assert!(p.warnings[0].message.contains("'.noise' is not supported"));
+    assert!(p.warnings[0].message.contains("'.four' is not supported"));
     assert!(p.warnings[1].message.contains("unknown card '.frobnicate'"));
     assert_eq!(p.warnings[1].location.as_deref(), Some("t.cir:3:1"));
 }
