@@ -8,15 +8,18 @@
 
 pub mod analyses;
 mod checks;
+mod conditional;
 mod controlled;
 mod devices;
 mod diag;
 mod directives;
 pub mod elaborate;
+mod funcs;
 mod models;
 mod names;
 mod nodes;
 mod params;
+mod resistor_model;
 mod sources;
 mod subckt;
 pub mod topology;
@@ -34,7 +37,7 @@ pub type Node = Option<usize>;
 pub struct Resistor {
     pub name: String,
     pub nodes: [Node; 2],
-    /// Ohms, > 0.
+    /// Ohms, nonzero (negative: a negative resistance, as ngspice allows).
     pub resistance: f64,
 }
 

@@ -139,12 +139,35 @@ pub enum Item {
         vectors: Vec<String>,
         span: Span,
     },
+    /// `.func name(args) {body}`
+    Func(FuncDef),
+    /// `.global n1 n2`: nodes that keep their name inside every subcircuit
+    Global(Vec<String>, Span),
+    /// `.if (cond)` … [`.elseif (cond)` …] [`.else` …] `.endif`
+    If(Conditional),
     /// `.dc SRC start stop step [SRC2 start2 stop2 step2]`
     Dc(Box<DcCard>),
     /// `.ac dec|oct|lin N fstart fstop`
     Ac(Box<AcCard>),
     /// `.meas[ure] tran|ac|dc name …`
     Meas(Box<super::measure::MeasCard>),
+}
+
+/// `.func name(p1, p2) {body}`: a user function of expressions (parameters as written).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FuncDef {
+    pub name: String,
+    pub params: Vec<String>,
+    pub body: Expr,
+    pub span: Span,
+}
+
+/// `.if` … `.endif`: branches in order, each with its condition (`None` for `.else`) and the
+/// items it holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Conditional {
+    pub branches: Vec<(Option<Value>, Vec<Item>)>,
+    pub span: Span,
 }
 
 /// What one `.dc` sweep varies: an independent source's DC value, a `.param`, or the

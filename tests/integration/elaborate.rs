@@ -3,6 +3,7 @@
 //! below were observed with `ngspice -n -b -r out.raw` and `listing expand`, and
 //! `flattened_names_match_ngspice_rawfile` re-runs ngspice when it is on PATH.
 
+use super::support::resistance;
 use hemospice::circuit::elaborate::elaborate;
 use hemospice::circuit::{Circuit, Method};
 use hemospice::error::{ElabError, Warning};
@@ -200,14 +201,6 @@ fn err(items: Vec<Item>) -> ElabError {
         Ok(_) => panic!("elaboration should have failed"),
         Err(e) => e,
     }
-}
-
-fn resistance(c: &Circuit, name: &str) -> f64 {
-    c.resistors
-        .iter()
-        .find(|r| r.name == name)
-        .map(|r| r.resistance)
-        .unwrap_or_else(|| panic!("no resistor {name}"))
 }
 
 fn node_name(c: &Circuit, node: Option<usize>) -> &str {
@@ -552,7 +545,7 @@ fn nesting_is_bounded_not_a_stack_overflow() {
 // ---------------------------------------------------------------- element values
 
 #[test]
-fn zero_and_negative_values_are_errors_naming_the_element() {
+fn zero_and_negative_storage_values_are_errors_naming_the_element() {
     let base = || vec![v("V1", "in", "0", 1.0, 2)];
     let with = |item: Item| {
         let mut items = base();
@@ -565,11 +558,6 @@ fn zero_and_negative_values_are_errors_naming_the_element() {
         "resistor r1 has resistance 0; use a small value or a wire"
     );
     assert_eq!(e.location.as_deref(), Some("deck.cir:3:1"));
-    let e = with(r("R2", "in", "0", num(-5.0), 3));
-    assert!(
-        e.message.contains("resistor r2 has negative resistance -5"),
-        "{e}"
-    );
     let e = with(c("C1", "in", "0", num(0.0), 3));
     assert!(
         e.message.starts_with("capacitor c1 has capacitance 0"),

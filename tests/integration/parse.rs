@@ -172,13 +172,13 @@ fn continuation_lines_join_cards_and_keep_their_own_positions() {
     // The comment inside the card is kept, after the card.
     assert!(matches!(&p.deck.items[1], Item::Comment(c) if c == " a comment between"));
     // An error on a continuation line points at that line.
-    let e = err("t\nR1 a\n+ b\n+   zz\n");
+    let e = err("t\nR1 a\n+ b\n+   (\n");
     assert_eq!((e.line, e.col), (4, 5), "{e}");
     assert!(
         e.message.contains("expected a value for resistor R1"),
         "{e}"
     );
-    assert_eq!(e.source_line, "+   zz");
+    assert_eq!(e.source_line, "+   (");
     // A long chain of continuations is fine.
     let mut long = String::from("t\nV1 a 0 PWL(\n");
     for i in 0..20_000 {
@@ -232,10 +232,10 @@ fn end_stops_and_control_blocks_are_skipped_with_a_warning() {
 
 #[test]
 fn unknown_dot_cards_warn_and_are_skipped() {
-    let p = ok("t\n.noise v(a) v1 dec 10 1 1k\n.frobnicate 1 2\nR1 a 0 1\n");
+    let p = ok("t\n.four 1k v(a)\n.frobnicate 1 2\nR1 a 0 1\n");
     assert_eq!(elements(&p).len(), 1);
     assert_eq!(p.warnings.len(), 2);
-    assert!(p.warnings[0].message.contains("'.noise' is not supported"));
+    assert!(p.warnings[0].message.contains("'.four' is not supported"));
     assert!(p.warnings[1].message.contains("unknown card '.frobnicate'"));
     assert_eq!(p.warnings[1].location.as_deref(), Some("t.cir:3:1"));
 }
@@ -637,7 +637,7 @@ const MALFORMED: &[(&str, usize, usize, &str)] = &[
         "t\nR1 a b\n",
         2,
         8,
-        "expected a value for resistor R1 (R n+ n- value)",
+        "expected a value for resistor R1 (R n+ n- [model] value [m=n] [tc1=…])",
     ),
     ("t\nR1 a\n", 2, 6, "expected node n- for resistor R1"),
     (
@@ -647,16 +647,10 @@ const MALFORMED: &[(&str, usize, usize, &str)] = &[
         "extra field 'zz' after resistor R1 value",
     ),
     (
-        "t\nR1 a b 1k tc1=0.1\n",
+        "t\nR1 a b 1k foo=0.1\n",
         2,
         11,
-        "unknown parameter 'tc1' for resistor R1",
-    ),
-    (
-        "t\nR1 a b xyz\n",
-        2,
-        8,
-        "expected a value for resistor R1 (R n+ n- value), found 'xyz'",
+        "unknown parameter 'foo' for resistor R1",
     ),
     ("t\nR1 a b 1e999\n", 2, 8, "out of range"),
     ("t\nR1 a b inf\n", 2, 8, "'inf' is not a finite number"),
@@ -664,7 +658,7 @@ const MALFORMED: &[(&str, usize, usize, &str)] = &[
         "t\nQ1 c b e qmod\n",
         2,
         1,
-        "unsupported element type 'Q' in 'Q1': supported elements are R",
+        "BJT element Q1 is not supported: supported elements are R",
     ),
     ("t\nV1 a 0 PWL(0 1 2 3\n", 2, 11, "unclosed '(' in PWL"),
     (
@@ -678,7 +672,7 @@ const MALFORMED: &[(&str, usize, usize, &str)] = &[
         "t\nV1 a 0 EXP(0 1)\n",
         2,
         8,
-        "unsupported source function 'EXP'",
+        "source function EXP of voltage source V1 is not supported",
     ),
     (
         "t\nV1 a 0 5 r=1\n",
@@ -711,7 +705,12 @@ const MALFORMED: &[(&str, usize, usize, &str)] = &[
     ("t\n.param a\n", 2, 10, "expected '=' after 'a' in .param"),
     ("t\nR1 a b {(1+2}\n", 2, 9, "unclosed '(' in expression"),
     ("t\nR1 a b {1+2\n", 2, 8, "unclosed '{'"),
-    ("t\nC1 a b 1u ic=\n", 2, 15, "expected a value after ic="),
+    (
+        "t\nC1 a b 1u ic=\n",
+        2,
+        15,
+        "expected a value after 'ic=' for capacitor C1",
+    ),
     (
         "t\nX1\n",
         2,
@@ -760,7 +759,7 @@ fn error_display_shows_the_line_and_a_caret() {
 }
 
 #[test]
-fn empty_title_only_and_invalid_utf8() {
+fn empty_title_only_and_binary() {
     let e = err("");
     assert!(e.message.contains("empty deck"));
     assert!(err("  \n\n").message.contains("empty deck"));
@@ -768,9 +767,9 @@ fn empty_title_only_and_invalid_utf8() {
     assert_eq!(p.deck.title, "just a title");
     assert!(p.deck.items.is_empty());
 
-    let e = parse_bytes(b"title\nR1 a b 1k\nR2 a \xc3\x28 b\n", "bin.cir").unwrap_err();
-    assert_eq!((e.file.as_str(), e.line, e.col), ("bin.cir", 3, 6));
-    assert!(e.message.contains("invalid UTF-8"));
+    let e = parse_bytes(b"title\nR1 a b 1k\nR2 a \xc3\x28 b\x00\n", "bin.cir").unwrap_err();
+    assert_eq!((e.file.as_str(), e.line, e.col), ("bin.cir", 3, 10));
+    assert!(e.message.contains("control character U+0000"));
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("garbage.cir");
     fs::write(
@@ -779,8 +778,8 @@ fn empty_title_only_and_invalid_utf8() {
     )
     .unwrap();
     let e = parse_file(&path).unwrap_err();
-    assert_eq!((e.line, e.col), (2, 1));
-    assert!(e.message.contains("invalid UTF-8"));
+    assert_eq!((e.line, e.col), (1, 1));
+    assert!(e.message.contains("control character U+007F"));
 }
 
 #[test]
@@ -1085,7 +1084,6 @@ const CONTROLLED_ERRORS: &[(&str, usize, usize, &str)] = &[
         11,
         "expected an expression for behavioural source B1",
     ),
-    ("t\nB1 a 0 V=1 + foo(2)\n", 2, 14, "unknown function 'foo'"),
     ("t\nB1 a 0 V=(1+2\n", 2, 10, "unclosed '(' in expression"),
     ("t\nB1 a 0 V=1+2)\n", 2, 13, "unmatched ')'"),
     ("t\nB1 a 0 V=v(a) > 0 ? 2\n", 2, 19, "'?' without ':'"),
@@ -1094,7 +1092,7 @@ const CONTROLLED_ERRORS: &[(&str, usize, usize, &str)] = &[
         "t\nB1 a 0 V=min(1)\n",
         2,
         10,
-        "function 'min' takes 2 arguments, found 1",
+        "function 'min' with one argument is not supported",
     ),
     (
         "t\nB1 a 0 V=ddt(v(a))\n",

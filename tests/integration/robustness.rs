@@ -93,7 +93,7 @@ const CATALOGUE: &[Case] = &[
     parse_case(
         "unknown element letter",
         "t\nR1 1 0 1k\nQ1 1 2 3 mod\n.end\n",
-        &["unsupported element type 'Q'", "Q1"],
+        &["BJT element Q1 is not supported"],
         3,
         1,
     ),
@@ -118,19 +118,17 @@ const CATALOGUE: &[Case] = &[
         2,
         11,
     ),
-    parse_case(
-        "malformed number",
+    elab_case(
+        "a word that is no parameter or model as a resistor value",
         "t\nR1 1 0 abc\n.end\n",
-        &["expected a value for resistor R1", "'abc'"],
+        &["resistor r1: abc is neither a .param nor a resistor model"],
         2,
-        8,
     ),
-    parse_case(
+    elab_case(
         "suffix with no digits",
         "t\nR1 1 0 k\n.end\n",
-        &["expected a value for resistor R1", "'k'"],
+        &["resistor r1: k is neither a .param nor a resistor model"],
         2,
-        8,
     ),
     parse_case(
         "number overflow",
@@ -160,7 +158,7 @@ const CATALOGUE: &[Case] = &[
     elab_case(
         "unknown parameter",
         "t\nV1 1 0 1\nR1 1 0 {rr}\n.end\n",
-        &["unknown parameter rr", "resistor r1"],
+        &["resistor r1: rr is neither a .param nor a resistor model"],
         3,
     ),
     elab_case(
@@ -281,12 +279,6 @@ const CATALOGUE: &[Case] = &[
         "zero resistance",
         "t\nV1 1 0 1\nR1 1 0 0\n.end\n",
         &["resistor r1 has resistance 0"],
-        3,
-    ),
-    elab_case(
-        "negative resistance",
-        "t\nV1 1 0 1\nR1 1 0 -1k\n.end\n",
-        &["resistor r1 has negative resistance -1000"],
         3,
     ),
     elab_case(
@@ -427,11 +419,15 @@ fn every_catalogued_bad_deck_exits_2_with_a_located_message() {
 }
 
 #[test]
-fn invalid_utf8_is_located_at_its_first_bad_byte() {
-    let (code, err) = check(b"title\nR1 1 0 1k\nR2 1 0 \xe9t\n");
+fn latin1_text_and_a_dos_eof_byte_are_read_as_ngspice_reads_them() {
+    let (code, err) = check(b"title\n* caf\xe9 \xb0C\nV1 1 0 2\xb5 ; \xe9t\xe9\nR1 1 0 1k\n\x1a");
+    assert_eq!(code, 0, "{err}");
+    let (code, err) = check(b"title\n* caf\xe9\nR1 1 0 1k\nR2 1 0 1k\x85\n");
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("deck.cir:3:8: error: invalid UTF-8"), "{err}");
-    assert!(err.lines().any(|l| l.trim_start() == "|        ^"), "{err}");
+    assert!(
+        err.contains("deck.cir:4:10: error: control character U+0085"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -448,7 +444,7 @@ fn binary_garbage_is_rejected_not_crashed_on() {
     let (code, err) = check(&bytes);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("deck.cir:1:"), "{err}");
-    assert!(err.contains("invalid UTF-8"), "{err}");
+    assert!(err.contains("control character"), "{err}");
 }
 
 #[test]
