@@ -6,9 +6,9 @@ cycle [k*T, (k+1)*T] of each probe (max = SBP, min = DBP, time-weighted mean = M
 same for the cycle before (the change), pd_pa = MAP_down / MAP_up, the translesional
 gradient p_up - p_down (mean and peak), the LV peak pressure and the cardiac output.
 
-It serves two jobs: the reference numbers for docs/sweeps.md while hemospice cannot run
-B sources, and the ngspice side of the sweep speed comparison (it prints the wall time of
-the ngspice runs alone, and the sum of their per-run times). With --json DIR it also writes
+It serves two jobs: an independent check of `hemospice sweep`'s numbers (docs/physiology.md
+quotes the largest difference), and the ngspice side of the sweep speed comparison (it
+prints the wall time of the ngspice runs alone, and the sum of their per-run times). With --json DIR it also writes
 DIR/sweep.json in hemospice's sweep format, so `hemospice sweep merge DIR --out OUT` draws
 the same charts from ngspice's numbers.
 
