@@ -6,7 +6,7 @@
 //! second-order generalized-α method, so its results carry an error of order dt² that ours
 //! (a converged variable-step run, `imported_decks_are_converged`) does not. Running
 //! svZeroDSolver itself at 2, 4, 8 and 16 times finer steps converges on ours in every case
-//! listed in [`ACCURACY`] (the table in README.md).
+//! listed in [`ACCURACY`] (the table in docs/zerod.md).
 
 use crate::support::have_ngspice;
 use hemospice::zerod::{self, compare, config, timing::Accuracy, Table};
@@ -45,21 +45,6 @@ const SUPPORTED_BLOCKS: &[&str] = &[
     "ChamberElastanceInductor",
     "ChamberElastanceInductorExponential",
     "LinearElastanceChamber",
-];
-
-/// Cases whose decks need behavioural or controlled sources (B, F, G elements: stenosis,
-/// valves, chambers, a time-varying resistance). Until hemospice runs those elements they
-/// are pending (reported, not failed); ngspice checks their decks meanwhile
-/// (`imported_decks_run_in_ngspice`).
-const NEEDS_CONTROLLED_SOURCES: &[&str] = &[
-    "steadyFlow_stenosis_R",
-    "pulsatileFlow_CStenosis_steadyPressure",
-    "pulsatileFlow_CStenosis_steadyPressure_definedPeriod",
-    "pulsatileFlow_R_coronary_varres",
-    "valve_tanh",
-    "chamber_elastance_inductor",
-    "piecewise_Chamber_and_Valve",
-    "closed_loop_two_hill",
 ];
 
 /// Cases the importer refuses, and a word its message must contain.
@@ -315,16 +300,6 @@ fn case_names(dir: &Path) -> Vec<String> {
     names
 }
 
-/// An error from a deck element hemospice does not run yet: one of the importer's
-/// behavioural (`b_…`) or controlled (`f_…`, `g_…`) sources.
-fn is_pending(message: &str) -> bool {
-    let m = message.to_ascii_lowercase();
-    m.contains("support")
-        && ["'b_", "'f_", "'g_", " b_", " f_", " g_"]
-            .iter()
-            .any(|p| m.contains(p))
-}
-
 #[test]
 fn svzerod_cases_agree_with_their_references() {
     let Some(dir) = cases_dir() else { return };
@@ -338,7 +313,6 @@ fn svzerod_cases_agree_with_their_references() {
             .join(", ")
     );
     let mut failures = Vec::new();
-    let mut pending = Vec::new();
     println!(
         "{:<52} {:>10} {:>10} {:>10}  status",
         "case", "pressure", "flow", "other"
@@ -365,14 +339,6 @@ fn svzerod_cases_agree_with_their_references() {
         };
         let outcome = match zerod::run(&config, &case) {
             Ok(o) => o,
-            Err(e)
-                if NEEDS_CONTROLLED_SOURCES.contains(&case.as_str())
-                    && is_pending(&e.to_string()) =>
-            {
-                println!("{case:<52} pending: hemospice does not run its B/F/G elements yet");
-                pending.push(case);
-                continue;
-            }
             Err(e) => {
                 failures.push(format!("{case}: {e}"));
                 continue;
@@ -388,7 +354,7 @@ fn svzerod_cases_agree_with_their_references() {
         );
         if !want.why.is_empty() {
             println!(
-                "    allowed {:.0e} / {:.0e} / {:.0e}: {}",
+                "    allowed {:.1e} / {:.1e} / {:.1e}: {}",
                 want.pressure, want.flow, want.other, want.why
             );
         }
@@ -399,9 +365,6 @@ fn svzerod_cases_agree_with_their_references() {
                 want.pressure, want.flow, want.other
             ));
         }
-    }
-    if !pending.is_empty() {
-        println!("pending (need B/F/G elements): {}", pending.join(", "));
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
@@ -427,7 +390,6 @@ fn imported_decks_are_converged() {
             zerod::run_with(&config, &case, tight),
         ) {
             (Ok(a), Ok(b)) => (a, b),
-            (Err(e), _) | (_, Err(e)) if is_pending(&e.to_string()) => continue,
             (Err(e), _) | (_, Err(e)) => panic!("{case}: {e}"),
         };
         let want = expectation(&case);
@@ -467,10 +429,9 @@ fn ngspice_table(config: &config::Config, case: &str, deck: &str, dir: &Path) ->
         .table
 }
 
-/// Every imported deck runs in ngspice 39.3 unchanged. Where hemospice runs it too, the two
-/// agree at the golden suite's rule (each series' largest difference within 1e-3 of its
-/// swing, its RMS within 1e-4); where hemospice cannot yet (B/F/G elements), ngspice's answer
-/// must agree with svZeroD's reference as closely as the case's [`ACCURACY`] asks.
+/// Every imported deck runs in ngspice 39.3 unchanged, and hemospice and ngspice agree on
+/// it at the golden suite's rule (each series' largest difference within 1e-3 of its swing,
+/// its RMS within 1e-4).
 #[test]
 fn imported_decks_run_in_ngspice() {
     let Some(dir) = cases_dir() else { return };
@@ -483,34 +444,15 @@ fn imported_decks_run_in_ngspice() {
             continue;
         }
         let config = zerod::read_config(&dir.join(format!("{case}.json"))).expect("config");
-        let ours = zerod::run(&config, &case);
-        let deck = match &ours {
-            Ok(o) => o.imported.deck.clone(),
-            Err(_) => zerod::import(&config, &case).deck,
-        };
-        let theirs = ngspice_table(&config, &case, &deck, work.path());
-        match ours {
-            Ok(o) => {
-                let (worst_max, worst_rms) = golden_rule(&theirs, &o.table);
-                println!("{case:<52} vs ngspice: max {worst_max:.2e} rms {worst_rms:.2e}");
-                assert!(
-                    worst_max <= 1e-3 && worst_rms <= 1e-4,
-                    "{case}: hemospice and ngspice differ by {worst_max:.2e} of a swing \
-                     (RMS {worst_rms:.2e})"
-                );
-            }
-            Err(e) if is_pending(&e.to_string()) => {
-                let want = expectation(&case);
-                let (p, q, o, problems) = errors(&reference(&dir, &case), &theirs, want.skip);
-                println!("{case:<52} ngspice vs svZeroD: {p:.2e} {q:.2e} {o:.2e}");
-                assert!(
-                    problems.is_empty() && p <= want.pressure && q <= want.flow && o <= want.other,
-                    "{case}: ngspice on the imported deck: pressure {p:.2e}, flow {q:.2e}, \
-                     other {o:.2e} {problems:?}"
-                );
-            }
-            Err(e) => panic!("{case}: {e}"),
-        }
+        let ours = zerod::run(&config, &case).unwrap_or_else(|e| panic!("{case}: {e}"));
+        let theirs = ngspice_table(&config, &case, &ours.imported.deck, work.path());
+        let (worst_max, worst_rms) = golden_rule(&theirs, &ours.table);
+        println!("{case:<52} vs ngspice: max {worst_max:.2e} rms {worst_rms:.2e}");
+        assert!(
+            worst_max <= 1e-3 && worst_rms <= 1e-4,
+            "{case}: hemospice and ngspice differ by {worst_max:.2e} of a swing \
+             (RMS {worst_rms:.2e})"
+        );
     }
 }
 
@@ -683,8 +625,8 @@ fn a_bifurcation_splits_the_flow_by_conductance() {
     }
 }
 
-/// Steady stenosis: ΔP = R·Q + S·|Q|·Q, for forward and reverse flow (hemospice runs it once
-/// it runs B elements; ngspice checks the deck now).
+/// Steady stenosis: ΔP = R·Q + S·|Q|·Q, for forward and reverse flow, in hemospice and (when
+/// installed) in ngspice on the same deck.
 #[test]
 fn steady_stenosis_loses_s_q_abs_q() {
     let (r, s, rd, pd) = (100.0, 40.0, 100.0, 1000.0);
@@ -694,14 +636,8 @@ fn steady_stenosis_loses_s_q_abs_q() {
         let config = config::parse(&text).expect("config");
         let p_out = pd + q * rd;
         let p_in = p_out + r * q + s * q.abs() * q;
-        let mut tables = Vec::new();
-        match zerod::run(&config, "inline") {
-            Ok(o) => tables.push(("hemospice", o.table)),
-            Err(e) if is_pending(&e.to_string()) => {
-                println!("stenosis: pending in hemospice ({e})");
-            }
-            Err(e) => panic!("{e}"),
-        }
+        let ours = zerod::run(&config, "inline").expect("runs");
+        let mut tables = vec![("hemospice", ours.table)];
         if have_ngspice() {
             let work = tempfile::tempdir().expect("temp dir");
             let deck = zerod::import(&config, "inline").deck;
@@ -967,12 +903,8 @@ fn steady_flow_through_closed_loop_rcr_and_rc_vessel() {
     let p_j2 = p_b_out + q * rpd;
     let p_j1 = p_j2 + q * (rp + rd);
     let p_in = p_j1 + q * r0;
-    let mut tables = Vec::new();
-    match zerod::run(&config, "inline") {
-        Ok(o) => tables.push(("hemospice", o.table)),
-        Err(e) if is_pending(&e.to_string()) => println!("RC vessel: pending in hemospice ({e})"),
-        Err(e) => panic!("{e}"),
-    }
+    let ours = zerod::run(&config, "inline").expect("runs");
+    let mut tables = vec![("hemospice", ours.table)];
     if have_ngspice() {
         let work = tempfile::tempdir().expect("temp dir");
         let deck = zerod::import(&config, "inline").deck;
