@@ -6,8 +6,8 @@
 //! expansion loss reproduces the quadratic drop at its simulated peak flow; the same deck in
 //! ngspice gives the same systolic/diastolic pressures along the aorta. The default deck's
 //! mean pulmonary flow balances its aortic flow, without a pulmonary-valve spike. The
-//! elastance heart's closed loop meets issue 18's healthy targets in ngspice (and in
-//! hemospice once it runs B/F sources), and a Young–Tsai stenosis deck runs in ngspice.
+//! elastance heart's closed loop meets issue 18's healthy targets in ngspice and in
+//! hemospice, and a Young–Tsai stenosis deck runs in ngspice.
 
 use crate::support::have_ngspice;
 use hemospice::arterial::{
@@ -441,8 +441,8 @@ fn valve_flow(waves: &Waveforms, sensor: &str) -> (f64, f64) {
 
 /// The default (PWL) deck: its pulmonary values balance the loop's mean flows within 5 %
 /// (measured 0.44 %: 92.74 aortic, 93.15 pulmonary ml/s), and the pulmonary valve's peak
-/// flow stays below twice the aortic one (measured 598 vs 432 ml/s; 960 with the previous
-/// 3.8 ml/mmHg at the valve).
+/// flow stays below twice the aortic one (measured 598 vs 432 ml/s; 960 with 3.8 ml/mmHg
+/// at the valve).
 #[test]
 fn default_deck_balances_its_flows() {
     let waves = hemospice::simulate_file(Path::new(NETLIST)).unwrap_or_else(|e| panic!("{e}"));
@@ -472,8 +472,12 @@ fn assert_healthy_elastance(waves: &Waveforms, who: &str) {
         (115.0..=125.0).contains(&asc.max) && (65.0..=75.0).contains(&asc.min),
         "{who}: ascending aorta {asc:?}"
     );
-    let (aortic, _) = valve_flow(waves, "i(vlv)");
-    let (pulmonary, _) = valve_flow(waves, "i(vrv)");
+    let (aortic, aortic_peak) = valve_flow(waves, "i(vlv)");
+    let (pulmonary, pulmonary_peak) = valve_flow(waves, "i(vrv)");
+    assert!(
+        pulmonary_peak <= 2.0 * aortic_peak,
+        "{who}: pulmonary-valve spike: peak {pulmonary_peak} vs aortic {aortic_peak} ml/s"
+    );
     let co = aortic * 0.06;
     assert!(
         (4.5..=6.0).contains(&co),
