@@ -373,8 +373,6 @@ impl ReducedNewton {
     }
 
     /// Solve one time point into `state.x`; returns the iterations spent.
-    // `k` indexes several parallel per-junction arrays at once.
-    #[allow(clippy::needless_range_loop)]
     pub fn solve(
         &mut self,
         sys: &mut System,
@@ -467,6 +465,7 @@ impl ReducedNewton {
 
     /// The junction-space Newton at the current factorisation, the lagged sources (if any)
     /// held at their values.
+    // `k` indexes several parallel per-junction arrays at once.
     #[allow(clippy::needless_range_loop)]
     fn solve_dense(
         &mut self,
