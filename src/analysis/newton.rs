@@ -175,11 +175,7 @@ fn behavioural_unconverged(
     time: f64,
     options: &SimOptions,
 ) -> Option<Option<String>> {
-    let tol = Tolerances {
-        reltol: options.reltol,
-        vntol: options.vntol,
-        abstol: options.abstol,
-    };
+    let tol = Tolerances::of(options);
     let name = sys.behavioural.first_unconverged(new, time, &tol)?;
     Some(Some(name.to_string()))
 }

@@ -439,11 +439,7 @@ impl ReducedNewton {
         time: f64,
         options: &SimOptions,
     ) -> Result<f64, ReducedFailure> {
-        let tol = Tolerances {
-            reltol: options.reltol,
-            vntol: options.vntol,
-            abstol: options.abstol,
-        };
+        let tol = Tolerances::of(options);
         let lagged = &mut self.lagged;
         let mut moved = 0.0f64;
         for (source, old) in (sys.behavioural.nonlinear.iter_mut()).zip(&mut lagged.value) {
@@ -456,8 +452,7 @@ impl ReducedNewton {
             if !new.is_finite() {
                 return Err(ReducedFailure::Fallback);
             }
-            let bound = tol.reltol * new.abs().max(old.abs()) + source.floor(&tol);
-            moved = moved.max((new - *old).abs() / bound);
+            moved = moved.max((new - *old).abs() / source.value_tolerance(*old, new, &tol));
             *old = new;
         }
         Ok(moved)
@@ -636,11 +631,7 @@ impl ReducedNewton {
         time: f64,
         options: &SimOptions,
     ) -> Option<String> {
-        let tol = Tolerances {
-            reltol: options.reltol,
-            vntol: options.vntol,
-            abstol: options.abstol,
-        };
+        let tol = Tolerances::of(options);
         let (b, mj) = (&self.behavioural, self.junctions);
         let sources = sys.behavioural.nonlinear.iter_mut().take(b.first.len());
         for (e, source) in sources.enumerate() {
@@ -648,9 +639,7 @@ impl ReducedNewton {
             let end = b.first.get(e + 1).map_or(b.at.len(), |&f| f - mj);
             let old = b.value[e];
             let settled = match source.value_at(&at[start..end], time) {
-                Ok(new) => {
-                    (new - old).abs() <= tol.reltol * new.abs().max(old.abs()) + source.floor(&tol)
-                }
+                Ok(new) => (new - old).abs() <= source.value_tolerance(old, new, &tol),
                 Err(_) => false,
             };
             if !settled {

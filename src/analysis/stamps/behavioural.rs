@@ -90,12 +90,14 @@ impl BehaviouralStamp {
         result.map_err(|e| self.fault(e))
     }
 
-    /// The convergence floor of its value: VNTOL for a voltage, ABSTOL for a current.
-    pub fn floor(&self, tol: &Tolerances) -> f64 {
-        match self.output {
+    /// How far its value may move between two iterations, `old` and `new`, and count as
+    /// converged: RELTOL of the larger plus VNTOL for a voltage, ABSTOL for a current.
+    pub fn value_tolerance(&self, old: f64, new: f64, tol: &Tolerances) -> f64 {
+        let floor = match self.output {
             Output::Voltage => tol.vntol,
             Output::Current => tol.abstol,
-        }
+        };
+        tol.reltol * new.abs().max(old.abs()) + floor
     }
 
     fn fault(&self, error: DomainError) -> EvalFault {
@@ -179,8 +181,7 @@ impl BehaviouralStamp {
         else {
             return false;
         };
-        let floor = self.floor(tol);
-        (f - self.last).abs() <= tol.reltol * f.abs().max(self.last.abs()) + floor
+        (f - self.last).abs() <= self.value_tolerance(self.last, f, tol)
     }
 }
 
@@ -190,6 +191,17 @@ pub struct Tolerances {
     pub reltol: f64,
     pub vntol: f64,
     pub abstol: f64,
+}
+
+impl Tolerances {
+    /// The deck's RELTOL, VNTOL and ABSTOL.
+    pub fn of(options: &crate::circuit::SimOptions) -> Self {
+        Tolerances {
+            reltol: options.reltol,
+            vntol: options.vntol,
+            abstol: options.abstol,
+        }
+    }
 }
 
 /// Every behavioural source of the system: those that read the solution, and those that
