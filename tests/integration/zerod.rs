@@ -403,6 +403,19 @@ fn imported_decks_are_converged() {
     }
 }
 
+/// The result tables of `config` from hemospice, and from ngspice on the imported deck when
+/// it is installed.
+fn hemospice_and_ngspice(config: &config::Config, case: &str) -> Vec<(&'static str, Table)> {
+    let ours = zerod::run(config, "inline").expect("runs");
+    let mut tables = vec![("hemospice", ours.table)];
+    if have_ngspice() {
+        let work = tempfile::tempdir().expect("temp dir");
+        let deck = zerod::import(config, "inline").deck;
+        tables.push(("ngspice", ngspice_table(config, case, &deck, work.path())));
+    }
+    tables
+}
+
 fn ngspice_table(config: &config::Config, case: &str, deck: &str, dir: &Path) -> Table {
     let cir = dir.join(format!("{case}.cir"));
     let raw = dir.join(format!("{case}.raw"));
@@ -636,17 +649,7 @@ fn steady_stenosis_loses_s_q_abs_q() {
         let config = config::parse(&text).expect("config");
         let p_out = pd + q * rd;
         let p_in = p_out + r * q + s * q.abs() * q;
-        let ours = zerod::run(&config, "inline").expect("runs");
-        let mut tables = vec![("hemospice", ours.table)];
-        if have_ngspice() {
-            let work = tempfile::tempdir().expect("temp dir");
-            let deck = zerod::import(&config, "inline").deck;
-            tables.push((
-                "ngspice",
-                ngspice_table(&config, "stenosis", &deck, work.path()),
-            ));
-        }
-        for (who, table) in tables {
+        for (who, table) in hemospice_and_ngspice(&config, "stenosis") {
             for (_, v) in rows(&table, "v") {
                 assert_close(v[2], p_in, &format!("{who}: inlet pressure at Q = {q}"));
                 assert_close(v[3], p_out, &format!("{who}: outlet pressure at Q = {q}"));
@@ -903,17 +906,7 @@ fn steady_flow_through_closed_loop_rcr_and_rc_vessel() {
     let p_j2 = p_b_out + q * rpd;
     let p_j1 = p_j2 + q * (rp + rd);
     let p_in = p_j1 + q * r0;
-    let ours = zerod::run(&config, "inline").expect("runs");
-    let mut tables = vec![("hemospice", ours.table)];
-    if have_ngspice() {
-        let work = tempfile::tempdir().expect("temp dir");
-        let deck = zerod::import(&config, "inline").deck;
-        tables.push((
-            "ngspice",
-            ngspice_table(&config, "loop", &deck, work.path()),
-        ));
-    }
-    for (who, table) in tables {
+    for (who, table) in hemospice_and_ngspice(&config, "loop") {
         for (_, v) in rows(&table, "a") {
             assert_close(v[2], p_in, &format!("{who}: a inlet"));
             assert_close(v[3], p_j1, &format!("{who}: J1"));
