@@ -40,6 +40,8 @@ enum Command {
     Demo(cli::demo::Args),
     /// Sweep stenosis percentages over arteries, in parallel
     Sweep(cli::sweep::Args),
+    /// Input impedance of the arterial tree at the aortic root (.ac, heart removed)
+    Impedance(cli::impedance::Args),
     /// svZeroDSolver models: import as SPICE decks, run, compare results
     Zerod(cli::zerod::Args),
 }
@@ -62,6 +64,7 @@ fn main() -> ExitCode {
         Command::Arterial(a) => cli::arterial::execute(a),
         Command::Demo(a) => cli::demo::execute(a),
         Command::Sweep(a) => cli::sweep::execute(a),
+        Command::Impedance(a) => cli::impedance::execute(a),
         Command::Zerod(a) => cli::zerod::execute(a),
     };
     match result {

@@ -166,33 +166,14 @@ pub struct PlacedStenosis {
 /// order, for the linear stenosis model (see [`super::expansion::healthy_peak_flows`]), and
 /// is empty for the Young–Tsai model.
 pub fn build(opts: &ArterialOptions, healthy_peak_flows: &[f64]) -> Result<Generated, String> {
-    opts.validate()?;
-    let resolved = resolve_all(&opts.stenoses)?;
-    let flows_needed = match opts.stenosis_model {
-        StenosisModel::Linear => resolved.len(),
-        StenosisModel::YoungTsai => 0,
-    };
-    if flows_needed != healthy_peak_flows.len() {
-        return Err(format!(
-            "{flows_needed} stenoses need a healthy peak flow, but {} were given",
-            healthy_peak_flows.len()
-        ));
-    }
-    let stenoses: Vec<PlacedStenosis> = resolved
-        .into_iter()
-        .enumerate()
-        .map(|(i, stenosis)| PlacedStenosis {
-            stenosis,
-            healthy_peak_flow: healthy_peak_flows.get(i).copied().unwrap_or(f64::NAN),
-        })
-        .collect();
+    let stenoses = place_stenoses(opts, healthy_peak_flows)?;
     let period = opts.period();
     let init = initial_state(opts.heart);
     let mut cards: Vec<Card> = heart_cards(opts, period, &init);
     for v in &VESSELS {
         cards.extend(vessel_cards(v, opts, &stenoses, period, &init)?);
     }
-    cards.extend(bed_items(&init).into_iter().map(Card::from));
+    cards.extend(bed_items(&init, "venous").into_iter().map(Card::from));
     cards.extend(return_items(&init).into_iter().map(Card::from));
     cards.extend(analysis_items(opts, period).into_iter().map(Card::from));
     let volume = elastance::circuit_volume(&cards);
@@ -206,6 +187,33 @@ pub fn build(opts: &ArterialOptions, healthy_peak_flows: &[f64]) -> Result<Gener
             .to_string(),
         cards: all,
     })
+}
+
+/// `opts`' stenoses, checked and resolved, each with its healthy peak flow (see [`build`]).
+pub(super) fn place_stenoses(
+    opts: &ArterialOptions,
+    healthy_peak_flows: &[f64],
+) -> Result<Vec<PlacedStenosis>, String> {
+    opts.validate()?;
+    let resolved = resolve_all(&opts.stenoses)?;
+    let flows_needed = match opts.stenosis_model {
+        StenosisModel::Linear => resolved.len(),
+        StenosisModel::YoungTsai => 0,
+    };
+    if flows_needed != healthy_peak_flows.len() {
+        return Err(format!(
+            "{flows_needed} stenoses need a healthy peak flow, but {} were given",
+            healthy_peak_flows.len()
+        ));
+    }
+    Ok(resolved
+        .into_iter()
+        .enumerate()
+        .map(|(i, stenosis)| PlacedStenosis {
+            stenosis,
+            healthy_peak_flow: healthy_peak_flows.get(i).copied().unwrap_or(f64::NAN),
+        })
+        .collect())
 }
 
 /// The initial capacitor voltages of the deck for `heart`.
@@ -273,7 +281,9 @@ fn heart_cards(opts: &ArterialOptions, period: f64, init: &InitialState) -> Vec<
     cards
 }
 
-fn vessel_cards(
+/// The cards of vessel `v`: its segments (with any stenosis of `stenoses`) and, when
+/// `opts.wall_motion` says so, its wall-motion source.
+pub(super) fn vessel_cards(
     v: &Vessel,
     opts: &ArterialOptions,
     stenoses: &[PlacedStenosis],
@@ -403,7 +413,8 @@ fn stenosed_cards(
     }
 }
 
-fn bed_items(init: &InitialState) -> Vec<Item> {
+/// The 23 windkessel beds, their distal resistors ending at `venous`.
+pub(super) fn bed_items(init: &InitialState, venous: &str) -> Vec<Item> {
     let mut items = vec![section(
         "peripheral beds: 3-element windkessels to the venous node (paper: Vcc3)",
     )];
@@ -423,7 +434,7 @@ fn bed_items(init: &InitialState) -> Vec<Item> {
             c,
             init.bed,
         ));
-        items.push(resistor(format!("Rdist_{}", bed.name), &wk, "venous", rd));
+        items.push(resistor(format!("Rdist_{}", bed.name), &wk, venous, rd));
     }
     items
 }

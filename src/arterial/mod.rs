@@ -9,7 +9,9 @@
 //! PWL, valves), [`elastance`] (the time-varying-elastance ventricles), [`periphery`]
 //! (windkessels, return path), [`wall_motion`], [`stenosis`], [`expansion`] (a stenosis'
 //! linearised convective loss), [`young_tsai`] (the flow-dependent stenosis drop as a B
-//! source), [`build`] (the deck) and [`header`] (its provenance comment).
+//! source), [`build`] (the deck) and [`header`] (its provenance comment); [`impedance`] builds
+//! the tree's input-impedance deck (heart removed, 1 ml/s AC at the aortic root) and
+//! [`spectrum`] solves it and gives its characteristic figures.
 //!
 //! Two hearts: the paper's prescribed-pressure PWL ventricles (the default) and
 //! time-varying elastances in a closed loop that conserves blood volume
@@ -31,8 +33,10 @@ pub mod elastance;
 pub mod expansion;
 pub mod header;
 pub mod heart;
+pub mod impedance;
 pub mod lumped;
 pub mod periphery;
+pub mod spectrum;
 pub mod stenosis;
 pub mod wall_motion;
 pub mod young_tsai;
@@ -104,14 +108,20 @@ impl ArterialOptions {
 /// deck once (their expansion loss is linearised at its peak flows). Errors:
 /// [`Error::Usage`] naming the offending option, or [`Error::Sim`] if that healthy run fails.
 pub fn generate(opts: &ArterialOptions) -> Result<build::Generated, Error> {
+    let flows = stenosis_flows(opts)?;
+    build::build(opts, &flows).map_err(Error::Usage)
+}
+
+/// The healthy peak flow through each of `opts`' stenosed segments when the linear model
+/// needs it (one simulation of the healthy deck), else none.
+fn stenosis_flows(opts: &ArterialOptions) -> Result<Vec<f64>, Error> {
     opts.validate().map_err(Error::Usage)?;
     let stenoses = stenosis::resolve_all(&opts.stenoses).map_err(Error::Usage)?;
     if stenoses.is_empty() || opts.stenosis_model == StenosisModel::YoungTsai {
-        return build::build(opts, &[]).map_err(Error::Usage);
+        return Ok(Vec::new());
     }
     let segments: Vec<(&str, usize)> = stenoses.iter().map(|s| (s.key, s.segment)).collect();
-    let flows = expansion::healthy_peak_flows(opts, &segments)?;
-    build::build(opts, &flows).map_err(Error::Usage)
+    expansion::healthy_peak_flows(opts, &segments)
 }
 
 /// The deck text for `opts`, as ngspice 39.3 reads it (what `hemospice arterial` writes).

@@ -10,6 +10,7 @@ pub mod arterial;
 pub mod check;
 pub mod compare;
 pub mod demo;
+pub mod impedance;
 pub mod metrics;
 pub mod periodic;
 pub mod plot;

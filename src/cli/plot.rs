@@ -1,10 +1,22 @@
 //! `hemospice plot RESULTS -o PNG`: draw vectors of a rawfile (ours or ngspice's, ASCII or
-//! binary) or CSV against time.
+//! binary) or CSV against time; a complex (`.ac`) plot as a Bode plot (magnitude in dB or
+//! linear, phase in degrees, against a log frequency axis).
 
 use crate::error::Error;
 use crate::output::plot::default_vectors;
-use crate::output::{plot_png, read_results, select_plot, PlotOptions, Units};
+use crate::output::{
+    bode_png, plot_png, read_results, select_plot, BodeOptions, Magnitude, PlotOptions, Units,
+};
 use std::path::PathBuf;
+
+/// Magnitude axis of a Bode plot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MagnitudeArg {
+    /// 20·log10|x|
+    Db,
+    /// |x| in the vector's unit
+    Linear,
+}
 
 /// y-axis units: SI (V, A) or the arterial model's (mmHg, ml/s).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -32,12 +44,34 @@ pub struct Args {
     /// Axis units: `si` (V, A) or `mmhg` (mmHg, ml/s: the arterial netlist's units)
     #[arg(long, value_enum, default_value = "si")]
     pub units: UnitsArg,
-    /// Plot number in a multi-plot rawfile, from 1 (default: the first transient plot)
+    /// Plot number in a multi-plot rawfile, from 1 (default: the first transient plot,
+    /// else the first plot). An `.ac` plot is drawn as a Bode plot
     #[arg(long, value_name = "N")]
     pub plot: Option<usize>,
+    /// Image width in pixels
+    #[arg(long, default_value_t = 1200, value_name = "PX")]
+    pub width: u32,
+    /// Image height in pixels
+    #[arg(long, default_value_t = 800, value_name = "PX")]
+    pub height: u32,
+    /// Magnitude axis of a Bode plot (`.ac` results): `db` (20·log10|x|) or `linear`
+    #[arg(long, value_enum, default_value = "db")]
+    pub magnitude: MagnitudeArg,
 }
 
+/// Smallest and largest image side, pixels.
+const SIDE: std::ops::RangeInclusive<u32> = 200..=10_000;
+
 pub fn execute(args: Args) -> Result<u8, Error> {
+    for (name, px) in [("--width", args.width), ("--height", args.height)] {
+        if !SIDE.contains(&px) {
+            return Err(Error::Usage(format!(
+                "{name} {px}: must be between {} and {} pixels",
+                SIDE.start(),
+                SIDE.end()
+            )));
+        }
+    }
     if let Some(last) = args.last {
         if !(last.is_finite() && last > 0.0) {
             return Err(Error::Usage(format!(
@@ -58,13 +92,36 @@ pub fn execute(args: Args) -> Result<u8, Error> {
             })
             .collect::<Result<_, _>>()?
     };
+    let units = match args.units {
+        UnitsArg::Si => Units::Si,
+        UnitsArg::Mmhg => Units::Arterial,
+    };
+    if waves.is_complex() {
+        if args.last.is_some() {
+            return Err(Error::Usage(
+                "--last applies to time plots; this is an .ac plot".into(),
+            ));
+        }
+        let opts = BodeOptions {
+            title: args.title,
+            magnitude: match args.magnitude {
+                MagnitudeArg::Db => Magnitude::Db,
+                MagnitudeArg::Linear => Magnitude::Linear,
+            },
+            units,
+            width: args.width,
+            height: args.height,
+            ..BodeOptions::default()
+        };
+        bode_png(&waves, &vectors, &args.output, &opts)?;
+        return Ok(0);
+    }
     let opts = PlotOptions {
         title: args.title,
         last_seconds: args.last,
-        units: match args.units {
-            UnitsArg::Si => Units::Si,
-            UnitsArg::Mmhg => Units::Arterial,
-        },
+        units,
+        width: args.width,
+        height: args.height,
         ..PlotOptions::default()
     };
     plot_png(&waves, &vectors, &args.output, &opts)?;

@@ -1,4 +1,5 @@
-//! Waveform data and where it goes: ngspice rawfiles (read/write, ASCII/binary), CSV, PNG plots.
+//! Waveform data and where it goes: ngspice rawfiles (read/write, ASCII/binary), CSV, PNG plots
+//! (time plots, and Bode plots of `.ac` results).
 //!
 //! Simulations stream points into an [`OutputSink`]; readers return [`Waveforms`].
 //! [`open_sink`] picks a writer by file extension, [`read_results`] a reader by content;
@@ -6,6 +7,7 @@
 //! file over an old one without waiting for the old one to be freed.
 
 pub mod background;
+pub mod bode;
 pub mod cformat;
 pub mod compare;
 pub mod csv;
@@ -15,6 +17,7 @@ pub mod raw_write;
 pub mod replace;
 
 pub use background::BackgroundSink;
+pub use bode::{bode_png, BodeOptions, Magnitude};
 pub use compare::{compare, CompareOptions, CompareReport, Grid};
 pub use csv::{read_csv, CsvWriter};
 pub use plot::{plot_panels, plot_png, Panel, PlotOptions, Units};

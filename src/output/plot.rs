@@ -9,6 +9,7 @@
 //! in file order (the deck's own order: the nodes its author named first).
 //! Series longer than four points per pixel column are thinned to each column's minimum and
 //! maximum ([`decimate`]), which keeps every peak visible and the drawing fast.
+//! Complex (`.ac`) plots are drawn as Bode plots by [`super::bode`].
 
 use super::{VarKind, Waveforms};
 use crate::error::Error;
@@ -24,7 +25,7 @@ pub const MAX_SERIES: usize = 8;
 pub const DEFAULT_VECTORS: usize = 6;
 
 /// Colour-blind-friendly palette (Okabe–Ito, with black and grey), one per series.
-const COLOURS: [RGBColor; MAX_SERIES] = [
+pub(crate) const COLOURS: [RGBColor; MAX_SERIES] = [
     RGBColor(0, 114, 178),
     RGBColor(213, 94, 0),
     RGBColor(0, 158, 115),

@@ -2,6 +2,7 @@
 
 mod analyses;
 mod arterial;
+mod bode;
 mod cli;
 mod companion_inductors;
 mod corpus;
@@ -11,6 +12,7 @@ mod elaborate;
 mod engine;
 mod engine_options;
 mod expr;
+mod impedance;
 mod golden;
 mod output;
 mod parse;
