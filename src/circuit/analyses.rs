@@ -5,8 +5,10 @@
 //! and transient plots in that order). Their `.meas` cards are [`crate::meas`]'s.
 //!
 //! Frequencies and sweep values are generated as ngspice generates them (`acan.c`,
-//! `dctrcurv.c`): a decade (octave) sweep multiplies `fstart` by `10^(1/N)` (`2^(1/N)`)
-//! while the frequency stays below `fstop` plus a tolerance of `RELTOL` times a step; a
+//! `dctrcurv.c`): a decade sweep multiplies `fstart` by `(fstop/fstart)^(1/M)`, `M =
+//! floor(N·log10(fstop/fstart))` (so it ends on `fstop` when the span is not a whole number
+//! of decades; `10^(1/N)` when it is), an octave sweep by `2^(1/N)`, while the frequency
+//! stays below `fstop` plus a tolerance of `RELTOL` times a step; a
 //! linear one adds `(fstop − fstart)/(N − 1)`; a `.dc` sweep adds `step` to `start` while
 //! it has not passed `stop` (by more than a thousandth of a step).
 //!
@@ -125,10 +127,19 @@ pub fn frequencies(
     match spacing {
         AcSpacing::Dec | AcSpacing::Oct => {
             let base: f64 = if spacing == AcSpacing::Dec { 10.0 } else { 2.0 };
-            let ratio = (base.ln() / points).exp();
             if (fstop / fstart).log(base) * points > MAX_POINTS as f64 {
                 return Err(too_many());
             }
+            let ratio = match spacing {
+                AcSpacing::Dec => {
+                    let steps = ((fstop / fstart).log10().abs() * points).floor();
+                    if steps == 0.0 {
+                        return Ok(vec![fstart]);
+                    }
+                    ((fstop / fstart).ln() / steps).exp()
+                }
+                _ => (base.ln() / points).exp(),
+            };
             let tolerance = ratio * fstop * reltol;
             let mut f = fstart;
             while f <= fstop + tolerance {
@@ -383,4 +394,26 @@ pub(crate) fn measures(
         out.push(m);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_decade_sweep_over_a_fractional_span_ends_on_fstop() {
+        // 0.1 to 25 Hz is 2.398 decades: floor(50 · 2.398) = 119 equal steps, as ngspice
+        // 39.3 writes them (120 frequencies, the last 25 Hz).
+        let f = frequencies(AcSpacing::Dec, 50.0, 0.1, 25.0, 1e-3).unwrap_or_default();
+        assert_eq!(f.len(), 120);
+        assert!((f[119] / 25.0 - 1.0).abs() < 1e-12, "{}", f[119]);
+        let ratio = (250f64.ln() / 119.0).exp();
+        assert!(f.windows(2).all(|w| (w[1] / w[0] / ratio - 1.0).abs() < 1e-12));
+        // A whole number of decades keeps 10^(1/N).
+        let g = frequencies(AcSpacing::Dec, 10.0, 1.0, 1e3, 1e-3).unwrap_or_default();
+        assert_eq!(g.len(), 31);
+        assert!((g[1] / 10f64.powf(0.1) - 1.0).abs() < 1e-12);
+        // A span shorter than one step is the start frequency alone.
+        assert_eq!(frequencies(AcSpacing::Dec, 10.0, 1.0, 1.1, 1e-3), Ok(vec![1.0]));
+    }
 }
