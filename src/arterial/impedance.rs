@@ -158,7 +158,10 @@ fn header(opts: &ArterialOptions, sweep: &AcSweep) -> Vec<Item> {
     .chain([
         comment(format!(
             " .ac dec {} {} {} Hz; stenoses: {stenoses} ({:?} grading, {:?} law)",
-            sweep.points_per_decade, sweep.fstart, sweep.fstop, opts.stenosis_mode,
+            sweep.points_per_decade,
+            sweep.fstart,
+            sweep.fstop,
+            opts.stenosis_mode,
             opts.stenosis_model
         )),
         comment(""),
@@ -206,13 +209,23 @@ mod tests {
         let text = g.text();
         assert!(text.contains("\nIin 0 aortic_root DC 0 AC 1\n"), "{text}");
         assert!(text.contains("\n.ac dec 50 0.1 25\n"));
-        for gone in ["\nVlv", "\nDaortic", "\nVwm_", "\nCvenous", "\nRpa", "\nCla"] {
+        for gone in [
+            "\nVlv",
+            "\nDaortic",
+            "\nVwm_",
+            "\nCvenous",
+            "\nRpa",
+            "\nCla",
+        ] {
             assert!(!text.contains(gone), "{gone} left in");
         }
         let cards = || text.lines().filter(|l| !l.starts_with('*'));
-        assert!(cards().all(|l| !l.contains("venous")), "venous node left in");
-        let full = super::super::deck_text(&ArterialOptions::default())
-            .unwrap_or_else(|e| panic!("{e}"));
+        assert!(
+            cards().all(|l| !l.contains("venous")),
+            "venous node left in"
+        );
+        let full =
+            super::super::deck_text(&ArterialOptions::default()).unwrap_or_else(|e| panic!("{e}"));
         let count = |t: &str, p: &str| t.lines().filter(|l| l.starts_with(p)).count();
         assert_eq!(count(&text, "L"), count(&full, "L") - 1, "all but Lpa");
         assert_eq!(count(&text, "Rdist_"), 23);

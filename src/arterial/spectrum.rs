@@ -42,7 +42,10 @@ impl Spectrum {
 
     /// Degrees, in (−180°, 180°].
     pub fn phase(&self) -> Vec<f64> {
-        self.z.iter().map(|(re, im)| im.atan2(*re).to_degrees()).collect()
+        self.z
+            .iter()
+            .map(|(re, im)| im.atan2(*re).to_degrees())
+            .collect()
     }
 }
 
@@ -179,8 +182,13 @@ mod tests {
     #[test]
     fn minimum_and_crossing_of_known_curves() {
         // |ln x − ln 4|² + 1 has its minimum at x = 4: the parabola in ln x is exact.
-        let xs: Vec<f64> = (0..=60).map(|k| 0.1 * 10f64.powf(k as f64 / 25.0)).collect();
-        let ys: Vec<f64> = xs.iter().map(|x| (x.ln() - 4f64.ln()).powi(2) + 1.0).collect();
+        let xs: Vec<f64> = (0..=60)
+            .map(|k| 0.1 * 10f64.powf(k as f64 / 25.0))
+            .collect();
+        let ys: Vec<f64> = xs
+            .iter()
+            .map(|x| (x.ln() - 4f64.ln()).powi(2) + 1.0)
+            .collect();
         let min = first_minimum(&xs, &ys).unwrap_or(f64::NAN);
         assert!((min / 4.0 - 1.0).abs() < 1e-9, "{min}");
         // ln x − ln 3 crosses zero at 3, linear in ln x.

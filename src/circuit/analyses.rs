@@ -408,12 +408,17 @@ mod tests {
         assert_eq!(f.len(), 120);
         assert!((f[119] / 25.0 - 1.0).abs() < 1e-12, "{}", f[119]);
         let ratio = (250f64.ln() / 119.0).exp();
-        assert!(f.windows(2).all(|w| (w[1] / w[0] / ratio - 1.0).abs() < 1e-12));
+        assert!(f
+            .windows(2)
+            .all(|w| (w[1] / w[0] / ratio - 1.0).abs() < 1e-12));
         // A whole number of decades keeps 10^(1/N).
         let g = frequencies(AcSpacing::Dec, 10.0, 1.0, 1e3, 1e-3).unwrap_or_default();
         assert_eq!(g.len(), 31);
         assert!((g[1] / 10f64.powf(0.1) - 1.0).abs() < 1e-12);
         // A span shorter than one step is the start frequency alone.
-        assert_eq!(frequencies(AcSpacing::Dec, 10.0, 1.0, 1.1, 1e-3), Ok(vec![1.0]));
+        assert_eq!(
+            frequencies(AcSpacing::Dec, 10.0, 1.0, 1.1, 1e-3),
+            Ok(vec![1.0])
+        );
     }
 }

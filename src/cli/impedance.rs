@@ -24,7 +24,12 @@ const HARMONICS: u32 = 10;
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Directory for impedance.cir, impedance.csv and impedance.png (created if missing)
-    #[arg(short = 'o', long = "out", value_name = "DIR", default_value = "impedance-output")]
+    #[arg(
+        short = 'o',
+        long = "out",
+        value_name = "DIR",
+        default_value = "impedance-output"
+    )]
     pub out: PathBuf,
     /// The heart is replaced by a 1 ml/s AC flow source at the aortic root (valves,
     /// wall-motion sources and venous return removed). This is the only mode; the flag
@@ -135,7 +140,8 @@ fn impedance_plot(s: &Spectrum) -> Waveforms {
 fn write_csv(z: &Waveforms, path: &Path) -> Result<(), Error> {
     let io = |e| Error::io(path.display().to_string(), e);
     let mut csv = CsvWriter::create(path)?;
-    csv.begin_complex(&z.title, &z.plotname, &z.vars).map_err(io)?;
+    csv.begin_complex(&z.title, &z.plotname, &z.vars)
+        .map_err(io)?;
     for i in 0..z.len() {
         csv.push(&[z.data[0][i], 0.0, z.data[1][i], z.imag[1][i]])
             .map_err(io)?;
@@ -157,7 +163,10 @@ fn report(f: &Figures, s: &Spectrum, out: &Path) -> String {
     let hz = |x: Option<f64>| x.map_or("none in the sweep".to_string(), |f| format!("{f:.3} Hz"));
     let (a, b) = CHARACTERISTIC_BAND;
     let rows = [
-        ("input resistance Z(0)".to_string(), both(f.input_resistance)),
+        (
+            "input resistance Z(0)".to_string(),
+            both(f.input_resistance),
+        ),
         (
             format!("characteristic impedance ({a}-{b} Hz)"),
             f.characteristic_impedance.map_or(

@@ -207,7 +207,11 @@ fn draw_panel<DB: DrawingBackend>(
     let points = || series.iter().flat_map(|(_, p)| p.iter());
     let f0 = points().map(|p| p.0).fold(f64::INFINITY, f64::min);
     let f1 = points().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
-    let (f0, f1) = if f1 > f0 { (f0, f1) } else { (f0 / 2.0, f0 * 2.0) };
+    let (f0, f1) = if f1 > f0 {
+        (f0, f1)
+    } else {
+        (f0 / 2.0, f0 * 2.0)
+    };
     let (y0, y1) = value_range(series);
     let mut chart = ChartBuilder::on(area)
         .margin(12)
@@ -237,9 +241,11 @@ fn draw_panel<DB: DrawingBackend>(
             grey.stroke_width(1),
         ))?;
         if k == 0 && !opts.markers_label.is_empty() {
-            drawn.label(opts.markers_label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1))
-            });
+            drawn
+                .label(opts.markers_label.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1))
+                });
         }
     }
     for ((name, points), colour) in series.iter().zip(COLOURS.iter().cycle()) {

@@ -10,7 +10,9 @@ const R: f64 = 1e3;
 const C: f64 = 1e-6;
 
 fn rc_deck() -> String {
-    format!("rc low-pass\nV1 in 0 DC 0 AC 1\nR1 in out {R}\nC1 out 0 {C}\n.ac dec 100 1 100k\n.end\n")
+    format!(
+        "rc low-pass\nV1 in 0 DC 0 AC 1\nR1 in out {R}\nC1 out 0 {C}\n.ac dec 100 1 100k\n.end\n"
+    )
 }
 
 fn hemospice(dir: &Path, args: &[&str]) -> Output {
@@ -76,8 +78,16 @@ fn rc_low_pass_is_3db_down_at_its_corner_frequency() {
     // Every point against |H| = 1/sqrt(1 + (f/fc)²), arg H = −atan(f/fc).
     for j in 0..f.len() {
         let x = f[j] / exact;
-        assert!((m[j] * (1.0 + x * x).sqrt() - 1.0).abs() < 1e-9, "at {} Hz", f[j]);
-        assert!((p[j] + x.atan().to_degrees()).abs() < 1e-7, "at {} Hz", f[j]);
+        assert!(
+            (m[j] * (1.0 + x * x).sqrt() - 1.0).abs() < 1e-9,
+            "at {} Hz",
+            f[j]
+        );
+        assert!(
+            (p[j] + x.atan().to_degrees()).abs() < 1e-7,
+            "at {} Hz",
+            f[j]
+        );
     }
 }
 
@@ -85,7 +95,8 @@ fn rc_low_pass_is_3db_down_at_its_corner_frequency() {
 fn png_size(path: &Path) -> (u32, u32) {
     let bytes = std::fs::read(path).unwrap();
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
-    let word = |at: usize| u32::from_be_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
+    let word =
+        |at: usize| u32::from_be_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
     (word(16), word(20))
 }
 

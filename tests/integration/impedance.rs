@@ -121,17 +121,18 @@ fn dc_input_resistance(deck: &str, input: &str) -> f64 {
     }
     let k = index[&root(&mut parent, input)];
     g[k][n] = 1.0; // 1 A injected at the input
-    // Gaussian elimination with partial pivoting on the augmented matrix.
+                   // Gaussian elimination with partial pivoting on the augmented matrix.
     for col in 0..n {
         let pivot = (col..n)
             .max_by(|&i, &j| g[i][col].abs().total_cmp(&g[j][col].abs()))
             .unwrap();
         g.swap(col, pivot);
-        for row in col + 1..n {
-            let f = g[row][col] / g[col][col];
+        let pivot_row = g[col].clone();
+        for row in g.iter_mut().skip(col + 1) {
+            let f = row[col] / pivot_row[col];
             if f != 0.0 {
-                for c in col..=n {
-                    g[row][c] -= f * g[col][c];
+                for (x, p) in row[col..].iter_mut().zip(&pivot_row[col..]) {
+                    *x -= f * p;
                 }
             }
         }
@@ -159,7 +160,10 @@ fn input_resistance_is_the_resistive_networks_input_resistance() {
     // |Z| at the sweep's lowest frequency approaches Z(0) from below.
     let csv = read_csv(&dir.path().join("out/impedance.csv")).unwrap();
     let low = csv.data[1][0];
-    assert!(low < expected && low > 0.5 * expected, "{low} vs {expected}");
+    assert!(
+        low < expected && low > 0.5 * expected,
+        "{low} vs {expected}"
+    );
 }
 
 #[test]
