@@ -97,6 +97,13 @@ pub struct Args {
     pub no_wall_motion: bool,
     #[command(flatten)]
     pub model: ModelArgs,
+    #[command(flatten)]
+    pub stenoses: StenosisArgs,
+}
+
+/// The stenosis flags shared by `arterial` and `impedance`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct StenosisArgs {
     /// Stenosis KEY:PERCENT (middle segment) or KEY:SEGMENT:PERCENT; repeatable. With the
     /// linear model the healthy deck is simulated once: its peak flow through the segment
     /// sets the expansion loss
@@ -107,15 +114,21 @@ pub struct Args {
     pub stenosis_mode: Grading,
 }
 
-impl Args {
-    /// The library options these flags describe.
-    pub fn options(&self) -> Result<ArterialOptions, Error> {
-        let stenoses = self
-            .stenosis
+impl StenosisArgs {
+    /// The stenoses given; a malformed one is a usage error naming it.
+    pub fn parse(&self) -> Result<Vec<Stenosis>, Error> {
+        self.stenosis
             .iter()
             .map(|s| Stenosis::parse(s))
             .collect::<Result<Vec<_>, _>>()
-            .map_err(Error::Usage)?;
+            .map_err(Error::Usage)
+    }
+}
+
+impl Args {
+    /// The library options these flags describe.
+    pub fn options(&self) -> Result<ArterialOptions, Error> {
+        let stenoses = self.stenoses.parse()?;
         Ok(ArterialOptions {
             cycles: self.cycles,
             heart_rate_bpm: self.heart_rate,
@@ -126,7 +139,7 @@ impl Args {
             heart: self.model.heart.into(),
             wall_motion: !self.no_wall_motion,
             stenoses,
-            stenosis_mode: self.stenosis_mode.into(),
+            stenosis_mode: self.stenoses.stenosis_mode.into(),
             stenosis_model: self.model.stenosis_model.into(),
         })
     }

@@ -7,10 +7,10 @@
 //! the characteristic impedance, the first minimum of |Z| and the phase's first zero
 //! crossing, in mmHg·s/ml and dyn·s/cm⁵.
 
-use super::arterial::{Grading, ModelArgs};
+use super::arterial::{ModelArgs, StenosisArgs};
 use crate::arterial::impedance::{self, AcSweep, DYN_S_PER_CM5};
 use crate::arterial::spectrum::{self, Figures, Spectrum, CHARACTERISTIC_BAND};
-use crate::arterial::{ArterialOptions, Stenosis};
+use crate::arterial::ArterialOptions;
 use crate::error::Error;
 use crate::output::{
     bode_png, BodeOptions, CsvWriter, Magnitude, OutputSink, Units, VarKind, Variable, Waveforms,
@@ -51,28 +51,18 @@ pub struct Args {
     /// --heart shapes only the healthy run that linearises a linear-model stenosis
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Stenosis KEY:PERCENT (middle segment) or KEY:SEGMENT:PERCENT; repeatable, as in
-    /// `hemospice arterial`
-    #[arg(long = "stenosis", value_name = "KEY[:SEG]:PERCENT")]
-    pub stenosis: Vec<String>,
-    /// How stenosis percentages are graded
-    #[arg(long = "stenosis-mode", value_enum, default_value = "diameter")]
-    pub stenosis_mode: Grading,
+    #[command(flatten)]
+    pub stenoses: StenosisArgs,
 }
 
 impl Args {
     fn options(&self) -> Result<(ArterialOptions, AcSweep), Error> {
-        let stenoses = self
-            .stenosis
-            .iter()
-            .map(|s| Stenosis::parse(s))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(Error::Usage)?;
+        let stenoses = self.stenoses.parse()?;
         let opts = ArterialOptions {
             heart_rate_bpm: self.heart_rate,
             heart: self.model.heart.into(),
             stenoses,
-            stenosis_mode: self.stenosis_mode.into(),
+            stenosis_mode: self.stenoses.stenosis_mode.into(),
             stenosis_model: self.model.stenosis_model.into(),
             ..ArterialOptions::default()
         };

@@ -7,7 +7,7 @@
 //! at frequencies ≤ 0 (no place on a log axis) or with a non-finite value are left out.
 //! Vertical grey lines can mark chosen frequencies (e.g. the harmonics of the heart rate).
 
-use super::plot::{draw_error, register_dejavu, Units, COLOURS, MAX_SERIES};
+use super::plot::{draw_error, draw_lines, register_dejavu, Units, MAX_SERIES};
 use super::{VarKind, Waveforms};
 use crate::error::Error;
 use plotters::coord::Shift;
@@ -248,25 +248,7 @@ fn draw_panel<DB: DrawingBackend>(
                 });
         }
     }
-    for ((name, points), colour) in series.iter().zip(COLOURS.iter().cycle()) {
-        let colour = *colour;
-        chart
-            .draw_series(LineSeries::new(
-                points.iter().copied(),
-                colour.stroke_width(2),
-            ))?
-            .label(*name)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-            });
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
+    draw_lines(&mut chart, series)
 }
 
 #[cfg(test)]

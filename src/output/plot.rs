@@ -25,7 +25,7 @@ pub const MAX_SERIES: usize = 8;
 pub const DEFAULT_VECTORS: usize = 6;
 
 /// Colour-blind-friendly palette (Okabe–Ito, with black and grey), one per series.
-pub(crate) const COLOURS: [RGBColor; MAX_SERIES] = [
+const COLOURS: [RGBColor; MAX_SERIES] = [
     RGBColor(0, 114, 178),
     RGBColor(213, 94, 0),
     RGBColor(0, 158, 115),
@@ -304,14 +304,31 @@ fn draw_chart<DB: DrawingBackend>(
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
         .draw()?;
-    for (s, colour) in series.iter().zip(COLOURS.iter().cycle()) {
+    let lines: Vec<(&str, &[(f64, f64)])> = series
+        .iter()
+        .map(|s| (s.name.as_str(), s.points.as_slice()))
+        .collect();
+    draw_lines(&mut chart, &lines)
+}
+
+/// Draw named lines in the palette's colours and their legend box in the upper right.
+pub(crate) fn draw_lines<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    lines: &[(&str, &[(f64, f64)])],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    for ((name, points), colour) in lines.iter().zip(COLOURS.iter().cycle()) {
         let colour = *colour;
         chart
             .draw_series(LineSeries::new(
-                s.points.iter().copied(),
+                points.iter().copied(),
                 colour.stroke_width(2),
             ))?
-            .label(s.name.as_str())
+            .label(*name)
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
             });
