@@ -125,9 +125,9 @@ pub fn build(
     cards.push(comment(" ==== analysis ====").into());
     cards.push(Item::Ac(Box::new(ac_card(sweep))).into());
     Ok(Generated {
-        title: "hemospice arterial tree input impedance: Mirzaee et al. Table 1, 135 RLC \
-                segments, 1 ml/s AC at the aortic root"
-            .to_string(),
+        title:
+            "hemospice arterial tree input impedance: 1 ml/s AC at the aortic root, heart removed"
+                .to_string(),
         cards,
     })
 }
