@@ -2,6 +2,7 @@
 
 mod analyses;
 mod arterial;
+mod bode;
 mod cli;
 mod companion_inductors;
 mod corpus;
@@ -12,6 +13,7 @@ mod engine;
 mod engine_options;
 mod expr;
 mod golden;
+mod impedance;
 mod output;
 mod parse;
 mod periodic;
