@@ -125,15 +125,20 @@ pub fn compile(expr: &Expr, ctx: &Context<'_>) -> Result<Program, CompileError> 
         w => w + n + 1,
     };
     let mut code = c.code;
+    let mut ddt_calls = 0;
     for op in &mut code {
         op.renumber(renumber);
+        if let Op::Ddt { cell, .. } = op {
+            *cell = u32::try_from(ddt_calls).map_err(|_| error("too many ddt calls", None))?;
+            ddt_calls += 1;
+        }
     }
     let output = match output {
         Output::Reg(r) => Output::Reg(renumber(r)),
         constant => constant,
     };
     let registers = c.work.len() + c.controls.len() + 1;
-    verify(&code, registers, c.controls.len() + 1, output)
+    verify(&code, registers, c.controls.len() + 1, ddt_calls, output)
         .map_err(|why| error(format!("internal error: bad program ({why})"), None))?;
     let mut breaks = c.breaks;
     breaks.sort_by(|x, y| match (x, y) {
@@ -161,6 +166,7 @@ pub fn compile(expr: &Expr, ctx: &Context<'_>) -> Result<Program, CompileError> 
         registers,
         output,
         arith,
+        ddt_calls,
     })
 }
 
@@ -631,6 +637,7 @@ impl Compiler<'_, '_> {
             (Func::Min, _) => Bin::Min,
             (Func::Max, _) => Bin::Max,
             (Func::Pwl, _) => return self.pwl(argc, span),
+            (Func::Ddt, _) => return self.ddt(span),
             _ => {
                 let x = self.pop()?;
                 self.function_breaks(f, &x);
@@ -644,6 +651,27 @@ impl Compiler<'_, '_> {
             }
         };
         self.binary(bin, Some(span))
+    }
+
+    /// `ddt(x)`: a call with a memory (`super::ddt`); of a constant, 0.
+    fn ddt(&mut self, span: Span) -> Result<(), CompileError> {
+        if self.ctx.dialect == Dialect::Param {
+            return Err(error(
+                "ddt() is only available in behavioural-source expressions (B, E/G VALUE=)",
+                Some(span),
+            ));
+        }
+        let x = self.pop()?;
+        if x.as_const().is_some() {
+            self.values.push(Lin::constant(0.0));
+            return Ok(());
+        }
+        let a = self.materialize(x)?;
+        let dst = self.new_reg(None)?;
+        // Numbered once the code is final (a dead branch may still drop this one).
+        self.emit(Op::Ddt { dst, a, cell: 0 }, Some(span));
+        self.values.push(Lin::reg(dst));
+        Ok(())
     }
 
     /// Breakpoints of a one-argument function of an affine-in-time argument.

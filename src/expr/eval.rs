@@ -7,16 +7,19 @@
 //! fixed-size arrays for up to [`FIXED_ROWS`] controls (the common case, so the per-control
 //! loops unroll), and slices of a flat buffer beyond that.
 
+use super::ddt::DdtCell;
 use super::math::{Arith, Bin};
 use super::program::{DomainError, Op, Output, Program, Reg};
 
-/// Working memory for evaluating a program: a register file and its gradient rows. Made for a
-/// program by [`Program::scratch`]; a smaller one (e.g. `Scratch::default()`) grows once, on
-/// first use.
+/// Working memory for evaluating a program: a register file and its gradient rows, and the
+/// memory of its `ddt` calls (which lasts from one evaluation to the next, see
+/// [`Program::record_time_point`]). Made for a program by [`Program::scratch`]; a smaller one
+/// (e.g. `Scratch::default()`) grows once, on first use.
 #[derive(Debug, Clone, Default)]
 pub struct Scratch {
     values: Vec<f64>,
     grads: Vec<f64>,
+    ddt: Vec<DdtCell>,
 }
 
 impl Scratch {
@@ -29,6 +32,33 @@ impl Scratch {
             self.grads.resize(slots * controls, 0.0);
         }
     }
+
+    fn fit_ddt(&mut self, calls: usize) {
+        if self.ddt.len() < calls {
+            self.ddt.resize(calls, DdtCell::default());
+        }
+    }
+
+    /// Forget every `ddt` call's record: the state before a transient analysis, where every
+    /// `ddt` is 0.
+    pub fn clear_history(&mut self) {
+        self.ddt.fill(DdtCell::default());
+    }
+}
+
+/// What a run does with the `ddt` records.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum History {
+    Read,
+    /// The first evaluation at a transient time point: record it.
+    Record,
+}
+
+/// The register file and the `ddt` records of one run.
+struct Registers<'s> {
+    values: &'s mut [f64],
+    ddt: &'s mut [DdtCell],
+    history: History,
 }
 
 /// Programs with at most this many controls keep their gradient rows in arrays.
@@ -171,6 +201,7 @@ impl Program {
     pub fn scratch(&self) -> Scratch {
         let mut s = Scratch::default();
         s.fit(self.registers, self.controls.len());
+        s.fit_ddt(self.ddt_calls);
         s
     }
 
@@ -186,39 +217,45 @@ impl Program {
     ) -> Result<f64, DomainError> {
         let n = self.controls.len();
         scratch.fit(self.registers, n);
+        scratch.fit_ddt(self.ddt_calls);
         let rows = &mut scratch.grads[..self.registers * n];
-        let values = &mut scratch.values[..self.registers];
+        let mut regs = Registers {
+            values: &mut scratch.values[..self.registers],
+            ddt: &mut scratch.ddt[..self.ddt_calls],
+            history: History::Read,
+        };
+        let regs = &mut regs;
         match n {
-            0 => self.run(controls, time, values, NoRows, grad),
+            0 => self.run(controls, time, regs, NoRows, grad),
             1 => self.run(
                 controls,
                 time,
-                values,
+                regs,
                 Fixed::<1>(rows.as_chunks_mut().0),
                 grad,
             ),
             2 => self.run(
                 controls,
                 time,
-                values,
+                regs,
                 Fixed::<2>(rows.as_chunks_mut().0),
                 grad,
             ),
             3 => self.run(
                 controls,
                 time,
-                values,
+                regs,
                 Fixed::<3>(rows.as_chunks_mut().0),
                 grad,
             ),
             FIXED_ROWS => self.run(
                 controls,
                 time,
-                values,
+                regs,
                 Fixed::<FIXED_ROWS>(rows.as_chunks_mut().0),
                 grad,
             ),
-            _ => self.run(controls, time, values, Flat { rows, n }, grad),
+            _ => self.run(controls, time, regs, Flat { rows, n }, grad),
         }
     }
 
@@ -229,9 +266,37 @@ impl Program {
         time: f64,
         scratch: &mut Scratch,
     ) -> Result<f64, DomainError> {
+        self.value_with(controls, time, scratch, History::Read)
+    }
+
+    /// The first evaluation at transient time point `time > 0` (or at the initial point,
+    /// `time = 0`), `controls` being the solution Newton starts from (that of the point
+    /// before): every `ddt` call reached records its argument, as ngspice's does at its first
+    /// evaluation at a new time (see `super::ddt`). Returns the value there.
+    pub fn record_time_point(
+        &self,
+        controls: &[f64],
+        time: f64,
+        scratch: &mut Scratch,
+    ) -> Result<f64, DomainError> {
+        self.value_with(controls, time, scratch, History::Record)
+    }
+
+    fn value_with(
+        &self,
+        controls: &[f64],
+        time: f64,
+        scratch: &mut Scratch,
+        history: History,
+    ) -> Result<f64, DomainError> {
         scratch.fit(self.registers, 0);
-        let values = &mut scratch.values[..self.registers];
-        self.run(controls, time, values, NoRows, &mut [])
+        scratch.fit_ddt(self.ddt_calls);
+        let mut regs = Registers {
+            values: &mut scratch.values[..self.registers],
+            ddt: &mut scratch.ddt[..self.ddt_calls],
+            history,
+        };
+        self.run(controls, time, &mut regs, NoRows, &mut [])
     }
 
     /// The domain error of instruction `pc`, which failed: its operands are still in
@@ -335,12 +400,12 @@ impl Program {
         &self,
         controls: &[f64],
         time: f64,
-        values: &mut [f64],
+        regs: &mut Registers<'_>,
         rows: R,
         grad: &mut [f64],
     ) -> Result<f64, DomainError> {
-        self.steps(controls, time, values, rows, grad)
-            .map_err(|pc| self.domain_error(pc, values))
+        self.steps(controls, time, regs, rows, grad)
+            .map_err(|pc| self.domain_error(pc, regs.values))
     }
 
     /// The loop; a failure gives the index of the failing instruction.
@@ -348,10 +413,11 @@ impl Program {
         &self,
         controls: &[f64],
         time: f64,
-        values: &mut [f64],
+        regs: &mut Registers<'_>,
         mut rows: R,
         grad: &mut [f64],
     ) -> Result<f64, usize> {
+        let values = &mut *regs.values;
         let arith: Arith = self.arith;
         let n = self.controls.len();
         for (k, v) in values.iter_mut().take(n).enumerate() {
@@ -459,6 +525,15 @@ impl Program {
                     }
                     values[dst as usize] = r;
                     rows.scale(dst as usize, a as usize, slope);
+                }
+                Op::Ddt { dst, a, cell } => {
+                    // `verify` checks every cell index too.
+                    let cell = &mut regs.ddt[cell as usize];
+                    if regs.history == History::Record {
+                        cell.record(time, values[a as usize]);
+                    }
+                    values[dst as usize] = cell.value();
+                    rows.zero(dst as usize);
                 }
                 Op::JumpIfZero { cond, target } => {
                     if values[cond as usize] == 0.0 {

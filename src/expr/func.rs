@@ -60,6 +60,9 @@ pub enum Func {
     Lt0,
     Ge0,
     Le0,
+    /// `ddt(x)`: the time derivative of x in a transient analysis, 0 elsewhere (see
+    /// `crate::expr` for ngspice's lagged difference).
+    Ddt,
 }
 
 /// How many arguments a function takes.
@@ -120,13 +123,14 @@ const TABLE: &[(&str, Func)] = &[
     ("lt0", Func::Lt0),
     ("ge0", Func::Ge0),
     ("le0", Func::Le0),
+    ("ddt", Func::Ddt),
 ];
 
-/// ngspice functions refused with "… is not supported": time derivative and integral,
-/// statistical functions, and table look-ups of other simulators.
+/// ngspice functions refused with "… is not supported": time integrals, statistical
+/// functions, and table look-ups of other simulators.
 const UNSUPPORTED: &[&str] = &[
-    "ddt", "idt", "sdt", "agauss", "gauss", "aunif", "unif", "limit", "rand", "table", "tbl", "if",
-    "stp", "buf", "inv", "uplim", "dnlim",
+    "idt", "sdt", "agauss", "gauss", "aunif", "unif", "limit", "rand", "table", "tbl", "if", "stp",
+    "buf", "inv", "uplim", "dnlim",
 ];
 
 impl Func {
@@ -190,7 +194,8 @@ mod tests {
         assert_eq!(Func::lookup("SQRT"), Lookup::Known(Func::Sqrt));
         assert_eq!(Func::lookup("log"), Lookup::Known(Func::Ln));
         assert_eq!(Func::lookup("ArcTan"), Lookup::Known(Func::Atan));
-        assert_eq!(Func::lookup("ddt"), Lookup::Unsupported("ddt"));
+        assert_eq!(Func::lookup("DDT"), Lookup::Known(Func::Ddt));
+        assert_eq!(Func::lookup("idt"), Lookup::Unsupported("idt"));
         assert_eq!(Func::lookup("foo"), Lookup::Unknown);
         for name in Func::names() {
             assert!(matches!(Func::lookup(name), Lookup::Known(_)), "{name}");

@@ -243,10 +243,14 @@ impl Arith {
             Func::Lt0 => flag(x < 0.0),
             Func::Ge0 => flag(x >= 0.0),
             Func::Le0 => flag(x <= 0.0),
-            // Not one-argument functions: never compiled to a one-argument call.
-            Func::Pow | Func::Pwr | Func::Min | Func::Max | Func::Pwl | Func::TernaryFcn => {
-                f64::NAN
-            }
+            // Not one-argument functions of a value: never compiled to a one-argument call.
+            Func::Pow
+            | Func::Pwr
+            | Func::Min
+            | Func::Max
+            | Func::Pwl
+            | Func::TernaryFcn
+            | Func::Ddt => f64::NAN,
         }
     }
 
@@ -298,7 +302,8 @@ impl Arith {
             | Func::Min
             | Func::Max
             | Func::Pwl
-            | Func::TernaryFcn => 0.0,
+            | Func::TernaryFcn
+            | Func::Ddt => 0.0,
         }
     }
 

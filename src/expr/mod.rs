@@ -77,6 +77,7 @@
 //! none.
 
 mod compile;
+mod ddt;
 mod eval;
 mod func;
 mod linear;

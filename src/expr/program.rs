@@ -84,6 +84,12 @@ pub(crate) enum Op {
         a: Reg,
         table: u32,
     },
+    /// `ddt(a)`, the value held by call `cell` (see `super::ddt`).
+    Ddt {
+        dst: Reg,
+        a: Reg,
+        cell: u32,
+    },
     /// Jump to `target` when `cond` is 0.
     JumpIfZero {
         cond: Reg,
@@ -120,7 +126,8 @@ impl Op {
             | Op::BinR { dst, .. }
             | Op::Call { dst, .. }
             | Op::Not { dst, .. }
-            | Op::Pwl { dst, .. } => Some(dst),
+            | Op::Pwl { dst, .. }
+            | Op::Ddt { dst, .. } => Some(dst),
             Op::JumpIfZero { .. } | Op::Jump { .. } => None,
         }
     }
@@ -135,6 +142,7 @@ impl Op {
             | Op::Call { dst, a, .. }
             | Op::Not { dst, a }
             | Op::Pwl { dst, a, .. }
+            | Op::Ddt { dst, a, .. }
             | Op::BinL { dst, b: a, .. } => {
                 *dst = f(*dst);
                 *a = f(*a);
@@ -158,7 +166,8 @@ impl Op {
             | Op::BinR { a, .. }
             | Op::Call { a, .. }
             | Op::Not { a, .. }
-            | Op::Pwl { a, .. } => [Some(a), None],
+            | Op::Pwl { a, .. }
+            | Op::Ddt { a, .. } => [Some(a), None],
             Op::BinL { b, .. } => [Some(b), None],
             Op::Lin2 { a, b, .. } | Op::Mul { a, b, .. } | Op::Bin { a, b, .. } => {
                 [Some(a), Some(b)]
@@ -268,6 +277,8 @@ pub struct Program {
     pub(crate) registers: usize,
     pub(crate) output: Output,
     pub(crate) arith: Arith,
+    /// Number of `ddt` calls (each `Op::Ddt` names one, `0..ddt_calls`).
+    pub(crate) ddt_calls: usize,
 }
 
 impl Program {
@@ -306,6 +317,11 @@ impl Program {
     pub fn depends_on_time(&self) -> bool {
         let time = self.time_register();
         self.uses(|r| r == time)
+    }
+
+    /// Whether the value has a memory of earlier time points (it calls `ddt`).
+    pub fn has_history(&self) -> bool {
+        self.ddt_calls > 0
     }
 
     /// The value, when the program is a constant.

@@ -2,7 +2,8 @@
 //! further thought: every register an instruction names is inside the file, jumps go forward
 //! and stay within the program, no instruction is unreachable, and every register read (and
 //! the result) has been written on every path that reaches it — the controls and `time`
-//! (the first `preset` registers) being written before the first instruction.
+//! (the first `preset` registers) being written before the first instruction — and every
+//! `ddt` call names a record of its own (`0..ddt_calls`).
 
 use super::program::{Op, Output};
 use std::collections::HashMap;
@@ -12,6 +13,7 @@ pub(crate) fn verify(
     code: &[Op],
     registers: usize,
     preset: usize,
+    ddt_calls: usize,
     output: Output,
 ) -> Result<(), String> {
     let mut defined = vec![false; registers];
@@ -53,6 +55,9 @@ pub(crate) fn verify(
             }
         }
         match *op {
+            Op::Ddt { cell, .. } if cell as usize >= ddt_calls => {
+                return Err(format!("instruction {pc} names ddt record {cell}"));
+            }
             Op::JumpIfZero { target, .. } | Op::Jump { target } => {
                 let target = target as usize;
                 if target <= pc || target > code.len() {

@@ -4,6 +4,8 @@
 //!   keyword `vcvs`/`vccs` before the control nodes is skipped);
 //! - `E n+ n- VALUE[=]expr` (also `VOL=`) and `G n+ n- VALUE[=]expr` (also `CUR=`), which
 //!   ngspice turns into B sources;
+//! - `E n+ n- nand(n) in1+ in1- … (x0, y0) (x1, y1)` and the `and`, `or`, `nor` gates
+//!   ([`super::gate`]);
 //! - `F n+ n- Vctrl gain`, `H n+ n- Vctrl r`.
 //!
 //! A behavioural expression runs to the end of the card, across continuation lines. It is
@@ -20,6 +22,7 @@ use super::diag::{to_u32, Diag};
 use super::element::{leftover, two_nodes, Form};
 use super::expr::{self, Grammar};
 use super::fields::{Fields, Unit};
+use super::gate;
 
 /// Instance parameters ngspice accepts after a B source's expression.
 const B_PARAMETERS: [&str; 7] = [
@@ -53,8 +56,9 @@ pub(super) fn behavioural(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<Ele
     })
 }
 
-/// Digital gate forms of E/G (`E1 out 0 nand(2) in1 0 in2 0 …`), ngspice's PSpice
-/// compatibility; a gate name followed by `(`.
+/// Gate forms of E/G (`E1 out 0 nand(2) in1 0 in2 0 …`) that are refused: every gate of a G
+/// source, and `xor`/`nxor` (which ngspice does not read either); the E source's `and`,
+/// `nand`, `or`, `nor` are [`super::gate`].
 const GATES: [&str; 6] = ["and", "nand", "or", "nor", "xor", "nxor"];
 
 /// The POLY/TABLE/gate keyword at the cursor, refused by name.
@@ -107,6 +111,9 @@ pub(super) fn voltage_controlled(
     output: ControlledOutput,
 ) -> Result<ElementKind, Diag> {
     let nodes = two_nodes(f, form)?;
+    if output == ControlledOutput::Voltage && gate::ahead(f) {
+        return gate::gate(f, form, nodes);
+    }
     refuse_form(f, form)?;
     let (alias, keyword) = match output {
         ControlledOutput::Voltage => ("vol", "vcvs"),

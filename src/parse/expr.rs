@@ -5,17 +5,23 @@
 //! every binary operator is left-associative, the ternary right-associative:
 //! ```text
 //! expr    := or ('?' expr ':' expr)?
-//! or      := and ('||' and)*
-//! and     := eq ('&&' eq)*
-//! eq      := rel (('==' | '!=' | '<>') rel)*
+//! or      := and (('||' | '|') and)*
+//! and     := eq (('&&' | '&') eq)*
+//! eq      := rel (('==' | '!=' | '<>' | '~=') rel)*
 //! rel     := sum (('<' | '<=' | '>' | '>=') sum)*
 //! sum     := product (('+' | '-') product)*
 //! product := unary (('*' | '/') unary)*
-//! unary   := ('-' | '!' | '+') unary | power
+//! unary   := ('-' | '!' | '~' | '+') unary | power
 //! power   := atom (('^' | '**') (unary | atom))*      -- `-2^2` is −4, `2^3^2` is 64
 //! atom    := number | name | name '(' args ')' | 'v(' node [',' node] ')' | 'i(' name ')'
 //!          | '(' expr ')'
 //! ```
+//! The PSpice/LTspice spellings `&`, `|` and `~` are `&&`, `||` and `!`: ngspice rewrites every
+//! `&` to `&&`, `|` to `||` and `~` to `!` in the deck's text in its PSpice and LTspice
+//! compatibility modes (`ngbehavior=ps`, `lt`, `ltps`, `psa`, `lta`, `ltpsa`:
+//! `pspice_compat` in `inpcom.c`) and refuses them as syntax errors otherwise; hemospice reads
+//! them so always (so `~=` is `!=`, as the rewrite makes it).
+//!
 //! After `^`, a prefix operator takes the rest of the power chain (`2^-3^2` is 2^(−(3^2))), as
 //! yacc's precedence gives. ngspice's `.param` evaluator (numparam) differs in one place: its
 //! equality and relational operators share one level, so `0 == 1 < 2` is (0 == 1) < 2 = 1
@@ -167,10 +173,6 @@ impl Parser<'_, '_> {
             None => self
                 .error_here("expression ends where a number, name, function or '(' was expected"),
             Some('=') => self.error_here("unexpected '=' in expression (write '==' to compare)"),
-            Some('~') => self.error_here(
-                "LTspice's '~' (logical not, read by ngspice in its ltpsa compatibility mode) is \
-                 not supported: write '!'",
-            ),
             Some(c) => self.error_here(format!(
                 "unexpected '{c}' in expression (expected a number, name, function, operator \
                  or parenthesis)"
@@ -228,8 +230,10 @@ impl Parser<'_, '_> {
         Some(match two {
             (b'|', b'|') => (BinOp::Or, 2),
             (b'&', b'&') => (BinOp::And, 2),
+            (b'|', _) => (BinOp::Or, 1),
+            (b'&', _) => (BinOp::And, 1),
             (b'=', b'=') => (BinOp::Eq, 2),
-            (b'!', b'=') | (b'<', b'>') => (BinOp::Ne, 2),
+            (b'!' | b'~', b'=') | (b'<', b'>') => (BinOp::Ne, 2),
             (b'<', b'=') => (BinOp::Le, 2),
             (b'>', b'=') => (BinOp::Ge, 2),
             (b'<', _) => (BinOp::Lt, 1),
@@ -269,7 +273,7 @@ impl Parser<'_, '_> {
         self.skip_ws();
         let op = match (self.peek(), self.peek_at(1)) {
             (Some(b'-'), _) => Some(Some(UnaryOp::Neg)),
-            (Some(b'!'), next) if next != Some(b'=') => Some(Some(UnaryOp::Not)),
+            (Some(b'!' | b'~'), next) if next != Some(b'=') => Some(Some(UnaryOp::Not)),
             (Some(b'+'), _) => Some(None),
             _ => None,
         };
@@ -299,7 +303,8 @@ impl Parser<'_, '_> {
                     self.pos += len;
                     self.skip_ws();
                     let prefix = matches!(self.peek(), Some(b'-' | b'+'))
-                        || (self.peek() == Some(b'!') && self.peek_at(1) != Some(b'='));
+                        || (matches!(self.peek(), Some(b'!' | b'~'))
+                            && self.peek_at(1) != Some(b'='));
                     let rhs = if prefix {
                         self.unary(depth)?
                     } else {
@@ -738,8 +743,8 @@ mod tests {
             Ok(Expr::Binary(BinOp::Add, _, call))
                 if matches!(&*call, Expr::Call { name, .. } if name == "foo")
         ));
-        let e = b("ddt(v(a))").unwrap_err();
-        assert_eq!(e.message, "function 'ddt' is not supported");
+        let e = b("idt(v(a))").unwrap_err();
+        assert_eq!(e.message, "function 'idt' is not supported");
         let e = b("min(1, 2, 3)").unwrap_err();
         assert!(
             e.message.contains("'min' takes 2 arguments, found 3"),

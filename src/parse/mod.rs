@@ -26,6 +26,7 @@ pub mod emit;
 mod expr;
 mod fields;
 mod func;
+mod gate;
 mod instance;
 mod library;
 pub mod measure;

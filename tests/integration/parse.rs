@@ -1095,10 +1095,10 @@ const CONTROLLED_ERRORS: &[(&str, usize, usize, &str)] = &[
         "function 'min' with one argument is not supported",
     ),
     (
-        "t\nB1 a 0 V=ddt(v(a))\n",
+        "t\nB1 a 0 V=idt(v(a))\n",
         2,
         10,
-        "function 'ddt' is not supported",
+        "function 'idt' is not supported",
     ),
     (
         "t\nB1 a 0 V=v(a) tc1=1\n",

@@ -119,6 +119,16 @@ impl BehaviouralStamp {
             .map_err(|e| self.fault(e))
     }
 
+    /// Record the time point `time` for the `ddt` calls, at the solution `x` Newton starts
+    /// from.
+    fn record_time_point(&mut self, x: &[f64], time: f64) {
+        for (c, &u) in self.control_values.iter_mut().zip(&self.controls) {
+            *c = x[u];
+        }
+        // A value out of range here is out of range at the first load too, which reports it.
+        let _ = (self.program).record_time_point(&self.control_values, time, &mut self.scratch);
+    }
+
     /// Put a time-only source's value on the right-hand side.
     fn stamp_rhs(&mut self, time: f64, rhs: &mut [f64]) -> Result<(), EvalFault> {
         // No control is read: the workspace's values stand in for them.
@@ -218,6 +228,25 @@ impl Behaviourals {
         self.timed
             .iter_mut()
             .try_for_each(|b| b.stamp_rhs(time, rhs))
+    }
+
+    /// The first look at transient time point `time` (`x` the solution Newton starts from,
+    /// that of the point before): every source calling `ddt` records it.
+    pub fn record_time_point(&mut self, x: &[f64], time: f64) {
+        for b in self.with_history() {
+            b.record_time_point(x, time);
+        }
+    }
+
+    /// Forget the earlier time points (a transient analysis starts).
+    pub fn clear_history(&mut self) {
+        for b in self.with_history() {
+            b.scratch.clear_history();
+        }
+    }
+
+    fn with_history(&mut self) -> impl Iterator<Item = &mut BehaviouralStamp> {
+        (self.nonlinear.iter_mut().chain(self.timed.iter_mut())).filter(|b| b.program.has_history())
     }
 
     /// Stamp every nonlinear source's linearisation at `x`.

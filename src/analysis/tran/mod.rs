@@ -106,6 +106,8 @@ pub fn run_system(
     sink.begin(&circuit.title, "Transient Analysis", plan.variables())
         .map_err(|e| io_error(&e))?;
     let result = stream(sys, &spec, &plan, sink, stop);
+    // The analyses after this one see no `ddt` memory of it.
+    sys.behavioural.clear_history();
     let finished = sink.finish().map_err(|e| io_error(&e));
     let stats = result?;
     finished?;
@@ -217,6 +219,7 @@ impl<'s, 'c> Transient<'s, 'c> {
     /// step.
     pub fn start(sys: &'s mut System<'c>, spec: &TranSpec) -> Result<Self, SimError> {
         let options = sys.circuit.options.clone();
+        sys.behavioural.clear_history();
         let mut state = NewtonState::new(sys);
         let iterations = start::initial_point(sys, &mut state, spec, &options)?;
         let initial = start::initial_states(sys, &state, spec.uic);
@@ -237,6 +240,7 @@ impl<'s, 'c> Transient<'s, 'c> {
         states: &[f64],
         x: &[f64],
     ) -> Self {
+        sys.behavioural.clear_history();
         let mut state = NewtonState::new(sys);
         for (v, &known) in state.x.iter_mut().zip(x) {
             *v = known;
@@ -434,6 +438,8 @@ impl<'s, 'c> Transient<'s, 'c> {
             init_junctions: false,
         };
         let (sys, state, options) = (&mut *self.sys, &mut self.state, &self.options);
+        // `state.x` is still the last accepted solution, where ngspice's Newton starts too.
+        sys.behavioural.record_time_point(&state.x, ctx.time);
         let iterations = match self
             .reduced
             .as_mut()
