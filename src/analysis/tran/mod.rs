@@ -430,8 +430,14 @@ impl<'s, 'c> Transient<'s, 'c> {
                 }
             },
         );
+        // A landing step is rounded (`landing_step`), the time it lands on is not: the sources
+        // see the breakpoint itself, as ngspice's do (a corner's value exactly).
+        let time = match planned.at_breakpoint {
+            true => self.step.next_bp.time,
+            false => self.step.t + planned.h,
+        };
         let ctx = LoadContext {
-            time: self.step.t + planned.h,
+            time,
             coefficients,
             source_scale: 1.0,
             gshunt: 0.0,
