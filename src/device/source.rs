@@ -336,7 +336,8 @@ impl Pulse {
         if local <= 0.0 {
             return self.v1;
         }
-        let (k, tau) = if self.period.is_finite() && self.period > 0.0 {
+        // As ngspice: a time exactly one period on is still the first period's end.
+        let (k, tau) = if self.period.is_finite() && self.period > 0.0 && local > self.period {
             let k = (local / self.period).floor();
             (k, local - k * self.period)
         } else {
