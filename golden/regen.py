@@ -123,6 +123,9 @@ CASES = [
      "conductance, a sine gated by u(time).", None),
     ("bsource_functions", "pwl(time), exp, ln, pow, ** and u() in B sources with .param "
      "parameters.", None),
+    ("bsource_ddt", "ddt() in B sources: of an RC node, of a source node, of an expression "
+     "and of a constant.", None),
+    ("egate_pwl", "E-source and/nand/or/nor(n) gates with two-point transfer curves.", None),
     ("controlled_rc", "E, F, G and H around an RC network; an E-source integrator.", None),
     ("controlled_rectifier", "E, F, G and H around a Shockley-diode half-wave rectifier.",
      None),
