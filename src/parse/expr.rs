@@ -774,8 +774,17 @@ mod tests {
         assert!(b("i(a, b)").is_err());
         assert_eq!(b("  ").unwrap_err().message, "empty expression");
         assert!(b("1e999").unwrap_err().message.contains("out of range"));
-        assert!(b("a & b").is_err());
+        assert!(b("a # b").is_err());
         assert!(b("sqrt(4").unwrap_err().message.contains("unclosed"));
+    }
+
+    #[test]
+    fn pspice_operators_read_as_ngspice_rewrites_them() {
+        // ngspice's pspice_compat: & → &&, | → ||, ~ → ! (so ~= → !=).
+        assert_eq!(b("~(~a & b) | c"), b("!(!a && b) || c"));
+        assert_eq!(b("a ~= b"), b("a != b"));
+        assert_eq!(b("2^~a"), b("2^!a"));
+        assert_eq!(b("a & b == c"), b("a && (b == c)"));
     }
 
     #[test]

@@ -7,8 +7,9 @@
 //! `every_syntax_deck_is_accepted_or_refused_by_feature` runs `hemospice check` on every deck of
 //! `syntax/decks.json`. A deck is either accepted (exit 0) or refused with a message that names
 //! an unsupported feature: every such refusal says "… is not supported". Anything else — a
-//! complaint about syntax that ngspice accepts, a crash, another exit code — fails the test. The
-//! counts by outcome are printed (they are the README's verification table).
+//! complaint about syntax that ngspice accepts, a crash, another exit code — fails the test. A
+//! deck whose include file the syntax corpus does not hold is counted apart. The counts by
+//! outcome are printed (they are the README's verification table).
 
 use serde::Deserialize;
 use std::path::PathBuf;
@@ -87,6 +88,7 @@ fn every_syntax_deck_is_accepted_or_refused_by_feature() {
     let mut unsupported: Vec<(String, String)> = Vec::new();
     let mut complaints: Vec<(String, String)> = Vec::new();
     let mut malformed = 0;
+    let mut incomplete = 0;
     for deck in &list.decks {
         let outcome = check(&dir.join("syntax").join(deck));
         let fault = DELIBERATELY_MALFORMED.iter().find(|(d, _)| d == deck);
@@ -94,6 +96,12 @@ fn every_syntax_deck_is_accepted_or_refused_by_feature() {
             (Outcome::Complaint(m), Some((_, why))) if m.contains("exit Some(2)") => {
                 eprintln!("  {deck}: refused as malformed, as meant ({why})");
                 malformed += 1;
+            }
+            (Outcome::Complaint(m), _) if m.contains("cannot read include file") => {
+                // The syntax corpus holds some decks without the files they include (the
+                // run corpus has them): what `check` reads up to there is accepted.
+                eprintln!("  {deck}: its include file is not in the syntax corpus");
+                incomplete += 1;
             }
             (Outcome::Accepted, _) => accepted += 1,
             (Outcome::Unsupported(m), _) => unsupported.push((deck.clone(), m)),
@@ -109,8 +117,8 @@ fn every_syntax_deck_is_accepted_or_refused_by_feature() {
     }
     eprintln!(
         "ngspice syntax corpus: {} decks: {accepted} accepted, {} refused naming an \
-         unsupported feature, {malformed} deliberately malformed and refused, {} refused with \
-         another complaint",
+         unsupported feature, {malformed} deliberately malformed and refused, {incomplete} \
+         missing an include file, {} refused with another complaint",
         list.decks.len(),
         unsupported.len(),
         complaints.len()
