@@ -433,3 +433,70 @@ proptest! {
         prop_assert_eq!(expr, again);
     }
 }
+
+/// Drive a program through transient time points as the transient analysis does: each new
+/// point is recorded at the previous point's solution, then evaluated at its own.
+fn ddt_run(p: &Program, scratch: &mut Scratch, xs: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut previous = xs[0].1;
+    let mut out = Vec::new();
+    for &(t, x) in xs {
+        p.record_time_point(&[previous], t, scratch)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let mut grad = [f64::NAN];
+        let v = p
+            .eval(&[x], t, scratch, &mut grad)
+            .unwrap_or_else(|e| panic!("{e}"));
+        out.push((v, grad[0]));
+        previous = x;
+    }
+    out
+}
+
+#[test]
+fn ddt_is_the_slope_over_the_last_accepted_step_with_no_derivative() {
+    let p = program("2*ddt(v(a)) + v(a)");
+    assert!(p.has_history());
+    // x = t², points at 0, 1, 3, 4, 6.
+    let points: Vec<(f64, f64)> = [0.0, 1.0, 3.0, 4.0, 6.0]
+        .iter()
+        .map(|&t| (t, t * t))
+        .collect();
+    let got = ddt_run(&p, &mut p.scratch(), &points);
+    // 0 at t = 0 and the first two points after it; then (x(t₋₁) − x(t₋₂)) / (t₋₁ − t₋₂).
+    let slopes = [0.0, 0.0, 0.0, (9.0 - 1.0) / 2.0, (16.0 - 9.0) / 1.0];
+    for ((v, g), ((_, x), s)) in got.iter().zip(points.iter().zip(slopes)) {
+        assert_eq!(*v, 2.0 * s + x);
+        assert_eq!(*g, 1.0, "ddt adds nothing to the derivative");
+    }
+}
+
+#[test]
+fn ddt_outside_a_transient_and_of_constants_is_zero() {
+    let p = program("ddt(v(a)) + 1");
+    assert_eq!(value("ddt(v(a)) + 1", &[5.0], 0.0), 1.0);
+    let mut scratch = p.scratch();
+    let run = ddt_run(
+        &p,
+        &mut scratch,
+        &[(0.0, 0.0), (1.0, 1.0), (2.0, 3.0), (3.0, 6.0)],
+    );
+    assert_eq!(run.last().map(|r| r.0), Some(3.0));
+    scratch.clear_history();
+    assert_eq!(p.value(&[9.0], 5.0, &mut scratch), Ok(1.0));
+    let c = program("ddt(rv * 3) + 2");
+    assert_eq!(c.constant(), Some(2.0));
+    assert!(!c.has_history());
+}
+
+#[test]
+fn ddt_calls_in_dropped_branches_leave_no_record() {
+    // A constant condition drops the other branch, its ddt with it: one record is left.
+    let p = program("zero ? ddt(v(a)) : ddt(v(a)*2) + ddt(v(a)*3)");
+    assert_eq!(p.ddt_calls, 2);
+    let e = param_program("ddt(1)").map(|_| ()).unwrap_err();
+    assert!(
+        e.message.contains("only available in behavioural"),
+        "{}",
+        e.message
+    );
+}

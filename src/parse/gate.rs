@@ -92,8 +92,18 @@ pub(super) fn gate(
             "pairs of input nodes (in+ in-) after the gate: gate(n) in1+ in1- … (x0, y0) (x1, y1)",
         )));
     }
+    let two_points = |found: &str| {
+        format!(
+            "the gate form of {} {} takes exactly two points (x0, y0) (x1, y1), as ngspice; \
+             found {found}",
+            form.noun, form.name
+        )
+    };
     let mut points = Vec::new();
-    while !f.at_end() {
+    while let Some(t) = f.peek() {
+        if points.len() == 2 {
+            return Err(f.error_at(&t, two_points("a third")));
+        }
         let open = f.eat_punct('(');
         let x = f.value(
             form.expected("a point x,y of the gate's transfer curve"),
@@ -108,15 +118,9 @@ pub(super) fn gate(
         }
         points.push((constant(x), constant(y)));
     }
-    let [(x0, y0), (x1, y1)]: [(Expr, Expr); 2] = points.try_into().map_err(|p: Vec<_>| {
-        f.error_here(format!(
-            "the gate form of {} {} takes exactly two points (x0, y0) (x1, y1), as ngspice; \
-             found {}",
-            form.noun,
-            form.name,
-            p.len()
-        ))
-    })?;
+    let [(x0, y0), (x1, y1)]: [(Expr, Expr); 2] = points
+        .try_into()
+        .map_err(|p: Vec<_>| f.error_here(two_points(&p.len().to_string())))?;
     if let Value::Number(n) = count {
         if n != (inputs.len() / 2) as f64 {
             f.warn(

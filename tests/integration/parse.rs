@@ -1150,6 +1150,36 @@ const CONTROLLED_ERRORS: &[(&str, usize, usize, &str)] = &[
     ),
     ("t\nE1 a 0 LAPLACE {v(1)} {1/s}\n", 2, 8, "the LAPLACE form"),
     (
+        "t\nG1 a 0 nand(2) b 0 c 0 (1, 0) (2, 1)\n",
+        2,
+        8,
+        "the NAND form of voltage-controlled current source G1 is not supported",
+    ),
+    (
+        "t\nE1 a 0 xor(2) b 0 c 0 (1, 0) (2, 1)\n",
+        2,
+        8,
+        "the XOR form of voltage-controlled voltage source E1 is not supported",
+    ),
+    (
+        "t\nE1 a 0 and(2) b 0 c (1, 0) (2, 1)\n",
+        2,
+        21,
+        "expected pairs of input nodes",
+    ),
+    (
+        "t\nE1 a 0 or(2) b 0 c 0 (1, 0) (2, 1) (3, 2)\n",
+        2,
+        36,
+        "takes exactly two points (x0, y0) (x1, y1), as ngspice; found a third",
+    ),
+    (
+        "t\nE1 a 0 nor(2) b 0 c 0 (1, 0) (2 1)\n",
+        2,
+        33,
+        "expected ',' between x and y of a gate point",
+    ),
+    (
         "t\nF1 a 0 POLY(1) V1 0 1\n",
         2,
         8,
