@@ -34,6 +34,7 @@
 //!   `u`, `sgn`, `floor`, `ceil`, `nint`, `int`, `eq0` … `le0`, comparisons, `!`, `&&`, `||`:
 //!   0;
 //! - `min(a,b)`: da where a − b < 0, else db; `max(a,b)`: da where a − b > 0, else db;
+//! - `ddt`: 0 (ngspice's too: a `ddt` enters Newton as a known value);
 //! - ternary: the derivative of the branch taken;
 //! - `pwl`: the slope of the segment the value comes from (at a corner, the right-hand one;
 //!   beyond the ends, the end segments');
@@ -44,6 +45,12 @@
 //! A derivative can still be infinite or NaN where the function has none (`sqrt` at 0 gives
 //! 1e32 through the guard, `a^0.5` at 0 gives +∞); it is returned as computed, and the caller
 //! decides (ngspice would stop there).
+//!
+//! **Memory.** `ddt(x)` is the one call whose value depends on earlier evaluations: ngspice's
+//! lagged difference of x over the last accepted step (`ddt`, which has the equations). Its
+//! records live in the [`Scratch`]; [`Program::record_time_point`] is the first look at a new
+//! transient time point, [`Scratch::clear_history`] the start of a transient, and every other
+//! evaluation only reads them ([`Program::has_history`] says whether there are any).
 //!
 //! **Domain, B sources** ([`Dialect::Behavioural`], measured on ngspice 39.3, see
 //! golden/NGSPICE-FACTS.md §10):
