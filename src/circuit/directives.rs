@@ -1,6 +1,6 @@
 //! Control cards: `.tran` (checked: TSTEP, TSTOP > 0, 0 ≤ TSTART < TSTOP, TMAX ≥ 0 with 0
 //! meaning "engine default"), `.options` (the tolerances and limits of [`SimOptions`];
-//! unknown options are warnings, bad values errors) and output vector names for
+//! `temp`/`tnom` only at the nominal 27 °C; unknown options are warnings, bad values errors) and output vector names for
 //! `.save`/`.print` (`v(node)`, `i(vsource)`, `i(inductor)`, lowercase).
 
 use super::names::NameSet;
@@ -77,6 +77,25 @@ fn count(name: &str, v: f64, min: f64, max: f64) -> Result<usize, String> {
     }
 }
 
+/// `.options temp=` / `tnom=`: devices are modelled at the nominal 27 °C only, so that value is
+/// accepted and any other refused (ngspice would rescale the diode and resistor parameters).
+fn nominal_temperature(
+    name: &str,
+    entry: &OptionEntry,
+    scopes: &Scopes,
+) -> Result<OptionOutcome, String> {
+    let OptionValue::Number(v) = &entry.value else {
+        return Err(format!(".options {name} needs a number ({name}=27)"));
+    };
+    let celsius = eval_global(scopes, v, &format!(".options {name}"))?;
+    if (celsius - 27.0).abs() > 1e-9 {
+        return Err(format!(
+            ".options {name}={celsius}: a temperature other than the nominal 27 °C is not supported"
+        ));
+    }
+    Ok(OptionOutcome::Applied)
+}
+
 /// Apply one `.options` entry.
 pub(crate) fn apply_option(
     options: &mut SimOptions,
@@ -101,6 +120,9 @@ pub(crate) fn apply_option(
             }
         };
         return Ok(OptionOutcome::Applied);
+    }
+    if name == "temp" || name == "tnom" {
+        return nominal_temperature(&name, entry, scopes);
     }
     if !NUMERIC.contains(&name.as_str()) {
         return Ok(OptionOutcome::Ignored(format!(
