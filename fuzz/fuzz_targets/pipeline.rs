@@ -1,17 +1,24 @@
-//! Fuzz target over the whole deck pipeline: bytes → parse → elaborate → a short transient.
-//! Seeds: `fuzz/seeds/pipeline` (B/E/F/G/H decks) and `netlists/`; dictionary:
-//! `fuzz/pipeline.dict` (see docs/verification.md for the command).
+//! Fuzz target over the whole deck pipeline: bytes → parse → elaborate → every analysis of
+//! the deck (`.ac`, `.dc`, `.op`, a short `.tran`) in ngspice's order, with its `.meas`
+//! cards, through the same runner as `hemospice run`.
+//! Seeds: `fuzz/seeds/pipeline` (B/E/F/G/H decks, analysis and measure cards) and
+//! `netlists/`; dictionary: `fuzz/pipeline.dict` (see docs/verification.md for the command).
 //!
 //! Any panic, abort or hang is a finding. The simulated work is capped so one execution stays
-//! fast: decks with more than [`MAX_ELEMENTS`] elements are only parsed and elaborated, the
-//! `.tran` starts at 0 and is clamped to [`MAX_STEPS`] output steps (TMAX to at least a
-//! [`MAX_STEPS`]th of TSTOP), and the run is stopped after [`MAX_POINTS`] accepted points.
-//! Checked on every run: each pushed row has one value per declared vector, `begin` comes
-//! first, and a failed parse/elaboration/simulation maps to exit code 2/2/1.
+//! fast: decks with more than [`MAX_ELEMENTS`] elements are only parsed and elaborated; an
+//! `.ac` keeps its first [`MAX_SWEEP`] frequencies, each source sweep of a `.dc` its first
+//! [`MAX_SWEEP`] values, and a `.dc` with more than [`MAX_SWEEP`]² points (a long `.param`
+//! sweep) is dropped; the `.tran` starts at 0 and is clamped to [`MAX_STEPS`] output steps
+//! (TMAX to at least a [`MAX_STEPS`]th of TSTOP), and the run is stopped after
+//! [`MAX_POINTS`] accepted points.
+//! Checked on every run: each plot opens with `begin`, each pushed row has one value per
+//! vector of its plot (two in a complex one), and a failed parse/elaboration/simulation maps to exit code 2/2/1.
 
 #![no_main]
 
-use hemospice::analysis::transient_until;
+use hemospice::analysis::EngineOptions;
+use hemospice::circuit::analyses::{Analysis, SweepTarget};
+use hemospice::cli::analyses::run_all;
 use hemospice::error::Error;
 use hemospice::output::{OutputSink, Variable};
 use libfuzzer_sys::fuzz_target;
@@ -20,8 +27,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 const MAX_ELEMENTS: usize = 64;
 const MAX_STEPS: f64 = 200.0;
 const MAX_POINTS: usize = 2000;
+const MAX_SWEEP: usize = 24;
 
-/// Checks the stream's shape and stops the run after `MAX_POINTS` points.
+/// Checks each plot's shape and stops the transient after `MAX_POINTS` points.
 struct Bounded<'a> {
     columns: Option<usize>,
     points: usize,
@@ -30,18 +38,15 @@ struct Bounded<'a> {
 
 impl OutputSink for Bounded<'_> {
     fn begin(&mut self, _title: &str, _plot: &str, vars: &[Variable]) -> std::io::Result<()> {
-        assert!(self.columns.is_none(), "begin called twice");
-        assert!(!vars.is_empty(), "no vectors (time must be first)");
+        assert!(self.columns.is_none(), "begin inside an open plot");
+        assert!(!vars.is_empty(), "no vectors (the scale must be first)");
         self.columns = Some(vars.len());
         Ok(())
     }
 
     fn push(&mut self, values: &[f64]) -> std::io::Result<()> {
-        assert_eq!(
-            Some(values.len()),
-            self.columns,
-            "row width differs from header"
-        );
+        let columns = self.columns.expect("push before begin");
+        assert_eq!(values.len(), columns, "row width differs from header");
         self.points += 1;
         if self.points >= MAX_POINTS {
             self.stop.store(true, Ordering::SeqCst);
@@ -50,6 +55,14 @@ impl OutputSink for Bounded<'_> {
     }
 
     fn finish(&mut self) -> std::io::Result<()> {
+        self.columns = None;
+        Ok(())
+    }
+
+    fn begin_complex(&mut self, title: &str, plot: &str, vars: &[Variable]) -> std::io::Result<()> {
+        self.begin(title, plot, vars)?;
+        // Real and imaginary part of each vector.
+        self.columns = Some(2 * vars.len());
         Ok(())
     }
 }
@@ -70,21 +83,33 @@ fuzz_target!(|data: &[u8]| {
         }
     };
     // Every family, B/E/F/G/H included, through the one list of them.
-    let elements = circuit.topology().entries.len();
-    let Some(tran) = circuit.tran.as_mut() else {
-        return;
-    };
-    if elements > MAX_ELEMENTS {
+    if circuit.topology().entries.len() > MAX_ELEMENTS {
         return;
     }
-    // Points before TSTART are not pushed, so they could not be stopped by the sink.
-    tran.tstart = 0.0;
-    let span = tran.tstop;
-    if span > MAX_STEPS * tran.tstep {
-        tran.tstep = span / MAX_STEPS;
+    for analysis in &mut circuit.analyses {
+        match analysis {
+            Analysis::Ac(spec) => spec.frequencies.truncate(MAX_SWEEP),
+            Analysis::Dc(spec) => spec
+                .sweeps
+                .iter_mut()
+                .filter(|s| !matches!(s.target, SweepTarget::Param(_)))
+                .for_each(|s| s.values.truncate(MAX_SWEEP)),
+            Analysis::Op | Analysis::Tran => {}
+        }
     }
-    if let Some(tmax) = tran.tmax.as_mut() {
-        *tmax = tmax.max(span / MAX_STEPS);
+    circuit
+        .analyses
+        .retain(|a| !matches!(a, Analysis::Dc(spec) if spec.points() > MAX_SWEEP * MAX_SWEEP));
+    if let Some(tran) = circuit.tran.as_mut() {
+        // Points before TSTART are not pushed, so they could not be stopped by the sink.
+        tran.tstart = 0.0;
+        let span = tran.tstop;
+        if span > MAX_STEPS * tran.tstep {
+            tran.tstep = span / MAX_STEPS;
+        }
+        if let Some(tmax) = tran.tmax.as_mut() {
+            *tmax = tmax.max(span / MAX_STEPS);
+        }
     }
     let stop = AtomicBool::new(false);
     let mut sink = Bounded {
@@ -92,7 +117,15 @@ fuzz_target!(|data: &[u8]| {
         points: 0,
         stop: &stop,
     };
-    if let Err(e) = transient_until(&circuit, &mut sink, &stop) {
+    let (_, result) = run_all(
+        &circuit,
+        &EngineOptions::default(),
+        &mut sink,
+        None,
+        &stop,
+        &mut |_| {},
+    );
+    if let Err(e) = result {
         assert_eq!(Error::Sim(e).exit_code(), 1);
     }
 });

@@ -4,9 +4,12 @@
 //! shorted, and `.ic` not applied (ngspice applies it to the transient's operating point
 //! only).
 //!
-//! A sweep point starts Newton from the previous point's solution, as ngspice's
-//! `MODEINITPRED` does; when that fails, the full operating-point sequence (plain Newton,
-//! gmin stepping, source stepping, [`super::op`]) runs from zero. A `.dc param` sweep
+//! A sweep point starts Newton from the previous point's solution with the junction
+//! voltages linearly extrapolated from the two points before, as ngspice's `MODEINITPRED`
+//! does (`dctrcurv.c`, `DEVpred`); the first point of every inner sweep, and a point where
+//! that fails, runs the full operating-point sequence (plain Newton from the critical
+//! voltages, gmin stepping, source stepping, [`super::op`]). Each point is the iterate of
+//! its converged load, as ngspice writes it ([`newton::settle`]). A `.dc param` sweep
 //! solves the circuit elaborated at each value ([`DcSpec::variants`]).
 //!
 //! Plots, as ngspice names them: `Operating Point` (no scale: one point of every vector),
@@ -154,15 +157,35 @@ fn scale(spec: &DcSpec) -> Variable {
     }
 }
 
-/// The operating point at a source setting, from `state` (the previous point's solution)
-/// when `continue_from` holds, else from zero with every fallback.
+/// Junction voltages of the last two sweep points of the running inner sweep (the point
+/// that started it counts twice, as ngspice copies its state into the older slot).
+struct SweepHistory {
+    last: Vec<f64>,
+    before: Vec<f64>,
+}
+
+impl SweepHistory {
+    /// ngspice's `DEVpred` with equal sweep steps: `2·vd₁ − vd₂`.
+    fn predicted(&self) -> Vec<f64> {
+        (self.last.iter().zip(&self.before))
+            .map(|(a, b)| 2.0 * a - b)
+            .collect()
+    }
+}
+
+/// The operating point at a source setting. With `history` (a point inside an inner
+/// sweep), Newton starts from the previous point's solution with the junction voltages
+/// extrapolated from the two points before, its first iteration never converged and its
+/// answer the converged load's iterate (ngspice's `MODEINITPRED`, then `MODEINITFLOAT`);
+/// when that fails, and at the first point of every inner sweep, the operating-point
+/// sequence runs from the junctions' critical voltages (ngspice's `MODEINITJCT`).
 fn sweep_point(
     sys: &mut System,
     state: &mut NewtonState,
-    continue_from: bool,
+    history: Option<&SweepHistory>,
 ) -> Result<(), NewtonFailure> {
     let options = &sys.circuit.options.clone();
-    if continue_from {
+    if let Some(history) = history {
         let ctx = LoadContext {
             time: 0.0,
             coefficients: Coefficients::DC,
@@ -170,12 +193,14 @@ fn sweep_point(
             gshunt: 0.0,
             init_junctions: false,
         };
-        if newton::solve(
+        state.junctions.predicted = Some(history.predicted());
+        if newton::settle(
             sys,
             state,
             &ctx,
             options,
             options.itl1.max(newton::MIN_ITERATIONS),
+            false,
         )
         .is_ok()
         {
@@ -218,6 +243,7 @@ fn sweep(
     let lens: Vec<usize> = spec.sweeps.iter().map(|s| s.values.len()).collect();
     let mut row = vec![0.0; plan.variables().len()];
     let mut current: Option<(&Circuit, System, NewtonState)> = None;
+    let mut history: Option<SweepHistory> = None;
     for k in 0..spec.points() {
         let mut rest = k;
         let indices: Vec<usize> = lens
@@ -252,7 +278,11 @@ fn sweep(
         }
         sys.sources.fixed = Some(values);
         let scale_value = spec.sweeps[0].values[indices[0]];
-        sweep_point(sys, state, !fresh).map_err(|f| {
+        // ngspice restarts from the critical voltages whenever an outer sweep steps.
+        if fresh || indices[0] == 0 {
+            history = None;
+        }
+        sweep_point(sys, state, history.as_ref()).map_err(|f| {
             let mut e = op_error(&f, "the .dc sweep point did not converge");
             e.message = format!(
                 "{} at {} = {scale_value}",
@@ -261,6 +291,17 @@ fn sweep(
             );
             e
         })?;
+        let vd = state.junctions.vd.clone();
+        history = Some(match history.take() {
+            Some(h) => SweepHistory {
+                before: h.last,
+                last: vd,
+            },
+            None => SweepHistory {
+                before: vd.clone(),
+                last: vd,
+            },
+        });
         plan.fill(scale_value, &state.x, &mut row);
         sink.push(&row).map_err(|e| io_error(&e))?;
     }

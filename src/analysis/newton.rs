@@ -78,6 +78,7 @@ impl NewtonState {
                 current: vec![0.0; nonlinear],
                 conductance: vec![0.0; nonlinear],
                 static_conductance: vec![0.0; nonlinear],
+                predicted: None,
             },
             history: vec![0.0; sys.state_count()],
         }
@@ -91,6 +92,52 @@ pub fn solve(
     ctx: &LoadContext,
     options: &SimOptions,
     max_iterations: usize,
+) -> Result<usize, NewtonFailure> {
+    iterate(sys, state, ctx, options, max_iterations, Ending::Solution)
+}
+
+/// Iterate to convergence from `state.x` as ngspice's `MODEINITFLOAT` iterations end: the
+/// first iteration may already converge when `first_may_converge`, and `state.x` is left at
+/// the iterate the converged load was linearised at (ngspice reports `CKTrhsOld`, whose
+/// junction voltages are the ones its small-signal models and next sweep point use), not
+/// at the solve that confirmed it. Each junction's current test is ngspice's: predicted at
+/// the load point, so it fails only where that load moved the junction off the iterate
+/// (limited, or extrapolated along a sweep). Returns the iteration count.
+pub fn settle(
+    sys: &mut System,
+    state: &mut NewtonState,
+    ctx: &LoadContext,
+    options: &SimOptions,
+    max_iterations: usize,
+    first_may_converge: bool,
+) -> Result<usize, NewtonFailure> {
+    let ending = if first_may_converge {
+        Ending::LoadPoint
+    } else {
+        Ending::LoadPointAfterFirst
+    };
+    iterate(sys, state, ctx, options, max_iterations, ending)
+}
+
+/// Which iterate a converged run leaves in `state.x`, and whether its first iteration may
+/// converge.
+#[derive(Clone, Copy, PartialEq)]
+enum Ending {
+    /// The last solve; the first iteration never converges.
+    Solution,
+    /// The last load point; the first iteration may converge.
+    LoadPoint,
+    /// The last load point; the first iteration never converges.
+    LoadPointAfterFirst,
+}
+
+fn iterate(
+    sys: &mut System,
+    state: &mut NewtonState,
+    ctx: &LoadContext,
+    options: &SimOptions,
+    max_iterations: usize,
+    ending: Ending,
 ) -> Result<usize, NewtonFailure> {
     let mut ctx = *ctx;
     let linear = sys.is_linear() && !sys.ic_hold_active;
@@ -118,34 +165,53 @@ pub fn solve(
         }
         let failing = if limited.is_some() {
             Some(limited)
-        } else if iteration == 0 {
+        } else if iteration == 0 && ending != Ending::LoadPoint {
             Some(None)
         } else {
-            first_unconverged(sys, &state.rhs, &state.x, &state.junctions, options)
-                .or_else(|| behavioural_unconverged(sys, &state.rhs, ctx.time, options))
+            // ngspice's DIOconvTest reads the junction voltage from CKTrhsOld, the load
+            // point: it only fails where the load moved a junction off its iterate.
+            let junctions_at = match ending {
+                Ending::Solution => &state.rhs,
+                Ending::LoadPoint | Ending::LoadPointAfterFirst => &state.x,
+            };
+            first_unconverged(
+                sys,
+                &state.rhs,
+                &state.x,
+                junctions_at,
+                &state.junctions,
+                options,
+            )
+            .or_else(|| behavioural_unconverged(sys, &state.rhs, ctx.time, options))
         };
-        std::mem::swap(&mut state.x, &mut state.rhs);
         ctx.init_junctions = false;
         match failing {
-            None => return Ok(iteration + 1),
+            None if ending != Ending::Solution => return Ok(iteration + 1),
+            None => {
+                std::mem::swap(&mut state.x, &mut state.rhs);
+                return Ok(iteration + 1);
+            }
             Some(name) => culprit = name.or(culprit),
         }
+        std::mem::swap(&mut state.x, &mut state.rhs);
     }
     Err(NewtonFailure::NoConvergence { culprit })
 }
 
 /// `None` when converged; otherwise `Some(name of the first unknown/element that is not)`.
+/// The junctions' currents are predicted at the iterate `junctions_at`.
 fn first_unconverged(
     sys: &System,
     new: &[f64],
     old: &[f64],
+    junctions_at: &[f64],
     junctions: &JunctionState,
     options: &SimOptions,
 ) -> Option<Option<String>> {
     // Junctions first: when both fail, the device is the more useful name to report.
     for (k, junction) in sys.junctions.iter().enumerate() {
         let t = junction.terminals();
-        let vd = new[t.a] - new[t.b];
+        let vd = junctions_at[t.a] - junctions_at[t.b];
         let id = junctions.current[k];
         let predicted = id + junctions.conductance[k] * (vd - junctions.vd[k]);
         let tol = options.reltol * predicted.abs().max(id.abs()) + options.abstol;

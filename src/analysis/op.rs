@@ -5,6 +5,12 @@
 //! solve starting from the last), then source stepping (all sources ramped from 0 to full,
 //! the ramp step halved on failure). `.ic` nodes are held at their values throughout
 //! (a 10¹⁰ S conductance to the target) unless UIC skips the operating point altogether.
+//!
+//! Whichever way it converged, the answer is then confirmed as ngspice confirms it (its
+//! `MODEINITFIX` convergence switches to `MODEINITFLOAT`, which must converge again): Newton
+//! iterates on until a load passes the test, and the operating point is that load's iterate
+//! ([`newton::settle`]), so the junction voltages the small-signal models use are the
+//! operating point's own.
 
 use super::integrate::Coefficients;
 use super::newton::{self, NewtonFailure, NewtonState};
@@ -28,7 +34,17 @@ pub fn operating_point(
     options: &SimOptions,
 ) -> Result<usize, NewtonFailure> {
     sys.ic_hold_active = !sys.ic_hold.is_empty();
-    let result = solve_with_fallbacks(sys, state, options);
+    let result = solve_with_fallbacks(sys, state, options).and_then(|n| {
+        newton::settle(
+            sys,
+            state,
+            &context(0.0, 1.0, false),
+            options,
+            options.itl1,
+            true,
+        )
+        .map(|m| n + m)
+    });
     sys.ic_hold_active = false;
     result
 }

@@ -262,7 +262,7 @@ fn vector(v: &card::MeasVector, c: &MeasCard, names: &Names) -> Result<Vector, C
     let (prefix, part) = match v.func.as_str() {
         "v" => ('v', Part::Real),
         "i" => ('i', Part::Real),
-        f if c.analysis == MeasAnalysis::Ac && f.len() >= 2 => {
+        f if c.analysis == MeasAnalysis::Ac && f.len() >= 2 && f.is_char_boundary(1) => {
             let part = match &f[1..] {
                 "m" => Part::Magnitude,
                 "db" => Part::Decibel,

@@ -91,7 +91,6 @@ fn op_of_a_diode_bridge_with_a_b_source_matches_ngspice() {
 }
 
 #[test]
-#[ignore = "open: v(b) differs from ngspice by 2.6e-6 relative at V1 = 0.85 V, I1 = 0"]
 fn nested_dc_sweep_of_a_diode_matches_ngspice() {
     let deck = "dc\nV1 a 0 0\nR1 a b 100\nD1 b 0 dm\nI1 0 b 0\n\
                 .model dm D(is=1e-14 n=1.5)\n.dc V1 -1 2 0.05 I1 0 2m 0.5m\n.end\n";
@@ -108,7 +107,6 @@ fn ac_of_an_rlc_ladder_matches_ngspice() {
 }
 
 #[test]
-#[ignore = "open: the operating point with rs, cjo, tt differs from ngspice by 2.4e-4"]
 fn ac_of_a_biased_diode_matches_ngspice() {
     let deck = "diode ac\nV1 in 0 DC 0.7 AC 1\nR1 in a 100\nD1 a 0 dm\n\
                 .model dm D(is=1e-14 n=1.1 cjo=10p vj=0.7 m=0.4 tt=1n rs=2)\n\
@@ -282,6 +280,12 @@ fn malformed_analysis_cards_exit_2_at_their_line() {
             "t\nV1 a 0 1\nR1 a 0 1\n.tran 1u 1m\n.meas tran x FIND v(a) AT\n.end\n",
             5,
             "AT",
+        ),
+        // A multi-byte first letter of the vector function (a fuzz finding).
+        (
+            "t\nV1 a 0 AC 1\nR1 a 0 1\n.ac dec 1 1 10\n.meas ac x MAX \u{b5}(a)\n.end\n",
+            5,
+            "\u{b5}(a)",
         ),
     ] {
         let (code, err) = exit_and_stderr(deck);

@@ -58,6 +58,9 @@ pub struct JunctionState {
     /// The conductance at `vd` without the charge's companion (the DC one), which the
     /// ringing guard compares from step to step.
     pub static_conductance: Vec<f64>,
+    /// Junction voltages the next load takes instead of the iterate's (ngspice's
+    /// `MODEINITPRED` extrapolation along a `.dc` sweep); that load consumes them.
+    pub predicted: Option<Vec<f64>>,
 }
 
 /// Everything that parameterises one assembly.
@@ -409,8 +412,11 @@ impl<'c> System<'c> {
         for k in 0..self.junction_count() {
             let junction = self.junctions.get(k);
             let t = junction.terminals();
-            let (vd, was_limited) =
-                junction.limit(x[t.a] - x[t.b], junctions.vd[k], ctx.init_junctions);
+            let raw = match &junctions.predicted {
+                Some(p) => p[k],
+                None => x[t.a] - x[t.b],
+            };
+            let (vd, was_limited) = junction.limit(raw, junctions.vd[k], ctx.init_junctions);
             if was_limited {
                 limited = Some(k);
             }
@@ -421,6 +427,7 @@ impl<'c> System<'c> {
             junctions.static_conductance[k] = j.static_conductance;
             self.junctions.get(k).stamp(vd, &j, &mut self.values, rhs);
         }
+        junctions.predicted = None;
         (self.behavioural).load(x, ctx.time, &mut self.values, rhs)?;
         rhs[self.size] = 0.0;
         Ok(limited)
