@@ -51,7 +51,16 @@ def read_rawfile(path):
                 header[key] = value.strip()
         assert nvars == len(variables), f"{path}: variable count mismatch"
         data = [[] for _ in range(nvars)]
-        if key == "Binary":
+        complex_plot = "complex" in header.get("Flags", "").lower()
+        if key == "Binary" and complex_plot:
+            # (re, im) per value; `data` keeps Python complex numbers.
+            values = struct.unpack_from(f"<{2 * nvars * npoints}d", blob, pos)
+            pos += 16 * nvars * npoints
+            for p in range(npoints):
+                for v in range(nvars):
+                    k = 2 * (p * nvars + v)
+                    data[v].append(complex(values[k], values[k + 1]))
+        elif key == "Binary":
             size = 8 * nvars * npoints
             values = struct.unpack_from(f"<{nvars * npoints}d", blob, pos)
             pos += size

@@ -27,11 +27,24 @@ For every case this
      error), but never held tighter than 1e-4 nrms / 1e-3 max, the realistic agreement of two
      correct simulators (golden/README.md, "Tolerances").
 
+The analysis cases (ANALYSIS_CASES: .op, .dc, .ac and .meas decks, golden/analyses/*.cir) are
+recorded in golden/analyses.json instead. For each, regen.py
+  1. runs `ngspice -n -b -r golden/<name>.raw <deck>` (every plot of the deck in one rawfile:
+     AC, DC transfer characteristic, Operating Point, Transient, in ngspice's order);
+  2. when the deck has .meas cards, runs `ngspice -n -b <deck>` a second time (ngspice skips
+     .meas when -r is given) and records each printed `name = value` line: the value and its
+     text (the test checks hemospice prints as many decimals);
+  3. for a DERIV measure, which ngspice 39.3 refuses ("currently not supported"), records the
+     slope of ngspice's own waveform in the rawfile: the secant of the two samples around AT
+     (the interpolation ngspice's other measures use).
+
 Normal test runs never write any of these files.
 """
 
+import cmath
 import hashlib
 import json
+import math
 import os
 import re
 import subprocess
@@ -144,6 +157,103 @@ CASES = [
      "does not repeat the PWL breakpoints in later periods (r=), so it steps over the heart "
      "waveform's corners"),
 ]
+
+
+# name, notes: the decks golden/analyses/<name>.cir of the .op/.dc/.ac/.meas goldens.
+ANALYSIS_CASES = [
+    ("an_op_bridge", ".op of a diode bridge with a B source."),
+    ("an_dc_nested_diode", "Nested .dc of a diode with a series resistor."),
+    ("an_ac_rlc_ladder", ".ac of an RLC ladder, source phase 30 degrees."),
+    ("an_ac_biased_diode", ".ac of a diode biased at an operating point (RS, CJO, TT)."),
+    ("an_ac_controlled", ".ac of an E/G/F/H network."),
+    ("an_meas_tran", "Every .meas kind on a transient."),
+    ("an_meas_ac", "Every .meas kind on an .ac."),
+]
+
+MEAS_LINE = re.compile(r"^(\w+)\s+=\s+(\S+)")
+
+
+def printed_measures(log, names):
+    """The `name = value` lines ngspice printed for the deck's measures: name -> value, text."""
+    out = {}
+    for line in log.splitlines():
+        m = MEAS_LINE.match(line)
+        if m and m.group(1).lower() in names and m.group(2) != "failed":
+            out[m.group(1).lower()] = {"value": float(m.group(2)), "printed": m.group(2)}
+    return out
+
+
+def waveform_slope(plots, card):
+    """DERIV's reference: the secant of ngspice's own samples around AT (see the docstring)."""
+    fields = card.split()
+    vector = fields[4].lower()
+    at = ngraw_number(next(f for f in fields if f.lower().startswith("at=")).split("=")[1])
+    analysis = fields[1].lower()
+    plot = next(p for p in plots if p["plotname"].lower().startswith(
+        {"tran": "transient", "ac": "ac", "dc": "dc"}[analysis]))
+    x = [v.real for v in plot["data"][0]]
+    func, _, node = vector.partition("(")
+    y = plot["data"][plot["names"].index(func[0] + "(" + node)]
+    part = {"": lambda c: c.real, "m": abs, "r": lambda c: c.real, "i": lambda c: c.imag,
+            "db": lambda c: 20 * math.log10(abs(c)), "p": lambda c: cmath.phase(c)}[func[1:]]
+    i = next(k for k in range(1, len(x)) if x[k - 1] <= at <= x[k])
+    return (part(complex(y[i])) - part(complex(y[i - 1]))) / (x[i] - x[i - 1])
+
+
+def regenerate_analysis(name, notes, gen):
+    netlist = f"golden/analyses/{name}.cir"
+    raw = f"golden/{name}.raw"
+    argv, _, _ = run_ngspice(netlist, raw, ROOT)
+    plots = ngraw.read_rawfile(os.path.join(ROOT, raw))
+    cards = [line for line in open(os.path.join(ROOT, netlist)).read().splitlines()
+             if line.lower().startswith(".meas")]
+    case = {
+        "name": name,
+        "netlist": netlist,
+        "netlist_sha256": sha256(os.path.join(ROOT, netlist)),
+        "reference": raw,
+        "plots": [p["plotname"] for p in plots],
+        "generator": gen,
+        "command": " ".join(argv) + "   (run from the repository root)",
+        "notes": notes,
+    }
+    if cards:
+        meas_argv = ["ngspice", "-n", "-b", netlist]
+        proc = subprocess.run(meas_argv, cwd=ROOT, capture_output=True, text=True, timeout=600)
+        names = {c.split()[2].lower() for c in cards}
+        case["measures_command"] = " ".join(meas_argv) + "   (without -r: ngspice skips .meas with it)"
+        case["measures"] = printed_measures(proc.stdout + proc.stderr, names)
+        derived = {}
+        for card in cards:
+            if card.split()[3].lower() == "deriv":
+                derived[card.split()[2].lower()] = {
+                    "value": waveform_slope(plots, card),
+                    "how": "ngspice 39.3 refuses DERIV; the secant of the two samples of "
+                    "ngspice's waveform (the reference rawfile) around AT",
+                }
+        case["derived_measures"] = derived
+    return case
+
+
+def main_analyses(args):
+    path = os.path.join(HERE, "analyses.json")
+    old = {}
+    if args and os.path.exists(path):
+        with open(path) as f:
+            old = {c["name"]: c for c in json.load(f)["cases"]}
+    gen = generator()
+    cases = []
+    for name, notes in ANALYSIS_CASES:
+        if args and name not in args:
+            if name in old:
+                cases.append(old[name])
+            continue
+        case = regenerate_analysis(name, notes, gen)
+        print(f"{name:22s} plots {case['plots']}  measures {len(case.get('measures', {}))}")
+        cases.append(case)
+    with open(path, "w") as f:
+        json.dump({"cases": cases}, f, indent=2)
+        f.write("\n")
 
 
 def sha256(path):
@@ -314,6 +424,12 @@ def main(args):
     if args == ["--check"]:
         with open(path) as f:
             return check(json.load(f))
+    analysis_names = {c[0] for c in ANALYSIS_CASES}
+    if not args or any(a in analysis_names for a in args):
+        main_analyses([a for a in args if a in analysis_names])
+        args = [a for a in args if a not in analysis_names]
+        if not args and sys.argv[1:]:
+            return 0
     known = {c[0] for c in CASES}
     unknown = [a for a in args if a not in known]
     if unknown:

@@ -388,11 +388,13 @@ pub struct MeasResult {
 }
 
 /// How ngspice 39.3 prints each kind: `%e` (6 decimals) or its measure precision (5
-/// decimals, `NGSPICE_MEAS_PRECISION`), with two or three blanks after the `=`.
+/// decimals, `NGSPICE_MEAS_PRECISION`), with two or three blanks after the `=`; a `PARAM=`
+/// result with two blanks and 5 decimals (measured: `twice               =  3.41793e+00`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Style {
     Plain,
     Precise,
+    Param,
 }
 
 impl MeasResult {
@@ -416,6 +418,7 @@ impl MeasResult {
         let (digits, gap) = match self.style {
             Style::Plain => (6, "  "),
             Style::Precise => (5, "   "),
+            Style::Param => (5, "  "),
         };
         let mut line = format!("{:<20}={gap}{}", self.name, format_c_e(value, digits));
         for (key, v) in &self.extra {
@@ -609,7 +612,7 @@ fn param_value(
             value: Some(v),
             extra: Vec::new(),
             failure: None,
-            style: Style::Plain,
+            style: Style::Param,
         },
         None => MeasResult::failed(
             m,

@@ -12,6 +12,7 @@ mod engine;
 mod engine_options;
 mod expr;
 mod golden;
+mod golden_analyses;
 mod output;
 mod parse;
 mod periodic;
