@@ -423,7 +423,9 @@ def main(args):
     path = os.path.join(HERE, "manifest.json")
     if args == ["--check"]:
         with open(path) as f:
-            return check(json.load(f))
+            bad = check(json.load(f))
+        with open(os.path.join(HERE, "analyses.json")) as f:
+            return check(json.load(f)) or bad
     analysis_names = {c[0] for c in ANALYSIS_CASES}
     if not args or any(a in analysis_names for a in args):
         main_analyses([a for a in args if a in analysis_names])
