@@ -235,12 +235,17 @@ def regenerate_analysis(name, notes, gen):
     return case
 
 
+def kept_cases(path, args):
+    """The cases of the manifest at `path` by name, when only `args` are regenerated."""
+    if not args or not os.path.exists(path):
+        return {}
+    with open(path) as f:
+        return {c["name"]: c for c in json.load(f)["cases"]}
+
+
 def main_analyses(args):
     path = os.path.join(HERE, "analyses.json")
-    old = {}
-    if args and os.path.exists(path):
-        with open(path) as f:
-            old = {c["name"]: c for c in json.load(f)["cases"]}
+    old = kept_cases(path, args)
     gen = generator()
     cases = []
     for name, notes in ANALYSIS_CASES:
@@ -436,10 +441,7 @@ def main(args):
     unknown = [a for a in args if a not in known]
     if unknown:
         raise SystemExit(f"unknown case(s): {unknown}; known: {sorted(known)}")
-    old = {}
-    if args and os.path.exists(path):
-        with open(path) as f:
-            old = {c["name"]: c for c in json.load(f)["cases"]}
+    old = kept_cases(path, args)
     gen = generator()
     cases = []
     for name, notes, why in CASES:

@@ -3,6 +3,7 @@
 //! cards. Each analysis and measure kind on its own is judged against the goldens
 //! (`golden_analyses.rs`).
 
+use super::golden_analyses::assert_plots_agree;
 use hemospice::output::{read_rawfile, Waveforms};
 use std::path::Path;
 use std::process::{Command, Output};
@@ -34,46 +35,6 @@ fn both(deck: &str) -> (Vec<Waveforms>, Vec<Waveforms>, String) {
         .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&theirs.stdout)));
     let h = read_rawfile(&dir.path().join("h.raw")).unwrap();
     (h, n, String::from_utf8_lossy(&ours.stdout).into_owned())
-}
-
-/// Each ngspice plot has a hemospice plot of the same name, order and length whose shared
-/// vectors agree within `rel` of the vector's largest magnitude.
-fn assert_plots_agree(ours: &[Waveforms], reference: &[Waveforms], rel: f64) {
-    let names = |p: &[Waveforms]| p.iter().map(|w| w.plotname.clone()).collect::<Vec<_>>();
-    assert_eq!(names(ours), names(reference));
-    for (h, n) in ours.iter().zip(reference) {
-        assert_eq!(h.len(), n.len(), "{}", n.plotname);
-        assert_eq!(h.is_complex(), n.is_complex(), "{}", n.plotname);
-        let mut shared = 0;
-        for (k, var) in n.vars.iter().enumerate() {
-            let Some(j) = h.find(&var.name) else { continue };
-            shared += 1;
-            let parts = |w: &Waveforms, c: usize| {
-                let im = w.imag.get(c).cloned().unwrap_or_else(|| vec![0.0; w.len()]);
-                w.data[c].iter().copied().zip(im).collect::<Vec<_>>()
-            };
-            let (mut a, mut b) = (parts(h, j), parts(n, k));
-            if k == 0 {
-                // The scale is real (ngspice leaves the imaginary part of `frequency` unset).
-                a.iter_mut().chain(b.iter_mut()).for_each(|p| p.1 = 0.0);
-            }
-            let peak = b.iter().map(|(r, i)| r.hypot(*i)).fold(0.0, f64::max);
-            for (i, ((ar, ai), (br, bi))) in a.iter().zip(&b).enumerate() {
-                let err = (ar - br).hypot(ai - bi);
-                assert!(
-                    err <= rel * peak + 1e-15,
-                    "{} {} point {i}: ({ar}, {ai}) vs ngspice ({br}, {bi})",
-                    n.plotname,
-                    var.name
-                );
-            }
-        }
-        assert!(
-            shared + 1 >= n.vars.len(),
-            "{}: vectors missing",
-            n.plotname
-        );
-    }
 }
 
 #[test]

@@ -116,7 +116,7 @@ fn reference(case: &Case) -> Vec<Waveforms> {
 
 /// Each reference plot has a hemospice plot of the same name, order and length whose shared
 /// vectors agree within `rel` of the vector's largest magnitude at every point.
-fn assert_plots_agree(ours: &[Waveforms], reference: &[Waveforms], rel: f64) {
+pub(crate) fn assert_plots_agree(ours: &[Waveforms], reference: &[Waveforms], rel: f64) {
     assert_eq!(ours.len(), reference.len());
     for (h, n) in ours.iter().zip(reference) {
         assert_eq!(h.plotname, n.plotname);
