@@ -13,6 +13,7 @@ mod engine;
 mod engine_options;
 mod expr;
 mod golden;
+mod golden_analyses;
 mod impedance;
 mod output;
 mod parse;
