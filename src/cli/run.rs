@@ -12,9 +12,10 @@ use crate::cli::periodic::{self, StateUnits, DEFAULT_MAX_PERIODS};
 use crate::cli::plot::UnitsArg;
 use crate::error::Error;
 use crate::error::SimError;
+use crate::output::csv::CsvPlots;
 use crate::output::plot::default_vectors;
 use crate::output::{
-    open_sink, plot_png, BackgroundSink, OutputSink, PlotOptions, Units, Variable, Waveforms,
+    open_plots_sink, plot_png, BackgroundSink, OutputSink, PlotOptions, Units, Variable, Waveforms,
 };
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -25,6 +26,11 @@ pub struct Args {
     pub deck: PathBuf,
     /// Output file: `.raw` (ngspice rawfile) or `.csv` [default: DECK's name with .raw, in
     /// the current directory]
+    ///
+    /// A rawfile holds one plot per analysis, as ngspice writes it. A CSV file holds one
+    /// plot: with several analyses, `out.csv` becomes one file per plot (`out.ac.csv`,
+    /// `out.dc.csv`, `out.op.csv`, `out.tran.csv`); an `.ac` plot's columns are `frequency`,
+    /// then `mag(V)` and `phase(V)` (degrees) per vector.
     ///
     /// An existing file is replaced by a new one with the same permissions (a symlink is
     /// written through, a file with other hard links truncated in place).
@@ -108,8 +114,13 @@ pub fn execute(args: Args) -> Result<u8, Error> {
         .output
         .clone()
         .unwrap_or_else(|| default_output(&args.deck));
+    let kinds: Vec<&str> = match periodic {
+        Some(_) => vec!["tran"],
+        None => circuit.analyses.iter().map(|a| a.kind()).collect(),
+    };
     // Written on a thread of its own, beside the simulation.
-    let mut file = BackgroundSink::new(open_sink(&output, args.ascii)?);
+    let mut file = BackgroundSink::new(open_plots_sink(&output, args.ascii, &kinds)?);
+    let shown = written_files(&output, &kinds);
     let mut recorder = args
         .plot
         .as_ref()
@@ -172,16 +183,30 @@ pub fn execute(args: Args) -> Result<u8, Error> {
     }
     match result {
         Ok(written) => {
-            eprintln!("wrote {}: {written}", output.display());
+            eprintln!("wrote {shown}: {written}");
             Ok(0)
         }
         Err(e) => {
-            eprintln!(
-                "{}: the points computed before the failure were written",
-                output.display()
-            );
+            eprintln!("{shown}: the points computed before the failure were written");
             Err(Error::Sim(e))
         }
+    }
+}
+
+/// The output file(s) as the closing message names them: one CSV file per plot when a CSV
+/// output holds several.
+fn written_files(output: &Path, kinds: &[&str]) -> String {
+    let csv = output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    if csv && kinds.len() > 1 {
+        let names: Vec<String> = CsvPlots::paths(output, kinds)
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect();
+        names.join(", ")
+    } else {
+        output.display().to_string()
     }
 }
 

@@ -9,12 +9,14 @@
 //! parts.
 //! CSV carries no title or plot name: the reader names the plot after the file and infers
 //! each vector's kind from its name (`time`; `i(…)` current; anything else voltage).
+//! A file holds one plot; a run of several analyses writes one file per plot
+//! ([`CsvPlots`]: `out.csv` → `out.ac.csv`, `out.tran.csv`, …).
 
 use super::{OutputSink, VarKind, Variable, Waveforms};
 use crate::error::Error;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Streams points to a CSV file.
 #[derive(Debug)]
@@ -239,5 +241,78 @@ mod tests {
             err.err().as_deref(),
             Some("line 3: 1 fields, the header has 2")
         );
+    }
+}
+
+/// One CSV file per plot, in the order the plots begin: for output `dir/out.csv` and plots
+/// of kinds `ac, dc, tran`, the files `dir/out.ac.csv`, `dir/out.dc.csv`, `dir/out.tran.csv`
+/// (a kind that repeats is numbered from its second plot: `out.ac2.csv`). All are created
+/// at once, so an unwritable destination fails before simulating.
+#[derive(Debug)]
+pub struct CsvPlots {
+    files: Vec<CsvWriter>,
+    /// Index of the open plot's file (`None` before the first plot).
+    open: Option<usize>,
+}
+
+impl CsvPlots {
+    /// The file names for `kinds` (e.g. `["ac", "tran"]`) next to `path`.
+    pub fn paths(path: &Path, kinds: &[&str]) -> Vec<PathBuf> {
+        let stem = path.with_extension("");
+        kinds
+            .iter()
+            .enumerate()
+            .map(|(i, kind)| {
+                let nth = kinds[..i].iter().filter(|k| *k == kind).count();
+                let suffix = match nth {
+                    0 => kind.to_string(),
+                    n => format!("{kind}{}", n + 1),
+                };
+                let mut name = stem.clone().into_os_string();
+                name.push(format!(".{suffix}.csv"));
+                PathBuf::from(name)
+            })
+            .collect()
+    }
+
+    pub fn create(path: &Path, kinds: &[&str]) -> Result<Self, Error> {
+        let files = Self::paths(path, kinds)
+            .iter()
+            .map(|p| CsvWriter::create(p))
+            .collect::<Result<_, _>>()?;
+        Ok(CsvPlots { files, open: None })
+    }
+
+    /// Move to the next plot's file.
+    fn next(&mut self) -> io::Result<&mut CsvWriter> {
+        let index = self.open.map_or(0, |i| i + 1);
+        self.open = Some(index);
+        self.files
+            .get_mut(index)
+            .ok_or_else(|| io::Error::other("CSV: more plots than analyses"))
+    }
+
+    fn current(&mut self) -> io::Result<&mut CsvWriter> {
+        self.open
+            .and_then(|i| self.files.get_mut(i))
+            .ok_or_else(|| io::Error::other("CSV: push before begin"))
+    }
+}
+
+impl OutputSink for CsvPlots {
+    fn begin(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> io::Result<()> {
+        self.next()?.begin(title, plotname, vars)
+    }
+
+    fn begin_complex(&mut self, title: &str, plotname: &str, vars: &[Variable]) -> io::Result<()> {
+        self.next()?.begin_complex(title, plotname, vars)
+    }
+
+    fn push(&mut self, values: &[f64]) -> io::Result<()> {
+        self.current()?.push(values)
+    }
+
+    fn finish(&mut self) -> io::Result<()> {
+        self.current()?.finish()
     }
 }

@@ -170,6 +170,20 @@ pub fn open_sink(path: &Path, ascii: bool) -> Result<Box<dyn OutputSink + Send>,
     }
 }
 
+/// A writer for the plots of a run whose analyses are `kinds` (`ac`, `dc`, `op`, `tran`, in
+/// run order): as [`open_sink`], except that a CSV output of several plots is one file per
+/// plot ([`csv::CsvPlots`]).
+pub fn open_plots_sink(
+    path: &Path,
+    ascii: bool,
+    kinds: &[&str],
+) -> Result<Box<dyn OutputSink + Send>, Error> {
+    if kinds.len() > 1 && extension(path) == "csv" {
+        return Ok(Box::new(csv::CsvPlots::create(path, kinds)?));
+    }
+    open_sink(path, ascii)
+}
+
 /// Read a results file, ours or ngspice's: a rawfile when it starts with `Title:` (any
 /// extension), CSV when its extension is `.csv` or its first line holds commas. One entry per
 /// plot (a CSV file holds one).

@@ -131,3 +131,44 @@ fn plot_of_an_ac_rawfile_is_a_bode_png() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--last"));
 }
+
+/// A deck with `.op`, `.dc`, `.ac` and `.tran` written to CSV: one file per plot, named by
+/// its analysis, each holding the values of the matching plot of the rawfile.
+#[test]
+fn csv_of_several_analyses_is_one_file_per_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let deck = format!(
+        "all analyses\nV1 in 0 DC 1 AC 1 PULSE(0 1 0 1u 1u 0.5m 1m)\nR1 in out {R}\n\
+         C1 out 0 {C}\n.tran 10u 2m\n.op\n.dc V1 0 2 0.5\n.ac dec 5 10 100k\n.end\n"
+    );
+    std::fs::write(dir.path().join("all.cir"), deck).unwrap();
+    hemospice(dir.path(), &["run", "all.cir", "-o", "all.csv"]);
+    hemospice(dir.path(), &["run", "all.cir", "-o", "all.raw"]);
+    assert!(!dir.path().join("all.csv").exists());
+    let raw = read_rawfile(&dir.path().join("all.raw")).unwrap();
+    let kinds = ["ac", "dc", "op", "tran"];
+    assert_eq!(raw.len(), kinds.len());
+    for (plot, kind) in raw.iter().zip(kinds) {
+        let csv = read_csv(&dir.path().join(format!("all.{kind}.csv"))).unwrap();
+        assert_eq!(csv.len(), plot.len(), "{kind}");
+        for (name, column) in plot.vars.iter().zip(&plot.data).skip(1) {
+            let expected: Vec<f64> = match plot.is_complex() {
+                true => {
+                    let k = plot.find(&name.name).unwrap();
+                    (0..plot.len())
+                        .map(|i| plot.data[k][i].hypot(plot.imag[k][i]))
+                        .collect()
+                }
+                false => column.clone(),
+            };
+            let header = match plot.is_complex() {
+                true => format!("mag({})", name.name),
+                false => name.name.clone(),
+            };
+            let c = csv
+                .find(&header)
+                .unwrap_or_else(|| panic!("{kind}: {header}"));
+            assert_eq!(csv.data[c], expected, "{kind}: {header}");
+        }
+    }
+}

@@ -93,8 +93,14 @@ fn other_temperatures_are_refused_as_unsupported() {
         ("t\nR1 a 0 1k temp=50\nV1 a 0 1\n", "temp= of resistor R1"),
         ("t\nR1 a 0 1k dtemp=1\nV1 a 0 1\n", "dtemp= of resistor R1"),
         ("t\n.temp 127\nR1 a 0 1k\nV1 a 0 1\n", ".temp 127"),
-        ("t\n.options temp=50\nR1 a 0 1k\nV1 a 0 1\n", ".options temp=50"),
-        ("t\n.options tnom=25\nR1 a 0 1k\nV1 a 0 1\n", ".options tnom=25"),
+        (
+            "t\n.options temp=50\nR1 a 0 1k\nV1 a 0 1\n",
+            ".options temp=50",
+        ),
+        (
+            "t\n.options tnom=25\nR1 a 0 1k\nV1 a 0 1\n",
+            ".options tnom=25",
+        ),
         ("t\n.model rm r(rsh=10)\nR1 a 0 rm\nV1 a 0 1\n", "geometry"),
     ] {
         let e = refusal(deck);
