@@ -24,6 +24,7 @@
 //! order; the by-column view used by the refactorisation and the sparse-vector solve maps
 //! to them through a position array.
 
+use super::scalar::{PivotScalar, Scalar};
 use super::Pattern;
 
 /// A refactorisation keeps the old pivot only while it is at least this fraction of the
@@ -82,23 +83,23 @@ fn index(v: usize) -> Result<u32, StructureError> {
 
 /// Compressed columns `(ptr, row, value)` of one triangular factor as produced by the
 /// pivoting factorisation (rows permuted, any order, diagonal included).
-pub struct RawFactor<'a> {
+pub struct RawFactor<'a, T> {
     pub col_ptr: &'a [usize],
     pub row_idx: &'a [usize],
-    pub val: &'a [f64],
+    pub val: &'a [T],
 }
 
 impl Structure {
     /// The structure of factors `l`, `u` of `pattern`'s matrix under pivots `row_perm`
     /// (permuted row i = original row `row_perm[i]`) and ordering `col_perm`, with
     /// [`Factors`] holding their values.
-    pub fn from_factors(
+    pub fn from_factors<T: PivotScalar>(
         pattern: &Pattern,
         row_perm: &[usize],
         col_perm: &[usize],
-        l: &RawFactor,
-        u: &RawFactor,
-    ) -> Result<(Structure, Factors), StructureError> {
+        l: &RawFactor<T>,
+        u: &RawFactor<T>,
+    ) -> Result<(Structure, Factors<T>), StructureError> {
         let n = pattern.size;
         let mut row_perm_inv = vec![0usize; n];
         for (i, &r) in row_perm.iter().enumerate() {
@@ -156,7 +157,7 @@ impl Structure {
         let factors = Factors {
             l_val: in_level_order(&l_val, &structure.l_pos),
             u_val: in_level_order(&u_val, &structure.u_pos),
-            u_diagonal_recip: diagonal.iter().map(|d| 1.0 / d).collect(),
+            u_diagonal_recip: diagonal.iter().map(|d| d.reciprocal()).collect(),
         };
         Ok((structure, factors))
     }
@@ -276,8 +277,8 @@ fn level_order(rows: &[u32], cols: &[u32], reverse: bool, n: usize) -> (Vec<u32>
 }
 
 /// By-column values `v` rearranged into the level order `pos`.
-fn in_level_order(v: &[f64], pos: &[u32]) -> Vec<f64> {
-    let mut out = vec![0.0; v.len()];
+fn in_level_order<T: Scalar>(v: &[T], pos: &[u32]) -> Vec<T> {
+    let mut out = vec![T::ZERO; v.len()];
     for (&x, &p) in v.iter().zip(pos) {
         out[p as usize] = x;
     }
@@ -296,18 +297,18 @@ fn range(ptr: &[u32], j: usize) -> std::ops::Range<usize> {
     ptr[j] as usize..ptr[j + 1] as usize
 }
 
-type StrictPart = (Vec<u32>, Vec<u32>, Vec<f64>, Vec<f64>);
+type StrictPart<T> = (Vec<u32>, Vec<u32>, Vec<T>, Vec<T>);
 
 /// The entries of `f` with `keep(row, col)`, by columns with rows ascending, and the
 /// diagonal apart.
-fn strict_part(
-    f: &RawFactor,
+fn strict_part<T: PivotScalar>(
+    f: &RawFactor<T>,
     keep: impl Fn(usize, usize) -> bool,
-) -> Result<StrictPart, StructureError> {
+) -> Result<StrictPart<T>, StructureError> {
     let n = f.col_ptr.len() - 1;
     let mut ptr = Vec::with_capacity(n + 1);
-    let (mut rows, mut vals, mut diagonal) = (Vec::new(), Vec::new(), vec![0.0; n]);
-    let mut column: Vec<(usize, f64)> = Vec::new();
+    let (mut rows, mut vals, mut diagonal) = (Vec::new(), Vec::new(), vec![T::ZERO; n]);
+    let mut column: Vec<(usize, T)> = Vec::new();
     ptr.push(0);
     for (j, d) in diagonal.iter_mut().enumerate() {
         column.clear();
@@ -332,50 +333,50 @@ fn strict_part(
 /// Values of L, Ũ and D⁻¹ over one [`Structure`], where U = D·Ũ (D its diagonal, Ũ unit
 /// upper triangular).
 #[derive(Debug, Clone)]
-pub struct Factors {
-    l_val: Vec<f64>,
+pub struct Factors<T> {
+    l_val: Vec<T>,
     /// Ũ's strictly upper entries.
-    u_val: Vec<f64>,
+    u_val: Vec<T>,
     /// 1 / U's diagonal: the back substitution multiplies (a division would sit on its
     /// critical path, each column waiting for the previous).
-    u_diagonal_recip: Vec<f64>,
+    u_diagonal_recip: Vec<T>,
 }
 
 /// A refactorisation met a pivot below [`PIVOT_TOLERANCE`] (or zero, or not finite).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PivotTooSmall;
 
-impl Factors {
-    /// Values of matrix `values` (pattern order) factored over `s` with its pivots.
-    /// `work` has `s.size()` zeros and is left zeroed; `l_by_columns` is scratch (L's
-    /// values by columns, as the elimination reads them back).
+impl<T: Scalar> Factors<T> {
+    /// Values of the matrix whose value slot `k` (pattern order) is `value(k)`, factored
+    /// over `s` with its pivots. `work` has `s.size()` zeros and is left zeroed;
+    /// `l_by_columns` is scratch (L's values by columns, as the elimination reads them back).
     pub fn refactor(
         s: &Structure,
-        values: &[f64],
-        work: &mut [f64],
-        l_by_columns: &mut Vec<f64>,
-        reuse: Option<Factors>,
-    ) -> Result<Factors, PivotTooSmall> {
+        value: impl Fn(usize) -> T,
+        work: &mut [T],
+        l_by_columns: &mut Vec<T>,
+        reuse: Option<Factors<T>>,
+    ) -> Result<Factors<T>, PivotTooSmall> {
         let n = s.size();
         let mut f = reuse.unwrap_or_else(|| Factors {
             l_val: Vec::new(),
             u_val: Vec::new(),
             u_diagonal_recip: Vec::new(),
         });
-        f.l_val.resize(s.l_row.len(), 0.0);
-        f.u_val.resize(s.u_row.len(), 0.0);
-        f.u_diagonal_recip.resize(n, 0.0);
-        l_by_columns.resize(s.l_row.len(), 0.0);
+        f.l_val.resize(s.l_row.len(), T::ZERO);
+        f.u_val.resize(s.u_row.len(), T::ZERO);
+        f.u_diagonal_recip.resize(n, T::ZERO);
+        l_by_columns.resize(s.l_row.len(), T::ZERO);
         let l_val = l_by_columns;
         let x = work;
         for j in 0..n {
             for e in range(&s.a_ptr, j) {
-                x[s.a_row[e] as usize] = values[s.a_slot[e] as usize];
+                x[s.a_row[e] as usize] = value(s.a_slot[e] as usize);
             }
             for e in range(&s.u_ptr, j) {
                 let k = s.u_row[e] as usize;
                 let xk = x[k];
-                x[k] = 0.0;
+                x[k] = T::ZERO;
                 // Ũ = D⁻¹·U: row k's pivot was found at column k < j.
                 f.u_val[s.u_pos[e] as usize] = xk * f.u_diagonal_recip[k];
                 let column = range(&s.l_ptr, k);
@@ -384,20 +385,20 @@ impl Factors {
                 }
             }
             let pivot = x[j];
-            x[j] = 0.0;
+            x[j] = T::ZERO;
             let column = range(&s.l_ptr, j);
             let rows = &s.l_row[column.clone()];
-            let largest = rows.iter().fold(0.0f64, |m, &i| m.max(x[i as usize].abs()));
-            // Written so that a NaN pivot fails too.
-            if !(pivot.abs() >= PIVOT_TOLERANCE * largest && pivot != 0.0 && largest.is_finite()) {
-                x.fill(0.0);
+            let largest =
+                (rows.iter()).fold(T::NO_SIZE, |m, &i| T::larger(m, x[i as usize].size()));
+            if !pivot.acceptable_pivot(largest) {
+                x.fill(T::ZERO);
                 return Err(PivotTooSmall);
             }
-            let recip = 1.0 / pivot;
+            let recip = pivot.reciprocal();
             f.u_diagonal_recip[j] = recip;
             for (&i, l) in rows.iter().zip(&mut l_val[column]) {
                 *l = x[i as usize] * recip;
-                x[i as usize] = 0.0;
+                x[i as usize] = T::ZERO;
             }
         }
         for (&v, &p) in l_val.iter().zip(&s.l_pos) {
@@ -424,7 +425,7 @@ impl Factors {
     ///
     /// Either way gives the same result, bit for bit (a skipped update would subtract an
     /// exact zero); only the speed differs.
-    pub fn solve(&self, s: &Structure, rhs: &mut [f64], y: &mut [f64]) {
+    pub fn solve(&self, s: &Structure, rhs: &mut [T], y: &mut [T]) {
         gather(s, rhs, y);
         let dense = mostly_nonzero(y);
         if dense {
@@ -450,7 +451,7 @@ impl Factors {
     /// entry's home `rhs_col[k]` another one (26 of the arterial deck's 219), it moves
     /// there at the end, through `y`. The same operations in the same order as
     /// [`Self::solve`]: the same result, bit for bit.
-    pub fn solve_dense(&self, s: &Structure, rhs: &mut [f64], y: &mut [f64]) {
+    pub fn solve_dense(&self, s: &Structure, rhs: &mut [T], y: &mut [T]) {
         subtract_levels(&s.l_level_in_place, &self.l_val, rhs);
         for (&i, &d) in s.rhs_row.iter().zip(&self.u_diagonal_recip) {
             rhs[i as usize] *= d;
@@ -464,10 +465,10 @@ impl Factors {
         }
     }
 
-    fn forward_columns(&self, s: &Structure, y: &mut [f64]) {
+    fn forward_columns(&self, s: &Structure, y: &mut [T]) {
         for (j, w) in s.l_ptr.windows(2).enumerate() {
             let (xj, entries) = (y[j], w[0] as usize..w[1] as usize);
-            if xj != 0.0 {
+            if xj != T::ZERO {
                 for (&i, &p) in s.l_row[entries.clone()].iter().zip(&s.l_pos[entries]) {
                     y[i as usize] -= self.l_val[p as usize] * xj;
                 }
@@ -475,16 +476,16 @@ impl Factors {
         }
     }
 
-    fn scale(&self, y: &mut [f64]) {
+    fn scale(&self, y: &mut [T]) {
         for (yi, &d) in y.iter_mut().zip(&self.u_diagonal_recip) {
             *yi *= d;
         }
     }
 
-    fn back_columns(&self, s: &Structure, y: &mut [f64]) {
+    fn back_columns(&self, s: &Structure, y: &mut [T]) {
         for (j, w) in s.u_ptr.windows(2).enumerate().rev() {
             let (xj, entries) = (y[j], w[0] as usize..w[1] as usize);
-            if xj != 0.0 {
+            if xj != T::ZERO {
                 for (&i, &p) in s.u_row[entries.clone()].iter().zip(&s.u_pos[entries]) {
                     y[i as usize] -= self.u_val[p as usize] * xj;
                 }
@@ -495,27 +496,28 @@ impl Factors {
 
 /// One triangle in level order: `y[i] −= v·y[j]` for each entry (i, j) of `pairs` and its
 /// value `v` (see the module docs).
-fn subtract_levels(pairs: &[[u32; 2]], values: &[f64], y: &mut [f64]) {
+fn subtract_levels<T: Scalar>(pairs: &[[u32; 2]], values: &[T], y: &mut [T]) {
     for (&[i, j], &v) in pairs.iter().zip(values) {
-        y[i as usize] -= v * y[j as usize];
+        let yj = y[j as usize];
+        y[i as usize] -= v * yj;
     }
 }
 
 /// The permuted right-hand side into the workspace.
-fn gather(s: &Structure, rhs: &[f64], y: &mut [f64]) {
+fn gather<T: Scalar>(s: &Structure, rhs: &[T], y: &mut [T]) {
     for (yi, &row) in y.iter_mut().zip(&s.rhs_row) {
         *yi = rhs[row as usize];
     }
 }
 
 /// The permuted solution back into the caller's vector.
-fn scatter(s: &Structure, y: &[f64], rhs: &mut [f64]) {
+fn scatter<T: Scalar>(s: &Structure, y: &[T], rhs: &mut [T]) {
     for (&col, &yj) in s.rhs_col.iter().zip(y) {
         rhs[col as usize] = yj;
     }
 }
 
 /// Whether at least half of `y` is non-zero.
-fn mostly_nonzero(y: &[f64]) -> bool {
-    2 * y.iter().filter(|v| **v != 0.0).count() >= y.len()
+fn mostly_nonzero<T: Scalar>(y: &[T]) -> bool {
+    2 * y.iter().filter(|v| **v != T::ZERO).count() >= y.len()
 }

@@ -17,6 +17,7 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 
 use super::factors::{Factors, RawFactor, Structure};
 use super::ordering::{self, Ordering};
+use super::scalar::{PivotScalar, Scalar};
 use super::Pattern;
 
 /// The LU factorisation failed: the matrix is singular at (permuted) pivot `unknown`.
@@ -63,18 +64,18 @@ pub struct LuStats {
 pub const EXPLORE_AFTER_SOLVES: u64 = 2_000;
 
 /// One cached factorisation and the key it was made for (`None`: not reusable).
-struct NumericSlot {
+struct NumericSlot<T> {
     key: Option<FactorKey>,
-    lu: Option<(Arc<Structure>, Factors)>,
+    lu: Option<(Arc<Structure>, Factors<T>)>,
     last_used: u64,
 }
 
 /// faer's pivoting factorisation and its workspace.
-struct Pivoting {
+struct Pivoting<T: Scalar> {
     /// Whether the other column orderings have been tried (by the first factorisation
     /// after [`EXPLORE_AFTER_SOLVES`] solves).
     explored: bool,
-    lu: SimplicialLu<usize, f64>,
+    lu: SimplicialLu<usize, T>,
     row_perm: Vec<usize>,
     row_perm_inv: Vec<usize>,
     memory: MemBuffer,
@@ -82,48 +83,68 @@ struct Pivoting {
 
 /// Sparse LU bound to one pattern: column ordering at construction, numeric per `factor`.
 /// A few keyed factorisations are cached, so a transient that returns to an earlier step
-/// size does not refactor.
-pub struct SparseLu {
+/// size does not refactor. Real ([`SparseLu`]) or complex ([`super::complex::ComplexLu`]).
+pub struct Lu<T: Scalar> {
     pattern: Pattern,
-    pivoting: Pivoting,
+    pivoting: Pivoting<T>,
     /// Column ordering Q: permuted column j is original column `col_perm.forward[j]`.
     col_perm: Ordering,
     /// The ordering chosen at construction, restored by [`restart`](Self::restart).
     initial_col_perm: Ordering,
     /// Structure of the latest pivoting factorisation, refactored over while it holds.
     current: Option<Arc<Structure>>,
-    slots: Vec<NumericSlot>,
+    slots: Vec<NumericSlot<T>>,
     /// Slot used by the next `solve`, when it holds a valid factorisation.
     active: Option<usize>,
     clock: u64,
     /// Workspace of the refactorisation (kept zeroed), and its L values by columns.
-    work: Vec<f64>,
-    l_by_columns: Vec<f64>,
+    work: Vec<T>,
+    l_by_columns: Vec<T>,
     /// Workspace of the solve.
-    solve_work: Vec<f64>,
+    solve_work: Vec<T>,
     /// Where each unknown sits in the vectors solved, when they are larger than the
     /// matrix ([`new_embedded`](Self::new_embedded)).
     embedding: Option<Vec<u32>>,
     stats: LuStats,
 }
 
-impl std::fmt::Debug for SparseLu {
+/// The real sparse LU.
+pub type SparseLu = Lu<f64>;
+
+impl<T: Scalar> std::fmt::Debug for Lu<T> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SparseLu")
+        f.debug_struct("Lu")
             .field("size", &self.pattern.size)
             .field("nnz", &self.pattern.nnz())
             .finish()
     }
 }
 
-impl SparseLu {
+impl<T: PivotScalar> Lu<T> {
     /// Symbolic analysis of `pattern` (candidate column orderings).
     pub fn new(pattern: Pattern) -> Result<Self, Singular> {
         let col_perm = ordering::colamd(&pattern).ok_or(Singular { unknown: None })?;
+        Self::with_ordering(pattern, col_perm)
+    }
+
+    /// An LU of `other`'s pattern, over this scalar, that starts from what `other` has
+    /// learnt: its column ordering (no ordering is computed) and, once `other` has
+    /// factored, its pivot sequence and fill pattern, which the first factorisation here
+    /// refactors over (pivoting afresh if a pivot is too small there). The small-signal
+    /// system shares the pattern of the operating point's.
+    pub fn sharing<U: Scalar>(other: &Lu<U>) -> Result<Self, Singular> {
+        let mut lu = Self::with_ordering(other.pattern.clone(), other.col_perm.clone())?;
+        lu.initial_col_perm = other.initial_col_perm.clone();
+        lu.current = other.current.clone();
+        lu.embedding = other.embedding.clone();
+        Ok(lu)
+    }
+
+    fn with_ordering(pattern: Pattern, col_perm: Ordering) -> Result<Self, Singular> {
         let n = pattern.size;
-        let scratch = factorize_simplicial_numeric_lu_scratch::<usize, f64>(n, n);
+        let scratch = factorize_simplicial_numeric_lu_scratch::<usize, T>(n, n);
         let memory = MemBuffer::try_new(scratch).map_err(|_| Singular { unknown: None })?;
-        Ok(SparseLu {
+        Ok(Lu {
             pattern,
             pivoting: Pivoting {
                 explored: false,
@@ -138,9 +159,9 @@ impl SparseLu {
             slots: Vec::new(),
             active: None,
             clock: 0,
-            work: vec![0.0; n],
+            work: vec![T::ZERO; n],
             l_by_columns: Vec::new(),
-            solve_work: vec![0.0; n],
+            solve_work: vec![T::ZERO; n],
             embedding: None,
             stats: LuStats::default(),
         })
@@ -163,6 +184,11 @@ impl SparseLu {
         &self.pattern
     }
 
+    /// The pivots and fill pattern the next factorisation refactors over, once there are.
+    pub(super) fn structure(&self) -> Option<Arc<Structure>> {
+        self.current.clone()
+    }
+
     /// Counts of pivoting factorisations and refactorisations so far.
     pub fn stats(&self) -> LuStats {
         self.stats
@@ -170,7 +196,7 @@ impl SparseLu {
 
     /// Numeric factorisation of the matrix whose values (pattern order, sink slot last) are
     /// given, not kept for reuse.
-    pub fn factor(&mut self, values: &[f64]) -> Result<(), Singular> {
+    pub fn factor(&mut self, values: &[T]) -> Result<(), Singular> {
         let slot = self.slot_for(None);
         self.factor_into(slot, values)
     }
@@ -227,7 +253,7 @@ impl SparseLu {
     }
 
     /// Factor `values` and keep the result under `key` (replacing the least recently used).
-    pub fn factor_keyed(&mut self, key: FactorKey, values: &[f64]) -> Result<(), Singular> {
+    pub fn factor_keyed(&mut self, key: FactorKey, values: &[T]) -> Result<(), Singular> {
         let slot = self.slot_for(Some(key));
         self.factor_into(slot, values)
     }
@@ -281,7 +307,7 @@ impl SparseLu {
         (CACHE_VALUE_BUDGET / per_factor.max(1)).clamp(1, CACHED_FACTORS)
     }
 
-    fn factor_into(&mut self, slot: usize, values: &[f64]) -> Result<(), Singular> {
+    fn factor_into(&mut self, slot: usize, values: &[T]) -> Result<(), Singular> {
         self.active = None;
         let previous = self.slots[slot].lu.take();
         let explore = !self.pivoting.explored && self.stats.solves >= EXPLORE_AFTER_SOLVES;
@@ -292,7 +318,7 @@ impl SparseLu {
                 .map(|(_, f)| f);
             match Factors::refactor(
                 &structure,
-                values,
+                |k| values[k],
                 &mut self.work,
                 &mut self.l_by_columns,
                 reuse,
@@ -327,9 +353,9 @@ impl SparseLu {
     /// untried column ordering is tried too and the one with the sparsest factors kept.
     fn factor_pivoting(
         &mut self,
-        values: &[f64],
+        values: &[T],
         explore: bool,
-    ) -> Result<(Arc<Structure>, Factors), Singular> {
+    ) -> Result<(Arc<Structure>, Factors<T>), Singular> {
         let mut best = self.factor_ordered(&self.col_perm.clone(), values)?;
         let untried = match explore {
             true => ordering::alternatives(&self.pattern),
@@ -360,8 +386,8 @@ impl SparseLu {
     fn factor_ordered(
         &mut self,
         q: &Ordering,
-        values: &[f64],
-    ) -> Result<(Structure, Factors), Singular> {
+        values: &[T],
+    ) -> Result<(Structure, Factors<T>), Singular> {
         let p = &mut self.pivoting;
         let nnz = self.pattern.nnz();
         let pattern = SymbolicSparseColMatRef::new_checked(
@@ -402,7 +428,7 @@ impl SparseLu {
     /// step's), without counting its entries first ([`Factors::solve_dense`]) and without
     /// checking that the solution is finite: the caller checks it (the junction-space
     /// Newton's reconstruction does, over every entry this solve writes).
-    pub fn solve_dense(&mut self, rhs: &mut [f64]) -> Result<(), Singular> {
+    pub fn solve_dense(&mut self, rhs: &mut [T]) -> Result<(), Singular> {
         self.solve_with(rhs, Factors::solve_dense).map(|_| ())
     }
 
@@ -410,8 +436,8 @@ impl SparseLu {
     /// ground sink left zero; the active slot.
     fn solve_with(
         &mut self,
-        rhs: &mut [f64],
-        solve: fn(&Factors, &Structure, &mut [f64], &mut [f64]),
+        rhs: &mut [T],
+        solve: fn(&Factors<T>, &Structure, &mut [T], &mut [T]),
     ) -> Result<usize, Singular> {
         let Some(active) = self.active else {
             return Err(Singular { unknown: None });
@@ -426,14 +452,14 @@ impl SparseLu {
         solve(factors, structure, rhs, &mut self.solve_work);
         self.stats.solves += 1;
         if let Some(sink) = rhs.get_mut(n) {
-            *sink = 0.0;
+            *sink = T::ZERO;
         }
         Ok(active)
     }
 
     /// Solve A·x = rhs in place using the active factorisation. `rhs` has the pattern's size
     /// plus the ground sink at the end (left zero); embedded, the size of the vectors solved.
-    pub fn solve(&mut self, rhs: &mut [f64]) -> Result<(), Singular> {
+    pub fn solve(&mut self, rhs: &mut [T]) -> Result<(), Singular> {
         let active = self.solve_with(rhs, Factors::solve)?;
         // Over the solved entries (the permuted solution left in the workspace; embedded, the
         // caller's other entries are its own): one pass without early exit (vectorised), the
@@ -442,10 +468,10 @@ impl SparseLu {
             return Err(Singular { unknown: None });
         };
         let solved = &self.solve_work;
-        if solved.iter().fold(false, |bad, v| bad | !v.is_finite()) {
+        if solved.iter().fold(false, |bad, v| bad | !v.finite()) {
             let unknown = solved
                 .iter()
-                .position(|v| !v.is_finite())
+                .position(|v| !v.finite())
                 .map(|p| structure.solved_entry(p));
             return Err(Singular { unknown });
         }
@@ -454,7 +480,7 @@ impl SparseLu {
 }
 
 /// A faer factor's compressed columns.
-fn raw(f: SparseColMatRef<'_, usize, f64>) -> RawFactor<'_> {
+fn raw<T: PivotScalar>(f: SparseColMatRef<'_, usize, T>) -> RawFactor<'_, T> {
     RawFactor {
         col_ptr: f.col_ptr(),
         row_idx: f.row_idx(),

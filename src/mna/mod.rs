@@ -13,17 +13,20 @@
 //! pattern it finds are then kept (`factors`) and later matrices are refactored over them
 //! while their pivots stay large enough (`lu`).
 //!
-//! The small-signal analysis solves complex systems over the same patterns ([`complex`]).
+//! The small-signal analysis factors complex systems over the same patterns with the same
+//! LU, generic over its [`scalar`] ([`complex`]).
 
+pub mod batch;
 pub mod complex;
 mod factors;
 mod lu;
 mod ordering;
+pub mod scalar;
 #[cfg(test)]
 pub(crate) mod tests;
 
 pub use factors::PIVOT_TOLERANCE;
-pub use lu::{FactorKey, LuStats, Singular, SparseLu, CACHED_FACTORS, EXPLORE_AFTER_SOLVES};
+pub use lu::{FactorKey, Lu, LuStats, Singular, SparseLu, CACHED_FACTORS, EXPLORE_AFTER_SOLVES};
 
 /// Collects the (row, column) positions devices will stamp, then fixes the pattern.
 #[derive(Debug)]
@@ -55,24 +58,37 @@ impl PatternBuilder {
     /// anywhere) and every request resolved to its value slot.
     pub fn build(self) -> Pattern {
         let n = self.size;
-        let mut positions: Vec<(usize, usize)> = self
-            .requests
-            .iter()
-            .copied()
-            .filter(|&(r, c)| r < n && c < n)
-            .map(|(r, c)| (c, r))
-            .chain((0..n).map(|i| (i, i)))
-            .collect();
-        positions.sort_unstable();
-        positions.dedup();
-        let mut col_ptr = vec![0usize; n + 1];
-        for &(c, _) in &positions {
-            col_ptr[c + 1] += 1;
+        // Bucketed by column (every diagonal and every request inside the matrix), then each
+        // short column sorted and deduplicated: linear in the requests, where one sort of
+        // them all would not be.
+        let inside = || self.requests.iter().filter(|&&(r, c)| r < n && c < n);
+        let mut start = vec![0usize; n + 1];
+        for &(_, c) in inside() {
+            start[c + 1] += 1;
         }
         for c in 0..n {
-            col_ptr[c + 1] += col_ptr[c];
+            start[c + 1] += start[c] + 1;
         }
-        let row_idx: Vec<usize> = positions.iter().map(|&(_, r)| r).collect();
+        let mut bucket = vec![0usize; start[n]];
+        let mut next: Vec<usize> = start[..n].to_vec();
+        for (r, c) in (0..n).map(|i| (i, i)).chain(inside().copied()) {
+            bucket[next[c]] = r;
+            next[c] += 1;
+        }
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::with_capacity(bucket.len());
+        col_ptr.push(0);
+        for c in 0..n {
+            let column = &mut bucket[start[c]..start[c + 1]];
+            column.sort_unstable();
+            let first = row_idx.len();
+            for &r in column.iter() {
+                if row_idx.len() == first || row_idx.last() != Some(&r) {
+                    row_idx.push(r);
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
         let nnz = row_idx.len();
         let slots = self
             .requests

@@ -5,8 +5,7 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::perm::PermRef;
-use faer::sparse::linalg::lu::{LuSymbolicParams, SymbolicLu};
-use faer::sparse::linalg::{amd, SupernodalThreshold};
+use faer::sparse::linalg::{amd, colamd};
 use faer::sparse::SymbolicSparseColMatRef;
 
 use super::Pattern;
@@ -34,20 +33,22 @@ fn structure(pattern: &Pattern) -> SymbolicSparseColMatRef<'_, usize> {
     )
 }
 
-/// COLAMD on A (the ordering used first); `None` when it cannot be computed (index
-/// overflow, out of memory).
+/// COLAMD on A (the ordering used first; the one faer's symbolic LU computes, without the
+/// rest of that analysis, which the pivoting factorisation does not use); `None` when it
+/// cannot be computed (index overflow, out of memory).
 pub fn colamd(pattern: &Pattern) -> Option<Ordering> {
-    let params = LuSymbolicParams {
-        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
-        ..Default::default()
-    };
-    let colamd: SymbolicLu<usize> =
-        faer::sparse::linalg::lu::factorize_symbolic_lu(structure(pattern), params).ok()?;
-    let (forward, inverse) = colamd.col_perm().arrays();
-    Some(Ordering {
-        forward: forward.to_vec(),
-        inverse: inverse.to_vec(),
-    })
+    let (n, nnz) = (pattern.size, pattern.nnz());
+    let mut memory = MemBuffer::try_new(colamd::order_scratch::<usize>(n, n, nnz)).ok()?;
+    let (mut forward, mut inverse) = (vec![0usize; n], vec![0usize; n]);
+    colamd::order(
+        &mut forward,
+        &mut inverse,
+        structure(pattern),
+        colamd::Control::default(),
+        MemStack::new(&mut memory),
+    )
+    .ok()?;
+    Some(Ordering { forward, inverse })
 }
 
 /// The other orderings worth trying (those that can be computed).

@@ -8,19 +8,22 @@
 //! - `C`: the a0-proportional part (capacitances on their conductance slots, `−L` on the
 //!   inductor branch diagonals) and each junction's capacitance `dq/dvd` at that voltage.
 //!
+//! Its LU starts from the operating point's: the same pattern, column ordering and, when
+//! the full system was factored there, pivot sequence ([`crate::mna::Lu::sharing`]).
+//!
 //! A node eliminated in a series R–L pair ([`crate::analysis::series`]) is restored after
 //! each solve from its neighbours, `x[node] = x[across] − drop·x[branch]`, as in the real
 //! solves.
 
 use super::{JunctionState, System};
 use crate::analysis::stamps::behavioural::EvalFault;
-use crate::mna::complex::Complex;
-use crate::mna::Pattern;
+use crate::mna::complex::ComplexLu;
 
 /// `G` and `C` of the linearised system, in the pattern's slot order.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct SmallSignal {
-    pub pattern: Pattern,
+    /// The LU of `Y(ω)`, over the system's pattern (`None`: it could not be set up).
+    pub lu: Option<ComplexLu>,
     pub conductance: Vec<f64>,
     pub capacitance: Vec<f64>,
     /// `([node, across, branch], drop)` per eliminated series node.
@@ -28,8 +31,12 @@ pub struct SmallSignal {
 }
 
 impl SmallSignal {
-    /// Complete a solution: the voltages of the eliminated series nodes.
-    pub fn restore_series_nodes(&self, x: &mut [Complex]) {
+    /// Complete a solution (complex, or lanes of several): the voltages of the eliminated
+    /// series nodes.
+    pub fn restore_series_nodes<T>(&self, x: &mut [T])
+    where
+        T: Copy + std::ops::Sub<Output = T> + std::ops::Mul<f64, Output = T>,
+    {
         for &([node, across, branch], drop) in &self.series {
             x[node as usize] = x[across as usize] - x[branch as usize] * drop;
         }
@@ -65,7 +72,7 @@ impl System<'_> {
             .zip(self.series.drop.iter().copied())
             .collect();
         Ok(SmallSignal {
-            pattern: self.lu.pattern().clone(),
+            lu: ComplexLu::sharing(&self.lu).ok(),
             conductance,
             capacitance,
             series,
