@@ -211,3 +211,116 @@ pub fn ac(
     finished?;
     Ok(points)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::circuit::analyses::Analysis;
+    use crate::output::Waveforms;
+
+    /// An n-section ladder (series `r` + `l` from n(k−1) through m(k) to n(k), shunt `c`
+    /// at n(k), load `rl` at n(n)) driven by `AC 1` at n0, and its `.ac` plot.
+    fn ladder_ac(n: usize, (r, l, c, rl): (f64, f64, f64, f64), sweep: &str) -> Waveforms {
+        let mut deck = format!("ladder\nV1 n0 0 DC 0 AC 1\nRload n{n} 0 {rl}\n.ac {sweep}\n");
+        for k in 1..=n {
+            deck += &format!(
+                "R{k} n{} m{k} {r}\nL{k} m{k} n{k} {l}\nC{k} n{k} 0 {c}\n",
+                k - 1
+            );
+        }
+        let parsed = crate::parse::parse_str(&deck, "ladder.cir").unwrap();
+        let (circuit, _) = crate::circuit::elaborate::elaborate(&parsed.deck).unwrap();
+        let Some(Analysis::Ac(spec)) = circuit.analyses.first().cloned() else {
+            panic!("no .ac in {:?}", circuit.analyses);
+        };
+        let mut waves = Waveforms::default();
+        ac(&circuit, &spec, &EngineOptions::ALL, &mut waves).unwrap();
+        waves
+    }
+
+    /// Every node voltage of the ladder at angular frequency `w`, from its ABCD chain
+    /// walked back from the load: at n(k) the series current is the current onward plus
+    /// `jωC·v(n(k))`, and `v(n(k−1)) = v(n(k)) + (r + jωL)·i`, `v(m(k)) = v(n(k−1)) − r·i`;
+    /// scaled so that `v(n0) = 1`. Returns (name, phasor) pairs.
+    fn ladder_exact(
+        n: usize,
+        (r, l, c, rl): (f64, f64, f64, f64),
+        w: f64,
+    ) -> Vec<(String, Complex)> {
+        let mut v = Complex::new(1.0, 0.0);
+        let mut onward = v / rl;
+        let mut nodes = vec![(format!("v(n{n})"), v)];
+        for k in (1..=n).rev() {
+            let i = onward + Complex::new(0.0, w * c) * v;
+            let before = v + Complex::new(r, w * l) * i;
+            nodes.push((format!("v(m{k})"), before - i * r));
+            nodes.push((format!("v(n{})", k - 1), before));
+            (v, onward) = (before, i);
+            // Deep in the stop band the voltages grow by orders of magnitude per section:
+            // rescale the chain before it overflows (the result is scaled at the end).
+            let size = v.norm();
+            if size > 1e100 {
+                nodes.iter_mut().for_each(|(_, x)| *x /= size);
+                (v, onward) = (v / size, onward / size);
+            }
+        }
+        let scale = v.inv();
+        nodes
+            .into_iter()
+            .map(|(name, x)| (name, x * scale))
+            .collect()
+    }
+
+    /// A 200-section LC ladder through its pass band, its cutoff (≈ 10 MHz) and its stop
+    /// band: every node voltage at every frequency agrees with the ABCD-chain solution
+    /// within 1e-9 of that node's peak. 41 frequencies: ten batches of [`LANES`] and one
+    /// solved alone.
+    #[test]
+    fn ladder_matches_its_abcd_chain() {
+        let (n, values) = (200, (1.0, 1e-6, 1e-9, 50.0));
+        let waves = ladder_ac(n, values, "dec 10 10k 100meg");
+        assert_eq!(waves.len(), 41);
+        let exact: Vec<_> = (waves.data[0].iter())
+            .map(|&f| ladder_exact(n, values, 2.0 * std::f64::consts::PI * f))
+            .collect();
+        assert_eq!(exact[0].len(), 2 * n + 1);
+        for (k, (name, _)) in exact[0].iter().enumerate() {
+            let column = waves.find(name).unwrap_or_else(|| panic!("no {name}"));
+            let peak = exact.iter().map(|e| e[k].1.norm()).fold(0.0, f64::max);
+            for (p, e) in exact.iter().enumerate() {
+                let ours = Complex::new(waves.data[column][p], waves.imag[column][p]);
+                let err = (ours - e[k].1).norm();
+                assert!(
+                    err <= 1e-9 * peak,
+                    "{name} at {} Hz: {ours} vs {}",
+                    waves.data[0][p],
+                    e[k].1
+                );
+            }
+        }
+    }
+
+    /// A batch gives each lane exactly what that frequency gives alone: the same sweep run
+    /// whole and one frequency at a time.
+    #[test]
+    fn batched_frequencies_equal_lone_ones_bit_for_bit() {
+        let values = (2.0, 3e-6, 2e-9, 20.0);
+        let whole = ladder_ac(30, values, "lin 8 1meg 8meg");
+        for (p, f) in whole.data[0].iter().enumerate() {
+            let alone = ladder_ac(30, values, &format!("lin 1 {f} {f}"));
+            for (column, name) in whole.vars.iter().enumerate().skip(1) {
+                let j = alone.find(&name.name).unwrap();
+                assert_eq!(
+                    whole.data[column][p], alone.data[j][0],
+                    "{} at {f}",
+                    name.name
+                );
+                assert_eq!(
+                    whole.imag[column][p], alone.imag[j][0],
+                    "{} at {f}",
+                    name.name
+                );
+            }
+        }
+    }
+}
