@@ -18,6 +18,9 @@ Cases:
 - ladder-N: an N-section RLC ladder (series 1 Ω + 1 µH, shunt 1 nF, 50 Ω load) driven by a
   1 V pulse with 10 ns edges, `.tran 1n 1u 0 1n`: 1,000 steps; only the last node is saved,
   so the run measures the solver, not the disk.
+- ac-ladder-10k: the same ladder, 10,000 sections, 50 ohm load, `AC 1` at the source,
+  `.ac dec 33 10k 10meg` (100 frequencies through the pass band to the cutoff); every node
+  voltage and branch current is saved by both (30,003 complex vectors, 48 MB of rawfile).
 Also prints hemospice's cost per section per step for the ladders (the scaling target).
 """
 
@@ -46,6 +49,18 @@ def ladder_deck(sections):
     lines.append(f"Rload n{sections} 0 50")
     lines.append(f".save v(n{sections})")
     lines.append(".tran 1n 1u 0 1n")
+    lines.append(".end")
+    return "\n".join(lines) + "\n"
+
+
+def ac_ladder_deck(sections):
+    lines = [f"RLC ladder .ac, {sections} sections", "V1 n0 0 DC 0 AC 1"]
+    for k in range(1, sections + 1):
+        lines.append(f"R{k} n{k-1} m{k} 1")
+        lines.append(f"L{k} m{k} n{k} 1u")
+        lines.append(f"C{k} n{k} 0 1n")
+    lines.append(f"Rload n{sections} 0 50")
+    lines.append(".ac dec 33 10k 10meg")
     lines.append(".end")
     return "\n".join(lines) + "\n"
 
@@ -97,6 +112,10 @@ def main():
         deck = os.path.join(work, f"{name}.cir")
         subprocess.run(young_tsai + stenoses + ["-o", deck], check=True)
         cases.append((name, deck, None))
+    deck = os.path.join(work, "ac-ladder-10k.cir")
+    with open(deck, "w") as f:
+        f.write(ac_ladder_deck(10000))
+    cases.append(("ac-ladder-10k", deck, None))
     for n in (int(s) for s in args.sizes.split(",")):
         deck = os.path.join(work, f"ladder-{n}.cir")
         with open(deck, "w") as f:
