@@ -40,13 +40,20 @@ HEMOSPICE = os.path.join(
 )
 
 
-def ladder_deck(sections):
-    lines = [f"RLC ladder, {sections} sections", "V1 n0 0 PULSE(0 1 0 10n 10n 1 2)"]
+def ladder_cards(sections):
+    """The series 1 ohm + 1 uH, shunt 1 nF sections and the 50 ohm load."""
+    lines = []
     for k in range(1, sections + 1):
         lines.append(f"R{k} n{k-1} m{k} 1")
         lines.append(f"L{k} m{k} n{k} 1u")
         lines.append(f"C{k} n{k} 0 1n")
     lines.append(f"Rload n{sections} 0 50")
+    return lines
+
+
+def ladder_deck(sections):
+    lines = [f"RLC ladder, {sections} sections", "V1 n0 0 PULSE(0 1 0 10n 10n 1 2)"]
+    lines += ladder_cards(sections)
     lines.append(f".save v(n{sections})")
     lines.append(".tran 1n 1u 0 1n")
     lines.append(".end")
@@ -55,11 +62,7 @@ def ladder_deck(sections):
 
 def ac_ladder_deck(sections):
     lines = [f"RLC ladder .ac, {sections} sections", "V1 n0 0 DC 0 AC 1"]
-    for k in range(1, sections + 1):
-        lines.append(f"R{k} n{k-1} m{k} 1")
-        lines.append(f"L{k} m{k} n{k} 1u")
-        lines.append(f"C{k} n{k} 0 1n")
-    lines.append(f"Rload n{sections} 0 50")
+    lines += ladder_cards(sections)
     lines.append(".ac dec 33 10k 10meg")
     lines.append(".end")
     return "\n".join(lines) + "\n"
