@@ -9,12 +9,13 @@
 //! does (`dctrcurv.c`, `DEVpred`); the first point of every inner sweep, and a point where
 //! that fails, runs the full operating-point sequence (plain Newton from the critical
 //! voltages, gmin stepping, source stepping, [`super::op`]). Each point is the iterate of
-//! its converged load, as ngspice writes it ([`newton::settle`]). A `.dc param` sweep
-//! solves the circuit elaborated at each value ([`DcSpec::variants`]).
+//! its converged load, as ngspice writes it ([`newton::settle`]). A `.dc param` or resistor
+//! sweep solves the circuit made for each value ([`DcSpec::variants`]).
 //!
 //! Plots, as ngspice names them: `Operating Point` (no scale: one point of every vector),
 //! `DC transfer characteristic` with the scale `v(v-sweep)` (a V source swept),
-//! `i(i-sweep)` (an I source) or `param-sweep` (a `.param`), the first sweep's value.
+//! `i(i-sweep)` (an I source), `res-sweep` (a resistor) or `param-sweep` (a `.param`), the
+//! first sweep's value.
 
 use super::engine::EngineOptions;
 use super::integrate::Coefficients;
@@ -150,6 +151,10 @@ fn scale(spec: &DcSpec) -> Variable {
             name: "param-sweep".into(),
             kind: VarKind::Voltage,
         },
+        Some(SweepTarget::Resistor(_)) => Variable {
+            name: "res-sweep".into(),
+            kind: VarKind::Voltage,
+        },
         _ => Variable {
             name: "v(v-sweep)".into(),
             kind: VarKind::Voltage,
@@ -243,6 +248,10 @@ fn sweep(
     let lens: Vec<usize> = spec.sweeps.iter().map(|s| s.values.len()).collect();
     let mut row = vec![0.0; plan.variables().len()];
     let mut current: Option<(&Circuit, System, NewtonState)> = None;
+    let resistor_only = spec
+        .sweeps
+        .iter()
+        .all(|s| !matches!(s.target, SweepTarget::Param(_)));
     let mut history: Option<SweepHistory> = None;
     for k in 0..spec.points() {
         let mut rest = k;
@@ -258,9 +267,20 @@ fn sweep(
         let fresh = current
             .as_ref()
             .is_none_or(|(c, _, _)| !std::ptr::eq(*c, point_circuit));
+        // A resistor's new value keeps the unknowns and junctions of the circuit before it:
+        // the sweep goes on from that solution, as ngspice sweeps a resistor.
+        let mut continued = false;
         if fresh {
             let sys = dc_system(point_circuit, engine)?;
-            let state = NewtonState::new(&sys);
+            let mut state = NewtonState::new(&sys);
+            if let Some((_, _, before)) = current.take().filter(|_| resistor_only) {
+                if before.x.len() == state.x.len()
+                    && before.junctions.vd.len() == state.junctions.vd.len()
+                {
+                    state = before;
+                    continued = true;
+                }
+            }
             current = Some((point_circuit, sys, state));
         }
         let Some((_, sys, state)) = current.as_mut() else {
@@ -273,13 +293,13 @@ fn sweep(
             match sweep.target {
                 SweepTarget::Vsource(s) => values[s] = v,
                 SweepTarget::Isource(s) => values[nv + s] = v,
-                SweepTarget::Param(_) => {}
+                SweepTarget::Param(_) | SweepTarget::Resistor(_) => {}
             }
         }
         sys.sources.fixed = Some(values);
         let scale_value = spec.sweeps[0].values[indices[0]];
         // ngspice restarts from the critical voltages whenever an outer sweep steps.
-        if fresh || indices[0] == 0 {
+        if (fresh && !continued) || indices[0] == 0 {
             history = None;
         }
         sweep_point(sys, state, history.as_ref()).map_err(|f| {

@@ -1,8 +1,9 @@
 //! The analyses a deck asks for, evaluated: `.ac` (its frequencies), `.dc` (its sweeps,
 //! each a list of values), `.op`, `.tran`, in the order ngspice 39.3 runs them — all `.ac`
-//! cards, then `.dc`, then `.op`, then the transient, each kind in deck order (measured:
-//! a deck with `.tran`, `.ac`, `.op`, `.dc` in that order writes AC, DC, operating point
-//! and transient plots in that order). Their `.meas` cards are [`crate::meas`]'s.
+//! cards, then `.dc`, then `.op`, then the transient, the cards of one kind last first
+//! (measured: a deck with `.tran`, `.ac`, `.op`, `.dc` in that order writes AC, DC,
+//! operating point and transient plots in that order; two `.ac` cards, or two `.dc`, are
+//! run the second first). Their `.meas` cards are [`crate::meas`]'s.
 //!
 //! Frequencies and sweep values are generated as ngspice generates them (`acan.c`,
 //! `dctrcurv.c`): a decade sweep multiplies `fstart` by `(fstop/fstart)^(1/M)`, `M =
@@ -14,7 +15,7 @@
 //!
 //! A `.dc param NAME` sweep elaborates the deck once per value of the parameter (the
 //! `.param` assignment replaced by the value), so every element value that depends on it
-//! follows; a `.dc temp` sweep is refused (no element here depends on the temperature).
+//! follows; a `.dc R1 …` sweep sets the resistor's value in a copy of the circuit per value; a `.dc temp` sweep is refused (devices are modelled at the nominal 27 °C only).
 
 use super::Circuit;
 use crate::parse::ast::{AcCard, AcSpacing, DcCard, DcTarget, Deck, Item, Span, Value};
@@ -57,6 +58,17 @@ pub enum SweepTarget {
     Isource(usize),
     /// A `.param`: its values are in the circuits of [`DcSpec::variants`].
     Param(String),
+    /// A resistor's value (index into `Circuit::resistors`), as in the circuits of
+    /// [`DcSpec::variants`].
+    Resistor(usize),
+}
+
+impl SweepTarget {
+    /// Whether each value is a circuit of its own ([`DcSpec::variants`]) rather than a
+    /// source value set on one circuit.
+    pub fn makes_variants(&self) -> bool {
+        matches!(self, SweepTarget::Param(_) | SweepTarget::Resistor(_))
+    }
 }
 
 /// One sweep of a `.dc` card.
@@ -70,8 +82,8 @@ pub struct DcSweep {
 #[derive(Debug, Clone, PartialEq)]
 pub struct DcSpec {
     pub sweeps: Vec<DcSweep>,
-    /// With a parameter sweep: the circuit elaborated at each of its values (at each pair
-    /// of values, the first sweep's fastest, when both sweeps are parameters).
+    /// With a parameter or resistor sweep: the circuit at each of its values (at each pair
+    /// of values, the first sweep's fastest, when both sweeps are of that kind).
     pub variants: Vec<Circuit>,
     pub location: String,
 }
@@ -82,7 +94,7 @@ impl DcSpec {
         let mut variant = 0;
         let mut stride = 1;
         for (sweep, &i) in self.sweeps.iter().zip(indices) {
-            if matches!(sweep.target, SweepTarget::Param(_)) {
+            if sweep.target.makes_variants() {
                 variant += i * stride;
                 stride *= sweep.values.len();
             }
@@ -219,8 +231,8 @@ pub(crate) fn analyses(env: &Env) -> Result<Vec<Analysis>, CardError> {
             _ => {}
         }
     }
-    let mut all = ac;
-    all.append(&mut dc);
+    let mut all: Vec<Analysis> = ac.into_iter().rev().collect();
+    all.extend(dc.into_iter().rev());
     if op {
         all.push(Analysis::Op);
     }
@@ -268,8 +280,8 @@ fn dc_spec(env: &Env, card: &DcCard) -> Result<DcSpec, CardError> {
         let target = match &s.target {
             DcTarget::Temp => {
                 return Err(at(
-                    ".dc temp: temperature sweeps are not supported (no element \
-                     model here depends on the temperature); sweep a source or a .param"
+                    ".dc temp: temperature sweeps are not supported (devices are \
+                     modelled at the nominal 27 °C only); sweep a source or a .param"
                         .into(),
                 ))
             }
@@ -287,10 +299,15 @@ fn dc_spec(env: &Env, card: &DcCard) -> Result<DcSpec, CardError> {
                     SweepTarget::Vsource(k)
                 } else if let Some(k) = c.isources.iter().position(|v| v.name == lower) {
                     SweepTarget::Isource(k)
+                } else if let Some(k) = c.resistors.iter().position(|r| r.name == lower) {
+                    if values.contains(&0.0) {
+                        return Err(at(format!(".dc {name}: a resistance of 0 is not allowed")));
+                    }
+                    SweepTarget::Resistor(k)
                 } else {
                     return Err(at(format!(
-                        ".dc {name}: no such voltage or current source (write `.dc param NAME …` \
-                         to sweep a .param)"
+                        ".dc {name}: no such voltage source, current source or resistor \
+                         (write `.dc param NAME …` to sweep a .param)"
                     )));
                 }
             }
@@ -300,34 +317,49 @@ fn dc_spec(env: &Env, card: &DcCard) -> Result<DcSpec, CardError> {
     if points > MAX_POINTS as f64 {
         return Err(at(format!(".dc has more than {MAX_POINTS} points")));
     }
-    let params: Vec<(&String, &Vec<f64>)> = (sweeps.iter())
-        .filter_map(|s| match &s.target {
-            SweepTarget::Param(name) => Some((name, &s.values)),
-            _ => None,
-        })
+    let varying: Vec<&DcSweep> = sweeps
+        .iter()
+        .filter(|s| s.target.makes_variants())
         .collect();
-    let combinations: usize = params.iter().map(|(_, v)| v.len()).product();
-    if !params.is_empty() && combinations > MAX_PARAM_VALUES {
+    let combinations: usize = varying.iter().map(|s| s.values.len()).product();
+    if !varying.is_empty() && combinations > MAX_PARAM_VALUES {
         return Err(at(format!(
-            ".dc param sweeps more than {MAX_PARAM_VALUES} parameter values"
+            ".dc sweeps more than {MAX_PARAM_VALUES} parameter or resistor values"
         )));
     }
     let mut variants = Vec::new();
-    if !params.is_empty() {
+    if !varying.is_empty() {
+        let base = without_analyses(env.deck);
+        let has_param = varying
+            .iter()
+            .any(|s| matches!(s.target, SweepTarget::Param(_)));
         for k in 0..combinations {
             let mut rest = k;
-            let mut deck = without_analyses(env.deck);
-            for (name, values) in &params {
-                let value = values[rest % values.len()];
-                rest /= values.len();
-                set_param(&mut deck, name, value);
+            let mut deck = base.clone();
+            let mut resistances = Vec::new();
+            for sweep in &varying {
+                let value = sweep.values[rest % sweep.values.len()];
+                rest /= sweep.values.len();
+                match &sweep.target {
+                    SweepTarget::Param(name) => set_param(&mut deck, name, value),
+                    SweepTarget::Resistor(r) => resistances.push((*r, value)),
+                    _ => {}
+                }
             }
-            let circuit = (env.elaborate)(&deck).map_err(|e| {
-                at(format!(
-                    ".dc param: the deck does not elaborate at this value: {}",
-                    e.message
-                ))
-            })?;
+            let mut circuit = match has_param {
+                true => (env.elaborate)(&deck).map_err(|e| {
+                    at(format!(
+                        ".dc param: the deck does not elaborate at this value: {}",
+                        e.message
+                    ))
+                })?,
+                false => (env.elaborate)(&base).map_err(|e| at(e.message))?,
+            };
+            for (r, value) in resistances {
+                if let Some(resistor) = circuit.resistors.get_mut(r) {
+                    resistor.resistance = value;
+                }
+            }
             variants.push(circuit);
         }
     }

@@ -55,6 +55,36 @@ fn analyses_run_in_ngspice_order_each_in_its_own_plot() {
     assert_plots_agree(&h[..3], &n[..3], 1e-9);
 }
 
+/// Two cards of one kind run the last first, as in ngspice 39.3.
+#[test]
+fn repeated_analyses_run_in_ngspice_order() {
+    let deck = "repeat\nV1 in 0 DC 1 AC 1\nR1 in out 1k\nC1 out 0 1u\n.ac lin 3 1 10\n\
+                .ac lin 5 1 10\n.dc V1 0 1 0.5\n.dc V1 0 1 0.25\n.end\n";
+    let (h, n, _) = both(deck);
+    let points: Vec<usize> = h.iter().map(|w| w.len()).collect();
+    assert_eq!(points, [5, 3, 5, 3]);
+    assert_plots_agree(&h, &n, 1e-9);
+}
+
+/// Agreement of a `.dc` sweep through a diode with a series resistance `rs`: both simulators
+/// stop Newton within RELTOL of the solution, at iterates 2e-6–6e-6 apart (relative) on
+/// this deck (`dc_sweep_of_a_resistor_matches_ngspice`).
+const RS_DIODE_SWEEP: f64 = 1e-5;
+
+/// `.dc` of a resistor's value (ngspice's `res-sweep` scale), alone and nested with a source
+/// sweep, through a diode.
+#[test]
+fn dc_sweep_of_a_resistor_matches_ngspice() {
+    let diode = "V1 in 0 DC 1\nR1 in out 1k\nD1 out 0 dm\n.model dm d(is=1e-14 rs=5)\n";
+    let (h, n, _) = both(&format!("resistor\n{diode}.dc R1 500 2k 500\n.end\n"));
+    assert_eq!(h[0].vars[0].name, "res-sweep");
+    assert_plots_agree(&h, &n, RS_DIODE_SWEEP);
+    let (h, n, _) = both(&format!(
+        "nested\n{diode}.dc R1 500 2k 500 V1 0.5 1 0.25\n.end\n"
+    ));
+    assert_plots_agree(&h, &n, RS_DIODE_SWEEP);
+}
+
 fn exit_and_stderr(deck: &str) -> (Option<i32>, String) {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("d.cir"), deck).unwrap();
