@@ -29,6 +29,7 @@
 use super::cformat::{format_c_e15, rawfile_date_now};
 use super::{OutputSink, VarKind, Variable};
 use crate::error::Error;
+use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{self, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
@@ -116,9 +117,21 @@ fn kind_name(kind: VarKind) -> &'static str {
     }
 }
 
-/// Names and titles are single header lines: a line break would corrupt the file.
-fn one_line(text: &str) -> String {
-    text.replace(['\n', '\r'], " ")
+/// Names and titles are single header lines: a line break would corrupt the file, so each
+/// becomes a space.
+fn push_one_line(head: &mut String, text: &str) {
+    head.extend(text.chars().map(|c| match c {
+        '\n' | '\r' => ' ',
+        c => c,
+    }));
+}
+
+/// A vector name is one field of its line: line breaks and blanks become `_`.
+fn push_field(head: &mut String, name: &str) {
+    head.extend(name.chars().map(|c| match c {
+        '\n' | '\r' | '\t' | ' ' => '_',
+        c => c,
+    }));
 }
 
 impl RawWriter {
@@ -138,10 +151,15 @@ impl RawWriter {
                 "a rawfile plot needs at least one variable",
             ));
         }
-        let mut head = String::new();
-        head.push_str(&format!("Title: {}\n", one_line(title)));
-        head.push_str(&format!("Date: {}\n", rawfile_date_now()));
-        head.push_str(&format!("Plotname: {}\n", one_line(plotname)));
+        let names: usize = vars.iter().map(|v| v.name.len() + 24).sum();
+        let mut head = String::with_capacity(names + 256);
+        head.push_str("Title: ");
+        push_one_line(&mut head, title);
+        head.push_str("\nDate: ");
+        head.push_str(&rawfile_date_now());
+        head.push_str("\nPlotname: ");
+        push_one_line(&mut head, plotname);
+        head.push('\n');
         head.push_str(match complex {
             true => "Flags: complex\n",
             false => "Flags: real\n",
@@ -152,8 +170,12 @@ impl RawWriter {
         head.push_str(&format!("{:<width$}\n", 0, width = COUNT_WIDTH));
         head.push_str("Variables:\n");
         for (i, var) in vars.iter().enumerate() {
-            let name = one_line(&var.name).replace(['\t', ' '], "_");
-            head.push_str(&format!("\t{i}\t{name}\t{}\n", kind_name(var.kind)));
+            // Writing to a `String` cannot fail.
+            let _ = write!(head, "\t{i}\t");
+            push_field(&mut head, &var.name);
+            head.push('\t');
+            head.push_str(kind_name(var.kind));
+            head.push('\n');
         }
         head.push_str(match self.format {
             RawFormat::Binary => "Binary:\n",
