@@ -128,7 +128,7 @@ impl<'c> Candidate<'c> {
 
     fn variable(&self) -> Variable {
         Variable {
-            name: format!("{}{})", self.prefix(), self.inner),
+            name: [self.prefix(), self.inner, ")"].concat(),
             kind: self.kind,
         }
     }

@@ -29,7 +29,6 @@
 use super::cformat::{format_c_e15, rawfile_date_now};
 use super::{OutputSink, VarKind, Variable};
 use crate::error::Error;
-use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{self, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
@@ -128,10 +127,31 @@ fn push_one_line(head: &mut String, text: &str) {
 
 /// A vector name is one field of its line: line breaks and blanks become `_`.
 fn push_field(head: &mut String, name: &str) {
-    head.extend(name.chars().map(|c| match c {
-        '\n' | '\r' | '\t' | ' ' => '_',
-        c => c,
-    }));
+    const BREAKS: [char; 4] = ['\n', '\r', '\t', ' '];
+    if name.contains(BREAKS) {
+        head.extend(
+            name.chars()
+                .map(|c| if BREAKS.contains(&c) { '_' } else { c }),
+        );
+    } else {
+        head.push_str(name);
+    }
+}
+
+/// `n` in decimal: the header has an index per vector, and `write!` costs several times more.
+fn push_index(head: &mut String, n: usize) {
+    let mut digits = [b'0'; 20];
+    let mut rest = n;
+    let mut start = digits.len();
+    loop {
+        start -= 1;
+        digits[start] = b'0' + (rest % 10) as u8;
+        rest /= 10;
+        if rest == 0 {
+            break;
+        }
+    }
+    head.extend(digits[start..].iter().map(|&d| char::from(d)));
 }
 
 impl RawWriter {
@@ -170,8 +190,9 @@ impl RawWriter {
         head.push_str(&format!("{:<width$}\n", 0, width = COUNT_WIDTH));
         head.push_str("Variables:\n");
         for (i, var) in vars.iter().enumerate() {
-            // Writing to a `String` cannot fail.
-            let _ = write!(head, "\t{i}\t");
+            head.push('\t');
+            push_index(&mut head, i);
+            head.push('\t');
             push_field(&mut head, &var.name);
             head.push('\t');
             head.push_str(kind_name(var.kind));

@@ -14,6 +14,14 @@ fn words(line: &str) -> impl Iterator<Item = &str> {
 
 /// Whether `line` opens a section: `.lib NAME` (one bare name, no file).
 pub(super) fn opens_section(line: &str) -> bool {
+    // Every line is asked: rule out the others before splitting words.
+    let head = line.trim_start().as_bytes();
+    if !head
+        .get(..4)
+        .is_some_and(|h| h.eq_ignore_ascii_case(b".lib"))
+    {
+        return false;
+    }
     let mut w = words(line);
     matches!(
         (w.next(), w.next(), w.next()),
