@@ -57,11 +57,17 @@ pub(crate) fn op_error(f: &NewtonFailure, what: &str) -> SimError {
 }
 
 /// A system of `circuit` for the DC analyses: sources held at their DC values, no `.ic`.
+/// No transient step follows, so the transient's branch elimination (a matrix of its own,
+/// with its own ordering) is not built; the operating point keeps the branch rows anyway.
 pub(crate) fn dc_system<'c>(
     circuit: &'c Circuit,
     engine: &EngineOptions,
 ) -> Result<System<'c>, SimError> {
-    let mut sys = System::with_engine(circuit, engine).map_err(setup_error)?;
+    let engine = EngineOptions {
+        branch_elimination: false,
+        ..*engine
+    };
+    let mut sys = System::with_engine(circuit, &engine).map_err(setup_error)?;
     sys.sources.fixed = Some(dc_values(circuit));
     sys.ic_hold.clear();
     Ok(sys)
