@@ -241,8 +241,12 @@ impl OutputSink for RawWriter {
         }
         match self.format {
             RawFormat::Binary => {
-                for v in values {
-                    self.buffer.extend_from_slice(&v.to_ne_bytes());
+                // Sized once, then filled in place: a push per value re-checks the capacity
+                // 60,006 times per point of a 30,003-vector complex plot.
+                let start = self.buffer.len();
+                self.buffer.resize(start + 8 * values.len(), 0);
+                for (bytes, v) in self.buffer[start..].chunks_exact_mut(8).zip(values) {
+                    bytes.copy_from_slice(&v.to_ne_bytes());
                 }
             }
             RawFormat::Ascii if plot.complex => {
