@@ -116,9 +116,42 @@ fn kind_name(kind: VarKind) -> &'static str {
     }
 }
 
-/// Names and titles are single header lines: a line break would corrupt the file.
-fn one_line(text: &str) -> String {
-    text.replace(['\n', '\r'], " ")
+/// Names and titles are single header lines: a line break would corrupt the file, so each
+/// becomes a space.
+fn push_one_line(head: &mut String, text: &str) {
+    head.extend(text.chars().map(|c| match c {
+        '\n' | '\r' => ' ',
+        c => c,
+    }));
+}
+
+/// A vector name is one field of its line: line breaks and blanks become `_`.
+fn push_field(head: &mut String, name: &str) {
+    const BREAKS: [char; 4] = ['\n', '\r', '\t', ' '];
+    if name.contains(BREAKS) {
+        head.extend(
+            name.chars()
+                .map(|c| if BREAKS.contains(&c) { '_' } else { c }),
+        );
+    } else {
+        head.push_str(name);
+    }
+}
+
+/// `n` in decimal: the header has an index per vector, and `write!` costs several times more.
+fn push_index(head: &mut String, n: usize) {
+    let mut digits = [b'0'; 20];
+    let mut rest = n;
+    let mut start = digits.len();
+    loop {
+        start -= 1;
+        digits[start] = b'0' + (rest % 10) as u8;
+        rest /= 10;
+        if rest == 0 {
+            break;
+        }
+    }
+    head.extend(digits[start..].iter().map(|&d| char::from(d)));
 }
 
 impl RawWriter {
@@ -138,10 +171,15 @@ impl RawWriter {
                 "a rawfile plot needs at least one variable",
             ));
         }
-        let mut head = String::new();
-        head.push_str(&format!("Title: {}\n", one_line(title)));
-        head.push_str(&format!("Date: {}\n", rawfile_date_now()));
-        head.push_str(&format!("Plotname: {}\n", one_line(plotname)));
+        let names: usize = vars.iter().map(|v| v.name.len() + 24).sum();
+        let mut head = String::with_capacity(names + 256);
+        head.push_str("Title: ");
+        push_one_line(&mut head, title);
+        head.push_str("\nDate: ");
+        head.push_str(&rawfile_date_now());
+        head.push_str("\nPlotname: ");
+        push_one_line(&mut head, plotname);
+        head.push('\n');
         head.push_str(match complex {
             true => "Flags: complex\n",
             false => "Flags: real\n",
@@ -152,8 +190,13 @@ impl RawWriter {
         head.push_str(&format!("{:<width$}\n", 0, width = COUNT_WIDTH));
         head.push_str("Variables:\n");
         for (i, var) in vars.iter().enumerate() {
-            let name = one_line(&var.name).replace(['\t', ' '], "_");
-            head.push_str(&format!("\t{i}\t{name}\t{}\n", kind_name(var.kind)));
+            head.push('\t');
+            push_index(&mut head, i);
+            head.push('\t');
+            push_field(&mut head, &var.name);
+            head.push('\t');
+            head.push_str(kind_name(var.kind));
+            head.push('\n');
         }
         head.push_str(match self.format {
             RawFormat::Binary => "Binary:\n",
@@ -198,8 +241,12 @@ impl OutputSink for RawWriter {
         }
         match self.format {
             RawFormat::Binary => {
-                for v in values {
-                    self.buffer.extend_from_slice(&v.to_ne_bytes());
+                // Sized once, then filled in place: a push per value re-checks the capacity
+                // 60,006 times per point of a 30,003-vector complex plot.
+                let start = self.buffer.len();
+                self.buffer.resize(start + 8 * values.len(), 0);
+                for (bytes, v) in self.buffer[start..].chunks_exact_mut(8).zip(values) {
+                    bytes.copy_from_slice(&v.to_ne_bytes());
                 }
             }
             RawFormat::Ascii if plot.complex => {
