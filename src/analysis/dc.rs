@@ -254,7 +254,10 @@ fn sweep(
     let lens: Vec<usize> = spec.sweeps.iter().map(|s| s.values.len()).collect();
     let mut row = vec![0.0; plan.variables().len()];
     let mut current: Option<(&Circuit, System, NewtonState)> = None;
-    let resistor_only = spec
+    // A resistor's variant is the same circuit with one value changed: the sweep goes on
+    // from the solution before it, as ngspice sweeps a resistor. A parameter's variant is
+    // elaborated anew and starts afresh.
+    let carry_state = spec
         .sweeps
         .iter()
         .all(|s| !matches!(s.target, SweepTarget::Param(_)));
@@ -273,20 +276,15 @@ fn sweep(
         let fresh = current
             .as_ref()
             .is_none_or(|(c, _, _)| !std::ptr::eq(*c, point_circuit));
-        // A resistor's new value keeps the unknowns and junctions of the circuit before it:
-        // the sweep goes on from that solution, as ngspice sweeps a resistor.
         let mut continued = false;
         if fresh {
             let sys = dc_system(point_circuit, engine)?;
-            let mut state = NewtonState::new(&sys);
-            if let Some((_, _, before)) = current.take().filter(|_| resistor_only) {
-                if before.x.len() == state.x.len()
-                    && before.junctions.vd.len() == state.junctions.vd.len()
-                {
-                    state = before;
-                    continued = true;
-                }
-            }
+            let carried = current
+                .take()
+                .map(|(_, _, before)| before)
+                .filter(|before| carry_state && before.x.len() == sys.size + 1);
+            continued = carried.is_some();
+            let state = carried.unwrap_or_else(|| NewtonState::new(&sys));
             current = Some((point_circuit, sys, state));
         }
         let Some((_, sys, state)) = current.as_mut() else {

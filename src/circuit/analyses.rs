@@ -333,6 +333,11 @@ fn dc_spec(env: &Env, card: &DcCard) -> Result<DcSpec, CardError> {
         let has_param = varying
             .iter()
             .any(|s| matches!(s.target, SweepTarget::Param(_)));
+        // Without a parameter every variant is this circuit with its resistors changed.
+        let unchanged = match has_param {
+            true => None,
+            false => Some((env.elaborate)(&base).map_err(|e| at(e.message))?),
+        };
         for k in 0..combinations {
             let mut rest = k;
             let mut deck = base.clone();
@@ -346,14 +351,14 @@ fn dc_spec(env: &Env, card: &DcCard) -> Result<DcSpec, CardError> {
                     _ => {}
                 }
             }
-            let mut circuit = match has_param {
-                true => (env.elaborate)(&deck).map_err(|e| {
+            let mut circuit = match &unchanged {
+                Some(circuit) => circuit.clone(),
+                None => (env.elaborate)(&deck).map_err(|e| {
                     at(format!(
                         ".dc param: the deck does not elaborate at this value: {}",
                         e.message
                     ))
                 })?,
-                false => (env.elaborate)(&base).map_err(|e| at(e.message))?,
             };
             for (r, value) in resistances {
                 if let Some(resistor) = circuit.resistors.get_mut(r) {

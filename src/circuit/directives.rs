@@ -7,6 +7,7 @@ use super::names::NameSet;
 use super::params::{Scopes, GLOBAL};
 use super::{Method, SimOptions, TranSpec};
 use crate::parse::ast::{OptionEntry, OptionValue, TranCard, Value};
+use crate::parse::NOMINAL_CELSIUS;
 
 fn eval_global(scopes: &Scopes, v: &Value, what: &str) -> Result<f64, String> {
     scopes.eval(GLOBAL, v).map_err(|e| e.describe(what))
@@ -88,7 +89,7 @@ fn nominal_temperature(
         return Err(format!(".options {name} needs a number ({name}=27)"));
     };
     let celsius = eval_global(scopes, v, &format!(".options {name}"))?;
-    if (celsius - 27.0).abs() > 1e-9 {
+    if celsius != NOMINAL_CELSIUS {
         return Err(format!(
             ".options {name}={celsius}: a temperature other than the nominal 27 °C is not supported"
         ));

@@ -12,10 +12,10 @@ use crate::cli::periodic::{self, StateUnits, DEFAULT_MAX_PERIODS};
 use crate::cli::plot::UnitsArg;
 use crate::error::Error;
 use crate::error::SimError;
-use crate::output::csv::CsvPlots;
 use crate::output::plot::default_vectors;
 use crate::output::{
-    open_plots_sink, plot_png, BackgroundSink, OutputSink, PlotOptions, Units, Variable, Waveforms,
+    open_plots_sink, plot_files, plot_png, BackgroundSink, OutputSink, PlotOptions, Units,
+    Variable, Waveforms,
 };
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -120,7 +120,11 @@ pub fn execute(args: Args) -> Result<u8, Error> {
     };
     // Written on a thread of its own, beside the simulation.
     let mut file = BackgroundSink::new(open_plots_sink(&output, args.ascii, &kinds)?);
-    let shown = written_files(&output, &kinds);
+    let shown = plot_files(&output, &kinds)
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
     let mut recorder = args
         .plot
         .as_ref()
@@ -190,23 +194,6 @@ pub fn execute(args: Args) -> Result<u8, Error> {
             eprintln!("{shown}: the points computed before the failure were written");
             Err(Error::Sim(e))
         }
-    }
-}
-
-/// The output file(s) as the closing message names them: one CSV file per plot when a CSV
-/// output holds several.
-fn written_files(output: &Path, kinds: &[&str]) -> String {
-    let csv = output
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-    if csv && kinds.len() > 1 {
-        let names: Vec<String> = CsvPlots::paths(output, kinds)
-            .iter()
-            .map(|p| p.display().to_string())
-            .collect();
-        names.join(", ")
-    } else {
-        output.display().to_string()
     }
 }
 

@@ -170,18 +170,32 @@ pub fn open_sink(path: &Path, ascii: bool) -> Result<Box<dyn OutputSink + Send>,
     }
 }
 
-/// A writer for the plots of a run whose analyses are `kinds` (`ac`, `dc`, `op`, `tran`, in
-/// run order): as [`open_sink`], except that a CSV output of several plots is one file per
-/// plot ([`csv::CsvPlots`]).
+/// Whether the plots of a run whose analyses are `kinds` go to one CSV file each: a CSV
+/// output of several plots.
+fn csv_per_plot(path: &Path, kinds: &[&str]) -> bool {
+    kinds.len() > 1 && extension(path) == "csv"
+}
+
+/// The files a run writing `kinds` (`ac`, `dc`, `op`, `tran`, in run order) to `path`
+/// creates: `path` itself, or one CSV file per plot ([`csv::CsvPlots::paths`]).
+pub fn plot_files(path: &Path, kinds: &[&str]) -> Vec<std::path::PathBuf> {
+    match csv_per_plot(path, kinds) {
+        true => csv::CsvPlots::paths(path, kinds),
+        false => vec![path.to_path_buf()],
+    }
+}
+
+/// A writer for the plots of a run whose analyses are `kinds`: as [`open_sink`], except
+/// that a CSV output of several plots is one file per plot ([`csv::CsvPlots`]).
 pub fn open_plots_sink(
     path: &Path,
     ascii: bool,
     kinds: &[&str],
 ) -> Result<Box<dyn OutputSink + Send>, Error> {
-    if kinds.len() > 1 && extension(path) == "csv" {
-        return Ok(Box::new(csv::CsvPlots::create(path, kinds)?));
+    match csv_per_plot(path, kinds) {
+        true => Ok(Box::new(csv::CsvPlots::create(path, kinds)?)),
+        false => open_sink(path, ascii),
     }
-    open_sink(path, ascii)
 }
 
 /// Read a results file, ours or ngspice's: a rawfile when it starts with `Title:` (any

@@ -22,7 +22,7 @@ use super::fields::{Fields, Unit};
 use super::number;
 
 /// The nominal temperature, °C (ngspice's TNOM default and the only one simulated here).
-pub(super) const NOMINAL_CELSIUS: f64 = 27.0;
+pub(crate) const NOMINAL_CELSIUS: f64 = 27.0;
 
 /// Which element the parameters belong to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

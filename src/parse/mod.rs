@@ -28,6 +28,7 @@ mod fields;
 mod func;
 mod gate;
 mod instance;
+pub(crate) use instance::NOMINAL_CELSIUS;
 mod library;
 pub mod measure;
 mod number;
