@@ -16,6 +16,7 @@ use crate::analysis::{ac, EngineOptions};
 use crate::circuit::analyses::{AcSpec, Analysis};
 use crate::circuit::elaborate::elaborate;
 use crate::error::Error;
+use crate::meas::series::{self, Domain};
 use crate::output::Waveforms;
 use crate::parse::ast::Deck;
 
@@ -111,20 +112,10 @@ pub fn figures(s: &Spectrum) -> Figures {
     }
 }
 
-/// `y` at `x` by linear interpolation between the bracketing points of increasing `xs`.
-fn interpolate(xs: &[f64], ys: &[f64], x: f64) -> Option<f64> {
-    let i = xs.windows(2).position(|w| w[0] <= x && x <= w[1])?;
-    let (x0, x1, y0, y1) = (xs[i], xs[i + 1], ys[i], ys[i + 1]);
-    Some(if x1 > x0 {
-        y0 + (y1 - y0) * (x - x0) / (x1 - x0)
-    } else {
-        y0
-    })
-}
-
 /// `∫ y dx / (b − a)` over `[a, b]` by the trapezoidal rule; `None` unless `xs` covers it.
 pub fn band_mean(xs: &[f64], ys: &[f64], (a, b): (f64, f64)) -> Option<f64> {
-    let (ya, yb) = (interpolate(xs, ys, a)?, interpolate(xs, ys, b)?);
+    let at = |x| series::at(Domain::Ac, xs, ys, x);
+    let (ya, yb) = (at(a)?, at(b)?);
     let mut points = vec![(a, ya)];
     points.extend(
         xs.iter()
