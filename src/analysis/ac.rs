@@ -144,16 +144,22 @@ impl Sweep<'_> {
         };
         let w: [f64; LANES] = std::array::from_fn(|k| omega(chunk[k]));
         let (g, c) = (&self.small.conductance, &self.small.capacitance);
-        if batch
-            .factor(|k| Lanes(w.map(|w| Complex::new(g[k], w * c[k]))))
-            .is_err()
-        {
+        let factored = super::wide::run(
+            #[inline(always)]
+            || batch.factor(|k| Lanes(w.map(|w| Complex::new(g[k], w * c[k])))),
+        );
+        if factored.is_err() {
             return false;
         }
         for (x, &b) in self.lane_x.iter_mut().zip(&self.b) {
             *x = Lanes([b; LANES]);
         }
-        batch.solve(&mut self.lane_x).is_ok()
+        let lane_x = &mut self.lane_x;
+        super::wide::run(
+            #[inline(always)]
+            || batch.solve(lane_x),
+        )
+        .is_ok()
     }
 }
 

@@ -93,7 +93,7 @@ pub fn pwl_source(
         name,
         ElementKind::VSource {
             nodes: nodes(p, n),
-            source: SourceSpec {
+            source: Box::new(SourceSpec {
                 ac: None,
                 dc: None,
                 transient: Some(TranFunction::Pwl {
@@ -104,7 +104,7 @@ pub fn pwl_source(
                     repeat: repeat.map(Value::Number),
                     delay: None,
                 }),
-            },
+            }),
         },
     )
 }
@@ -146,11 +146,11 @@ pub fn dc_source(name: String, p: &str, n: &str, value: f64) -> Item {
         name,
         ElementKind::VSource {
             nodes: nodes(p, n),
-            source: SourceSpec {
+            source: Box::new(SourceSpec {
                 ac: None,
                 dc: Some(Value::Number(value)),
                 transient: None,
-            },
+            }),
         },
     )
 }

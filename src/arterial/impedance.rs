@@ -175,14 +175,14 @@ fn flow_source() -> Item {
         name: "Iin".into(),
         kind: ElementKind::ISource {
             nodes: ["0".to_string(), NODE.to_string()],
-            source: SourceSpec {
+            source: Box::new(SourceSpec {
                 dc: Some(Value::Number(0.0)),
                 transient: None,
                 ac: Some(Box::new(AcSource {
                     magnitude: Value::Number(1.0),
                     phase: None,
                 })),
-            },
+            }),
         },
         span: Span::default(),
     })

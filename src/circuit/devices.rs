@@ -104,8 +104,15 @@ impl Builder<'_, '_> {
                     noun: "resistor",
                     name: &leaf.name,
                 };
-                let model = match value {
-                    Value::Expr(Expr::Name(name))
+                let named = match value {
+                    Value::Expr(e) => match &**e {
+                        Expr::Name(name) => Some(name),
+                        _ => None,
+                    },
+                    Value::Number(_) => None,
+                };
+                let model = match named {
+                    Some(name)
                         if self
                             .env
                             .scopes

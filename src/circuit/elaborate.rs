@@ -78,11 +78,12 @@ pub fn elaborate(deck: &Deck) -> Result<(Circuit, Vec<Warning>), ElabError> {
 
     circuit.op = deck.items.iter().any(|i| matches!(i, Item::Op(_)));
     circuit.initial_conditions = initial_conditions(deck, &scopes, &|n| nodes.get(n))?;
-    let topology = circuit.topology();
-    let branches: NameSet<&str> = (topology.entries.iter())
-        .filter(|e| e.kind().owns_branch())
-        .map(|e| e.name)
-        .collect();
+    let mut branches = NameSet::<&str>::default();
+    circuit.for_each_device(&mut |element, device| {
+        if element.kind.owns_branch() {
+            branches.insert(device.name());
+        }
+    });
     let known = VectorNames {
         node_exists: &|n| nodes.get(n).is_some(),
         branches: &branches,

@@ -128,21 +128,14 @@ fn references(value: &Value) -> Vec<String> {
     let Value::Expr(expr) = value else {
         return out;
     };
-    let mut stack = vec![expr];
+    let mut stack = vec![&**expr];
     while let Some(e) = stack.pop() {
         match e {
             Expr::Number(_) | Expr::Voltage { .. } | Expr::Current { .. } => {}
             Expr::Name(p) => out.push(p.to_lowercase()),
             Expr::Unary(_, inner) => stack.push(inner),
-            Expr::Binary(_, a, b) => {
-                stack.push(a);
-                stack.push(b);
-            }
-            Expr::Ternary(c, a, b) => {
-                stack.push(c);
-                stack.push(a);
-                stack.push(b);
-            }
+            Expr::Binary(_, a, b) => stack.extend([&**a, &**b]),
+            Expr::Ternary(c, a, b) => stack.extend([&**c, &**a, &**b]),
             Expr::Call { args, .. } => stack.extend(args),
         }
     }
@@ -290,7 +283,7 @@ mod tests {
         Box::new(Expr::Number(x))
     }
     fn bin(op: BinOp, a: Box<Expr>, b: Box<Expr>) -> Value {
-        Value::Expr(Expr::Binary(op, a, b))
+        Value::expr(Expr::Binary(op, a, b))
     }
 
     #[test]

@@ -170,7 +170,11 @@ pub struct Topology<'c> {
 
 impl<'c> Topology<'c> {
     pub fn new(circuit: &'c Circuit) -> Self {
-        let mut entries = Vec::new();
+        // Sized first: a 30,000-element deck's entries would otherwise be copied and
+        // faulted in again at each doubling.
+        let mut count = 0;
+        circuit.for_each_device(&mut |_, _| count += 1);
+        let mut entries = Vec::with_capacity(count);
         circuit.for_each_device(&mut |element, device| {
             let (mut control_nodes, mut control_branches) = (Vec::new(), Vec::new());
             device.for_each_control(&mut |control| match control {

@@ -340,7 +340,7 @@ fn names_in(e: &Expr, out: &mut Vec<String>) {
 fn param(c: &MeasCard, v: &Value, names: &Names, earlier: &[String]) -> Result<Kind, CardError> {
     let expr = match v {
         Value::Number(x) => Expr::Number(*x),
-        Value::Expr(e) => e.clone(),
+        Value::Expr(e) => (**e).clone(),
     };
     let mut used = Vec::new();
     names_in(&expr, &mut used);

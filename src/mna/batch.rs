@@ -28,6 +28,7 @@ use super::Singular;
 pub struct Lanes<const K: usize>(pub [c64; K]);
 
 impl<const K: usize> Lanes<K> {
+    #[inline(always)]
     fn zip(self, other: Self, f: impl Fn(c64, c64) -> c64) -> Self {
         Lanes(std::array::from_fn(|k| f(self.0[k], other.0[k])))
     }
@@ -35,6 +36,7 @@ impl<const K: usize> Lanes<K> {
 
 impl<const K: usize> Add for Lanes<K> {
     type Output = Self;
+    #[inline(always)]
     fn add(self, other: Self) -> Self {
         self.zip(other, |a, b| a + b)
     }
@@ -42,6 +44,7 @@ impl<const K: usize> Add for Lanes<K> {
 
 impl<const K: usize> Sub for Lanes<K> {
     type Output = Self;
+    #[inline(always)]
     fn sub(self, other: Self) -> Self {
         self.zip(other, |a, b| a - b)
     }
@@ -49,6 +52,7 @@ impl<const K: usize> Sub for Lanes<K> {
 
 impl<const K: usize> Mul for Lanes<K> {
     type Output = Self;
+    #[inline(always)]
     fn mul(self, other: Self) -> Self {
         self.zip(other, |a, b| a * b)
     }
@@ -56,18 +60,21 @@ impl<const K: usize> Mul for Lanes<K> {
 
 impl<const K: usize> Mul<f64> for Lanes<K> {
     type Output = Self;
+    #[inline(always)]
     fn mul(self, scale: f64) -> Self {
         Lanes(self.0.map(|v| v * scale))
     }
 }
 
 impl<const K: usize> SubAssign for Lanes<K> {
+    #[inline(always)]
     fn sub_assign(&mut self, other: Self) {
         *self = *self - other;
     }
 }
 
 impl<const K: usize> MulAssign for Lanes<K> {
+    #[inline(always)]
     fn mul_assign(&mut self, other: Self) {
         *self = *self * other;
     }
@@ -137,6 +144,7 @@ impl<const K: usize> Batch<K> {
 
     /// Factor the `K` matrices whose value slot `k` (pattern order) is `value(k)`, lane
     /// by lane (computed as the elimination reads it: the matrices are never stored).
+    #[inline(always)]
     pub fn factor(&mut self, value: impl Fn(usize) -> Lanes<K>) -> Result<(), PivotTooSmall> {
         let reuse = self.factors.take();
         let factors = Factors::refactor(
@@ -153,6 +161,7 @@ impl<const K: usize> Batch<K> {
     /// Solve the `K` systems in place, lane k with matrix k; `rhs` has the pattern's size
     /// plus the ground sink (left zero). A solution with an entry that is not finite is
     /// [`Singular`] there.
+    #[inline(always)]
     pub fn solve(&mut self, rhs: &mut [Lanes<K>]) -> Result<(), Singular> {
         let Some(factors) = &self.factors else {
             return Err(Singular { unknown: None });

@@ -350,6 +350,7 @@ impl<T: Scalar> Factors<T> {
     /// Values of the matrix whose value slot `k` (pattern order) is `value(k)`, factored
     /// over `s` with its pivots. `work` has `s.size()` zeros and is left zeroed;
     /// `l_by_columns` is scratch (L's values by columns, as the elimination reads them back).
+    #[inline(always)]
     pub fn refactor(
         s: &Structure,
         value: impl Fn(usize) -> T,
@@ -451,6 +452,7 @@ impl<T: Scalar> Factors<T> {
     /// entry's home `rhs_col[k]` another one (26 of the arterial deck's 219), it moves
     /// there at the end, through `y`. The same operations in the same order as
     /// [`Self::solve`]: the same result, bit for bit.
+    #[inline(always)]
     pub fn solve_dense(&self, s: &Structure, rhs: &mut [T], y: &mut [T]) {
         subtract_levels(&s.l_level_in_place, &self.l_val, rhs);
         for (&i, &d) in s.rhs_row.iter().zip(&self.u_diagonal_recip) {
@@ -496,6 +498,7 @@ impl<T: Scalar> Factors<T> {
 
 /// One triangle in level order: `y[i] −= v·y[j]` for each entry (i, j) of `pairs` and its
 /// value `v` (see the module docs).
+#[inline(always)]
 fn subtract_levels<T: Scalar>(pairs: &[[u32; 2]], values: &[T], y: &mut [T]) {
     for (&[i, j], &v) in pairs.iter().zip(values) {
         let yj = y[j as usize];

@@ -107,6 +107,13 @@ impl RawWriter {
     }
 }
 
+/// The values as the binary rawfile stores them: each `f64`'s native-endian bytes, in order.
+fn native_bytes(values: &[f64]) -> &[u8] {
+    // SAFETY: the bytes are exactly the slice's own memory (`size_of_val` of it), `u8` needs
+    // no alignment, and every bit pattern of an `f64` is a valid sequence of bytes.
+    unsafe { std::slice::from_raw_parts(values.as_ptr().cast::<u8>(), size_of_val(values)) }
+}
+
 fn kind_name(kind: VarKind) -> &'static str {
     match kind {
         VarKind::Time => "time",
@@ -239,16 +246,16 @@ impl OutputSink for RawWriter {
                 ),
             ));
         }
+        // A point this wide (a complex plot of 16,384 vectors or more) goes to the file as
+        // it is, after what was buffered before it: no copy into the buffer.
+        let written_through = self.format == RawFormat::Binary && 8 * width >= FLUSH_BYTES;
         match self.format {
-            RawFormat::Binary => {
-                // Sized once, then filled in place: a push per value re-checks the capacity
-                // 60,006 times per point of a 30,003-vector complex plot.
-                let start = self.buffer.len();
-                self.buffer.resize(start + 8 * values.len(), 0);
-                for (bytes, v) in self.buffer[start..].chunks_exact_mut(8).zip(values) {
-                    bytes.copy_from_slice(&v.to_ne_bytes());
-                }
+            RawFormat::Binary if written_through => {
+                self.file.write_all(&self.buffer)?;
+                self.buffer.clear();
+                self.file.write_all(native_bytes(values))?;
             }
+            RawFormat::Binary => self.buffer.extend_from_slice(native_bytes(values)),
             RawFormat::Ascii if plot.complex => {
                 self.buffer
                     .extend_from_slice(format!("{}\t", plot.points).as_bytes());
@@ -268,7 +275,10 @@ impl OutputSink for RawWriter {
             }
         }
         plot.points += 1;
-        if self.buffer.len() >= FLUSH_BYTES || plot.last_flush.elapsed() >= FLUSH_INTERVAL {
+        if written_through
+            || self.buffer.len() >= FLUSH_BYTES
+            || plot.last_flush.elapsed() >= FLUSH_INTERVAL
+        {
             self.flush_points()?;
         }
         Ok(())

@@ -38,10 +38,20 @@ impl PartialEq for Deck {
 }
 
 /// A numeric field as written: a literal (suffix already applied) or a `{…}` / `'…'` expression.
+///
+/// The expression is boxed: most values are literals, and a value sits in most element
+/// cards (16 bytes instead of an expression's 64 keeps a large deck's items small).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Value {
     Number(f64),
-    Expr(Expr),
+    Expr(Box<Expr>),
+}
+
+impl Value {
+    /// The value of expression `e`.
+    pub fn expr(e: Expr) -> Self {
+        Value::Expr(Box::new(e))
+    }
 }
 
 /// An expression: the text of a `{…}`/`'…'` value, or of a behavioural source (`B1 a 0 V=…`).
@@ -312,12 +322,12 @@ pub enum ElementKind {
     /// `V n+ n- [[DC] v] [PULSE(…)|SIN(…)|PWL(…) [r=] [td=]]`
     VSource {
         nodes: [String; 2],
-        source: SourceSpec,
+        source: Box<SourceSpec>,
     },
     /// `I n+ n- …` (same forms as V)
     ISource {
         nodes: [String; 2],
-        source: SourceSpec,
+        source: Box<SourceSpec>,
     },
     /// `E n+ n- nc+ nc- gain` (output [`ControlledOutput::Voltage`]) or
     /// `G n+ n- nc+ nc- gm` ([`ControlledOutput::Current`]): `gain` times v(nc+, nc-).

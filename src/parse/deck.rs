@@ -20,6 +20,25 @@ pub(crate) struct DeckBuilder {
 }
 
 impl DeckBuilder {
+    /// A builder with room for as many items as `text` has lines that can start a card
+    /// (not blank, not a `+` continuation), so a large deck's items are not copied at each
+    /// doubling of their vector. The room is only reserved if the allocator grants it.
+    pub(crate) fn for_text(text: &str) -> Self {
+        let starts_card = |line: &&[u8]| !matches!(line.first(), None | Some(b'+' | b'\r'));
+        let cards = text
+            .as_bytes()
+            .split(|&b| b == b'\n')
+            .filter(starts_card)
+            .count();
+        let mut items = Vec::new();
+        // Reserving is an optimisation: without the room the items still grow as needed.
+        let _ = items.try_reserve_exact(cards);
+        DeckBuilder {
+            items,
+            ..DeckBuilder::default()
+        }
+    }
+
     fn push(&mut self, item: Item) {
         if let Some((block, depth)) = self.conditions.last_mut() {
             if *depth == self.open.len() {

@@ -85,9 +85,15 @@ pub(crate) fn parse(card: &Card<'_>, warnings: &mut Warnings) -> Result<Element,
             let nodes = two_nodes(&mut f, &form(noun, usage))?;
             let source = source::parse(&mut f, noun, name)?;
             if letter == 'V' {
-                ElementKind::VSource { nodes, source }
+                ElementKind::VSource {
+                    nodes,
+                    source: Box::new(source),
+                }
             } else {
-                ElementKind::ISource { nodes, source }
+                ElementKind::ISource {
+                    nodes,
+                    source: Box::new(source),
+                }
             }
         }
         'X' => subckt_call(&mut f, &form("subcircuit call", "X nodes… subckt [p=v …]"))?,

@@ -452,7 +452,7 @@ mod tests {
             name: "Vlv".into(),
             kind: ElementKind::VSource {
                 nodes: ["lv".into(), "0".into()],
-                source: SourceSpec {
+                source: Box::new(SourceSpec {
                     ac: None,
                     dc: None,
                     transient: Some(TranFunction::Pwl {
@@ -460,7 +460,7 @@ mod tests {
                         repeat: Some(Value::Number(0.0)),
                         delay: None,
                     }),
-                },
+                }),
             },
             span: Span::default(),
         });
@@ -508,7 +508,7 @@ mod tests {
             span: Span::default(),
         });
         assert_eq!(tran.to_string(), ".tran 0.001 8 0 0.001 uic\n");
-        let expr = Value::Expr(Expr::Binary(
+        let expr = Value::expr(Expr::Binary(
             BinOp::Mul,
             Box::new(Expr::Name("a".into())),
             Box::new(Expr::Unary(UnaryOp::Neg, Box::new(Expr::Number(2.0)))),

@@ -192,7 +192,7 @@ impl<'c, 'a> Fields<'c, 'a> {
             col: col_of(offset),
         };
         expr::parse(token.text, Grammar::Param, &locate)
-            .map(Value::Expr)
+            .map(Value::expr)
             .map_err(|e| Diag::new(file, token.line, col_of(e.offset), e.message))
     }
 

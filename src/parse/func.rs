@@ -31,7 +31,7 @@ pub(super) fn parse(f: &mut Fields<'_, '_>) -> Result<FuncDef, Diag> {
     }
     f.eat_punct('=');
     let body = match rest_as_expression(f, &format!("a body for .func {} {USAGE}", name.text))? {
-        Value::Expr(e) => e,
+        Value::Expr(e) => *e,
         Value::Number(x) => super::ast::Expr::Number(x),
     };
     Ok(FuncDef {

@@ -47,7 +47,7 @@ fn binary(op: BinOp, a: Expr, b: Expr) -> Expr {
 fn constant(v: Value) -> Expr {
     match v {
         Value::Number(x) => Expr::Number(x),
-        Value::Expr(e) => e,
+        Value::Expr(e) => *e,
     }
 }
 

@@ -53,7 +53,7 @@ pub(super) fn resistor_value(f: &mut Fields<'_, '_>, form: &Form<'_>) -> Result<
             if f.value_ahead() {
                 f.value(form.expected("a value"), Unit::Other)
             } else {
-                Ok(Value::Expr(Expr::Name(t.text.to_string())))
+                Ok(Value::expr(Expr::Name(t.text.to_string())))
             }
         }
         _ => f.value(form.expected("a value"), Unit::Other),
@@ -71,7 +71,7 @@ pub(super) fn constant_value(
     let Value::Expr(e) = value else {
         return Ok(());
     };
-    let mut pending = vec![e];
+    let mut pending = vec![&**e];
     while let Some(e) = pending.pop() {
         match e {
             Expr::Voltage { .. } | Expr::Current { .. } => {
@@ -181,7 +181,7 @@ pub(super) fn multiplied(value: Value, multiplier: Option<Value>, family: Family
     let expr = |v: Value| match v {
         Value::Number(x) if x < 0.0 => Expr::Unary(UnaryOp::Neg, Box::new(Expr::Number(-x))),
         Value::Number(x) => Expr::Number(x),
-        Value::Expr(e) => e,
+        Value::Expr(e) => *e,
     };
-    Value::Expr(Expr::Binary(op, Box::new(expr(value)), Box::new(expr(m))))
+    Value::expr(Expr::Binary(op, Box::new(expr(value)), Box::new(expr(m))))
 }

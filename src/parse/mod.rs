@@ -78,7 +78,7 @@ pub fn parse_bytes(bytes: &[u8], file_name: &str) -> Result<Parsed, ParseError> 
 /// Parse deck text; `file_name` is used in diagnostics and as the base for `.include`.
 pub fn parse_str(text: &str, file_name: &str) -> Result<Parsed, ParseError> {
     let mut reader = Reader::new(file_name);
-    let mut builder = DeckBuilder::default();
+    let mut builder = DeckBuilder::for_text(text);
     let result = reader
         .read_deck(text, &mut builder)
         .and_then(|title| builder.finish().map(|done| (title, done)));

@@ -38,11 +38,11 @@ fn n(x: f64) -> Box<Expr> {
 }
 
 fn ex(op: BinOp, a: Box<Expr>, b: Box<Expr>) -> Value {
-    Value::Expr(Expr::Binary(op, a, b))
+    Value::expr(Expr::Binary(op, a, b))
 }
 
 fn pv(name: &str) -> Value {
-    Value::Expr(Expr::Name(name.into()))
+    Value::expr(Expr::Name(name.into()))
 }
 
 fn nodes2(a: &str, b: &str) -> [String; 2] {
@@ -97,11 +97,11 @@ fn v(name: &str, a: &str, b: &str, dc: f64, line: u32) -> Item {
         name,
         ElementKind::VSource {
             nodes: nodes2(a, b),
-            source: SourceSpec {
+            source: Box::new(SourceSpec {
                 ac: None,
                 dc: Some(num(dc)),
                 transient: None,
-            },
+            }),
         },
         line,
     )
@@ -112,11 +112,11 @@ fn i(name: &str, a: &str, b: &str, dc: f64, line: u32) -> Item {
         name,
         ElementKind::ISource {
             nodes: nodes2(a, b),
-            source: SourceSpec {
+            source: Box::new(SourceSpec {
                 ac: None,
                 dc: Some(num(dc)),
                 transient: None,
-            },
+            }),
         },
         line,
     )
@@ -227,7 +227,7 @@ fn params_may_reference_later_params() {
         param(
             vec![
                 assign("r1", num(1e3)),
-                assign("rb", Value::Expr(Expr::Unary(UnaryOp::Neg, n(10.0)))),
+                assign("rb", Value::expr(Expr::Unary(UnaryOp::Neg, n(10.0)))),
             ],
             3,
         ),
@@ -749,11 +749,11 @@ fn source_values_and_waveform_errors_name_the_source() {
             "V1",
             ElementKind::VSource {
                 nodes: nodes2("in", "0"),
-                source: SourceSpec {
+                source: Box::new(SourceSpec {
                     ac: None,
                     dc: Some(pv("vs")),
                     transient: None,
-                },
+                }),
             },
             3,
         ),
@@ -761,7 +761,7 @@ fn source_values_and_waveform_errors_name_the_source() {
             "V2",
             ElementKind::VSource {
                 nodes: nodes2("b", "0"),
-                source: SourceSpec::default(),
+                source: Box::default(),
             },
             4,
         ),
@@ -782,7 +782,7 @@ fn source_values_and_waveform_errors_name_the_source() {
             "Vp",
             ElementKind::VSource {
                 nodes: nodes2("in", "0"),
-                source: SourceSpec {
+                source: Box::new(SourceSpec {
                     ac: None,
                     dc: None,
                     transient: Some(TranFunction::Pwl {
@@ -790,7 +790,7 @@ fn source_values_and_waveform_errors_name_the_source() {
                         repeat: None,
                         delay: None,
                     }),
-                },
+                }),
             },
             3,
         ),

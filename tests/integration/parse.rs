@@ -315,7 +315,7 @@ fn params_and_expressions() {
         got[1],
         (
             "b",
-            &Value::Expr(Expr::Binary(
+            &Value::expr(Expr::Binary(
                 BinOp::Mul,
                 param("a"),
                 Box::new(Expr::Number(2.0))
@@ -326,7 +326,7 @@ fn params_and_expressions() {
         got[2],
         (
             "c",
-            &Value::Expr(Expr::Binary(
+            &Value::expr(Expr::Binary(
                 BinOp::Add,
                 param("a"),
                 Box::new(Expr::Number(1.0))
@@ -337,7 +337,7 @@ fn params_and_expressions() {
         got[3],
         (
             "d",
-            &Value::Expr(Expr::Binary(
+            &Value::expr(Expr::Binary(
                 BinOp::Mul,
                 param("a"),
                 Box::new(Expr::Number(3.0))
@@ -348,7 +348,7 @@ fn params_and_expressions() {
         got[4],
         (
             "e",
-            &Value::Expr(Expr::Binary(
+            &Value::expr(Expr::Binary(
                 BinOp::Div,
                 Box::new(Expr::Unary(
                     UnaryOp::Neg,
@@ -360,7 +360,7 @@ fn params_and_expressions() {
     );
     match &elements(&p)[0].kind {
         ElementKind::Resistor { value, .. } => {
-            assert_eq!(value, &Value::Expr(Expr::Name("a".into())))
+            assert_eq!(value, &Value::expr(Expr::Name("a".into())))
         }
         k => panic!("{k:?}"),
     }
@@ -436,7 +436,7 @@ fn passive_and_diode_forms() {
         &ElementKind::Inductor {
             nodes: ["a".into(), "b".into()],
             value: n(1e-3),
-            ic: Some(Value::Expr(Expr::Name("i0".into())))
+            ic: Some(Value::expr(Expr::Name("i0".into())))
         }
     );
     assert_eq!(
@@ -477,7 +477,9 @@ fn passive_and_diode_forms() {
 fn source_of(line: &str) -> SourceSpec {
     let p = ok(&format!("t\n{line}\n"));
     match &elements(&p)[0].kind {
-        ElementKind::VSource { source, .. } | ElementKind::ISource { source, .. } => source.clone(),
+        ElementKind::VSource { source, .. } | ElementKind::ISource { source, .. } => {
+            (**source).clone()
+        }
         k => panic!("{k:?}"),
     }
 }
@@ -488,7 +490,7 @@ fn source_forms() {
     assert_eq!(source_of("V1 a 0 DC 5").dc, Some(n(5.0)));
     assert_eq!(
         source_of("I1 a 0 dc {x}").dc,
-        Some(Value::Expr(Expr::Name("x".into())))
+        Some(Value::expr(Expr::Name("x".into())))
     );
     assert_eq!(source_of("V1 a 0"), SourceSpec::default());
     assert_eq!(
@@ -523,8 +525,8 @@ fn source_forms() {
     let with_expr = source_of("V1 a 0 PWL(0 {v0} {t1} 5)");
     match with_expr.transient {
         Some(TranFunction::Pwl { points, .. }) => {
-            assert_eq!(points[0].1, Value::Expr(Expr::Name("v0".into())));
-            assert_eq!(points[1].0, Value::Expr(Expr::Name("t1".into())));
+            assert_eq!(points[0].1, Value::expr(Expr::Name("v0".into())));
+            assert_eq!(points[1].0, Value::expr(Expr::Name("t1".into())));
         }
         t => panic!("{t:?}"),
     }
@@ -566,7 +568,7 @@ fn directives() {
                 },
                 IcEntry {
                     node: "Out".into(),
-                    value: Value::Expr(Expr::Name("x".into()))
+                    value: Value::expr(Expr::Name("x".into()))
                 }
             ],
             Span::default()
@@ -1004,7 +1006,7 @@ fn behavioural_and_controlled_source_forms() {
             output: ControlledOutput::Voltage,
             nodes: ["o".into(), "0".into()],
             source: "Vs".into(),
-            gain: Value::Expr(Expr::Name("r1".into())),
+            gain: Value::expr(Expr::Name("r1".into())),
         }
     );
     let value = |output, expr: Box<Expr>| ElementKind::Behavioural {
