@@ -10,6 +10,14 @@
 //! loaded with ([`super::stamps::behavioural`]). Linear circuits are solved exactly by one
 //! iteration.
 //!
+//! Where `Δvd` is taken decides how strict the junction test is. A transient step
+//! ([`solve`]) takes it from the load point to the new iterate, so a junction whose current
+//! would still move by more than RELTOL fails. The DC analyses ([`solve_dc`], [`settle`])
+//! take it as ngspice's `DIOconvTest` does, at the load point itself (`CKTrhsOld`): there
+//! `Δvd` is only what limiting or a sweep's extrapolation moved the junction off its iterate,
+//! and the node voltages decide. That is the test whose Newton iterates — and so the
+//! operating points and sweep points, each within RELTOL of the solution — are ngspice's.
+//!
 //! A behavioural source whose expression cannot be evaluated at an iterate (`sqrt` of a
 //! negative number, …) ends the iteration with [`NewtonFailure::Domain`]; the caller treats it
 //! as a failure to converge (a shorter step may avoid that iterate).
@@ -85,7 +93,8 @@ impl NewtonState {
     }
 }
 
-/// Iterate to convergence from `state.x`; returns the iteration count.
+/// Iterate to convergence from `state.x`, junctions tested at the new iterate (see the
+/// module doc); returns the iteration count.
 pub fn solve(
     sys: &mut System,
     state: &mut NewtonState,
@@ -94,6 +103,20 @@ pub fn solve(
     max_iterations: usize,
 ) -> Result<usize, NewtonFailure> {
     iterate(sys, state, ctx, options, max_iterations, Ending::Solution)
+}
+
+/// Iterate to convergence from `state.x` as ngspice's DC operating-point iterations
+/// (`MODEINITJCT`, `MODEINITFIX`) do: the first iteration never converges, each junction's
+/// current test is ngspice's, at the load point (see the module doc), and `state.x` is left
+/// at the solve that confirmed convergence. Returns the iteration count.
+pub fn solve_dc(
+    sys: &mut System,
+    state: &mut NewtonState,
+    ctx: &LoadContext,
+    options: &SimOptions,
+    max_iterations: usize,
+) -> Result<usize, NewtonFailure> {
+    iterate(sys, state, ctx, options, max_iterations, Ending::DcSolution)
 }
 
 /// Iterate to convergence from `state.x` as ngspice's `MODEINITFLOAT` iterations end: the
@@ -119,16 +142,26 @@ pub fn settle(
     iterate(sys, state, ctx, options, max_iterations, ending)
 }
 
-/// Which iterate a converged run leaves in `state.x`, and whether its first iteration may
-/// converge.
+/// Which iterate a converged run leaves in `state.x`, where its junctions are tested, and
+/// whether its first iteration may converge.
 #[derive(Clone, Copy, PartialEq)]
 enum Ending {
-    /// The last solve; the first iteration never converges.
+    /// The last solve, junctions tested at it; the first iteration never converges.
     Solution,
-    /// The last load point; the first iteration may converge.
+    /// The last solve, junctions tested at the load point; the first iteration never
+    /// converges.
+    DcSolution,
+    /// The last load point, junctions tested there; the first iteration may converge.
     LoadPoint,
-    /// The last load point; the first iteration never converges.
+    /// The last load point, junctions tested there; the first iteration never converges.
     LoadPointAfterFirst,
+}
+
+impl Ending {
+    /// Whether a converged run leaves the load point (not the last solve) in `state.x`.
+    fn leaves_load_point(self) -> bool {
+        matches!(self, Ending::LoadPoint | Ending::LoadPointAfterFirst)
+    }
 }
 
 fn iterate(
@@ -172,7 +205,7 @@ fn iterate(
             // point: it only fails where the load moved a junction off its iterate.
             let junctions_at = match ending {
                 Ending::Solution => &state.rhs,
-                Ending::LoadPoint | Ending::LoadPointAfterFirst => &state.x,
+                Ending::DcSolution | Ending::LoadPoint | Ending::LoadPointAfterFirst => &state.x,
             };
             first_unconverged(
                 sys,
@@ -186,7 +219,7 @@ fn iterate(
         };
         ctx.init_junctions = false;
         match failing {
-            None if ending != Ending::Solution => return Ok(iteration + 1),
+            None if ending.leaves_load_point() => return Ok(iteration + 1),
             None => {
                 std::mem::swap(&mut state.x, &mut state.rhs);
                 return Ok(iteration + 1);

@@ -57,7 +57,7 @@ fn solve_with_fallbacks(
     let limit = options.itl1;
     state.x.iter_mut().for_each(|v| *v = 0.0);
     let mut spent = 0;
-    match newton::solve(sys, state, &context(0.0, 1.0, true), options, limit) {
+    match newton::solve_dc(sys, state, &context(0.0, 1.0, true), options, limit) {
         Ok(n) => return Ok(spent + n),
         Err(NewtonFailure::Singular { culprit }) if sys.is_linear() => {
             return Err(NewtonFailure::Singular { culprit })
@@ -80,7 +80,7 @@ fn gmin_stepping(
     let mut gshunt = 1e-2;
     let mut first = true;
     while gshunt > options.gmin {
-        spent += newton::solve(
+        spent += newton::solve_dc(
             sys,
             state,
             &context(gshunt, 1.0, first),
@@ -90,7 +90,7 @@ fn gmin_stepping(
         first = false;
         gshunt /= 10.0;
     }
-    Ok(spent + newton::solve(sys, state, &context(0.0, 1.0, false), options, options.itl1)?)
+    Ok(spent + newton::solve_dc(sys, state, &context(0.0, 1.0, false), options, options.itl1)?)
 }
 
 fn source_stepping(
@@ -99,14 +99,14 @@ fn source_stepping(
     options: &SimOptions,
 ) -> Result<usize, NewtonFailure> {
     state.x.iter_mut().for_each(|v| *v = 0.0);
-    let mut spent = newton::solve(sys, state, &context(0.0, 0.0, true), options, options.itl1)?;
+    let mut spent = newton::solve_dc(sys, state, &context(0.0, 0.0, true), options, options.itl1)?;
     let mut scale: f64 = 0.0;
     let mut step: f64 = 0.1;
     let mut accepted = state.x.clone();
     let mut accepted_vd = state.junctions.vd.clone();
     while scale < 1.0 {
         let next = (scale + step).min(1.0);
-        match newton::solve(
+        match newton::solve_dc(
             sys,
             state,
             &context(0.0, next, false),

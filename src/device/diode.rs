@@ -237,27 +237,39 @@ pub fn evaluate(model: &DiodeModel, area: f64, vd: f64, gmin: f64) -> DiodeOpera
     DiodeJunction::new(model, area).evaluate(vd, gmin)
 }
 
-/// ngspice's `pnjlim` semantics, written from its purpose: keep a Newton step from overshooting
-/// the exponential. Returns the limited voltage (`vnew` itself when no limiting applies; compare
-/// to know whether it did, which is what makes ngspice count the element as not converged).
+/// ngspice 39.3's `pnjlim`: keep a Newton step from overshooting the exponential. Returns the
+/// limited voltage (`vnew` itself when no limiting applies; compare to know whether it did,
+/// which is what makes ngspice count the element as not converged).
 ///
-/// - Forward, `vnew > vcrit` and `|vnew − vold| > 2·vt_n`:
-///   - `vold > 0`: the step is compressed logarithmically,
-///     `vold ± vt_n·(2 + ln(|vnew − vold|/vt_n − 1))` (continuous at a step of `2·vt_n`,
-///     never larger than the requested step);
+/// - Forward, `vnew > vcrit` and `|vnew − vold| > 2·vt_n`, with `a = (vnew − vold)/vt_n`:
+///   - `vold > 0`, rising (`a > 2`): `vold + vt_n·(2 + ln(a − 2))`;
+///   - `vold > 0`, falling (`a < −2`): `vold − vt_n·(2 + ln(2 − a))`;
 ///   - `vold ≤ 0`: `vt_n·ln(vnew/vt_n)`.
 /// - Reverse, `vnew < 0`: the step is bounded below by `−vold − 1` when `vold > 0`, else by
 ///   `2·vold − 1` (ngspice's negative-voltage limiting).
 ///
-/// ngspice 39.3 compresses with `2 + ln(step/vt − 2)`, which is discontinuous at a step of
-/// `2·vt` and there can move the voltage away from `vnew`; we use `ln(step/vt − 1)` instead.
-/// Limiting only changes the Newton path, not the converged answer.
+/// The rising rule is discontinuous at `a = 2` (for `a < 2 + e⁻²` it moves the voltage below
+/// `vold`) and the falling one steps further than asked while `a > −3.749`; both are
+/// ngspice's own, and the Newton iterates follow them (so a `.dc` sweep's Newton stops where
+/// ngspice's does, not merely within RELTOL of it: `dc_sweep_of_a_resistor_matches_ngspice`).
+/// Where ngspice's logarithm has no finite value the voltage is kept finite: a rising step
+/// that rounds to `a = 2` gives `vold + 2·vt_n`, and `vnew ≤ 0` from `vold ≤ 0` (possible
+/// only with `vcrit < 0`, an IS of tens of mA) is left as it is.
 pub fn limit_junction_voltage(vnew: f64, vold: f64, vt_n: f64, vcrit: f64) -> f64 {
     let step = vnew - vold;
-    if vnew > vcrit && step.abs() > 2.0 * vt_n {
+    if vnew > vcrit && step.abs() > vt_n + vt_n {
         if vold > 0.0 {
-            let compressed = vt_n * (2.0 + (step.abs() / vt_n - 1.0).ln());
-            vold + compressed.copysign(step)
+            let a = step / vt_n;
+            if a > 0.0 {
+                let excess = a - 2.0;
+                if excess > 0.0 {
+                    vold + vt_n * (2.0 + excess.ln())
+                } else {
+                    vold + 2.0 * vt_n
+                }
+            } else {
+                vold - vt_n * (2.0 + (2.0 - a).ln())
+            }
         } else if vnew > 0.0 {
             vt_n * (vnew / vt_n).ln()
         } else {
