@@ -166,6 +166,8 @@ CASES = [
 ANALYSIS_CASES = [
     ("an_op_bridge", ".op of a diode bridge with a B source."),
     ("an_dc_nested_diode", "Nested .dc of a diode with a series resistor."),
+    ("an_dc_nested_rs_diodes", "Nested .dc through two diodes with rs (one with n=1.8)."),
+    ("an_dc_resistor_rs_diode", ".dc of a resistor, a source stepped, through a diode with rs."),
     ("an_ac_rlc_ladder", ".ac of an RLC ladder, source phase 30 degrees."),
     ("an_ac_biased_diode", ".ac of a diode biased at an operating point (RS, CJO, TT)."),
     ("an_ac_controlled", ".ac of an E/G/F/H network."),

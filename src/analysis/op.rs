@@ -1,5 +1,8 @@
 //! DC operating point: capacitors open, inductors shorted, sources at their t = 0 values.
 //!
+//! Every Newton run here tests its junctions as ngspice's DC iterations do, at the load point
+//! ([`newton::solve_dc`]), so it stops where ngspice's stops.
+//!
 //! Plain Newton from zero (junctions starting at vcrit) first; if that fails, gmin stepping
 //! (a shunt conductance from every node to ground, 10⁻² S shrinking tenfold to zero, each
 //! solve starting from the last), then source stepping (all sources ramped from 0 to full,

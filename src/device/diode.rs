@@ -251,7 +251,8 @@ pub fn evaluate(model: &DiodeModel, area: f64, vd: f64, gmin: f64) -> DiodeOpera
 /// The rising rule is discontinuous at `a = 2` (for `a < 2 + e⁻²` it moves the voltage below
 /// `vold`) and the falling one steps further than asked while `a > −3.749`; both are
 /// ngspice's own, and the Newton iterates follow them (so a `.dc` sweep's Newton stops where
-/// ngspice's does, not merely within RELTOL of it: `dc_sweep_of_a_resistor_matches_ngspice`).
+/// ngspice's does, not merely within RELTOL of it:
+/// `golden_analyses::nested_dc_through_diodes_with_rs_matches_the_golden`).
 /// Where ngspice's logarithm has no finite value the voltage is kept finite: a rising step
 /// that rounds to `a = 2` gives `vold + 2·vt_n`, and `vnew ≤ 0` from `vold ≤ 0` (possible
 /// only with `vcrit < 0`, an IS of tens of mA) is left as it is.

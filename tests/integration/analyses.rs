@@ -66,23 +66,18 @@ fn repeated_analyses_run_in_ngspice_order() {
     assert_plots_agree(&h, &n, 1e-9);
 }
 
-/// Agreement of a `.dc` sweep through a diode with a series resistance `rs`: both simulators
-/// stop Newton within RELTOL of the solution, at iterates 2e-6–6e-6 apart (relative) on
-/// this deck (`dc_sweep_of_a_resistor_matches_ngspice`).
-const RS_DIODE_SWEEP: f64 = 1e-5;
-
 /// `.dc` of a resistor's value (ngspice's `res-sweep` scale), alone and nested with a source
-/// sweep, through a diode.
+/// sweep, through a diode with a series resistance: every point at ngspice's iterate.
 #[test]
 fn dc_sweep_of_a_resistor_matches_ngspice() {
     let diode = "V1 in 0 DC 1\nR1 in out 1k\nD1 out 0 dm\n.model dm d(is=1e-14 rs=5)\n";
     let (h, n, _) = both(&format!("resistor\n{diode}.dc R1 500 2k 500\n.end\n"));
     assert_eq!(h[0].vars[0].name, "res-sweep");
-    assert_plots_agree(&h, &n, RS_DIODE_SWEEP);
+    assert_plots_agree(&h, &n, 1e-9);
     let (h, n, _) = both(&format!(
         "nested\n{diode}.dc R1 500 2k 500 V1 0.5 1 0.25\n.end\n"
     ));
-    assert_plots_agree(&h, &n, RS_DIODE_SWEEP);
+    assert_plots_agree(&h, &n, 1e-9);
 }
 
 fn exit_and_stderr(deck: &str) -> (Option<i32>, String) {

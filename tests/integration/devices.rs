@@ -267,7 +267,7 @@ fn pnjlim_leaves_small_steps_and_steps_below_vcrit_unchanged() {
 }
 
 #[test]
-fn pnjlim_pulls_large_steps_towards_the_old_voltage() {
+fn pnjlim_compresses_large_steps_as_ngspice_does() {
     let vt = thermal_voltage();
     let vcrit = 0.73;
     for (vnew, vold) in [(5.0, 0.6), (1.2, 0.75), (40.0, 0.9), (0.8, 0.8 - 2.5 * vt)] {
@@ -276,13 +276,30 @@ fn pnjlim_pulls_large_steps_towards_the_old_voltage() {
             limited > vold && limited < vnew,
             "{vold} → {vnew} limited to {limited}"
         );
-        // Logarithmic compression: a step of Δ becomes vt·(2 + ln(Δ/vt − 1)).
-        let expected = vold + vt * (2.0 + ((vnew - vold) / vt - 1.0).ln());
+        // ngspice 39.3's compression (devsup.c): a rising step of Δ becomes
+        // vt·(2 + ln(Δ/vt − 2)).
+        let expected = vold + vt * (2.0 + ((vnew - vold) / vt - 2.0).ln());
         assert_rel(limited, expected, 1e-12, "limited voltage");
     }
-    // Continuous at a step of exactly 2·vt.
-    let at_edge = limit_junction_voltage(0.8 + 2.0 * vt * (1.0 + 1e-12), 0.8, vt, vcrit);
-    assert_close(at_edge, 0.8 + 2.0 * vt, 1e-12, "edge");
+    // ngspice's rule is discontinuous at a step of 2·vt: just above it the voltage falls
+    // below the old one, by vt·(ln(1/(a − 2)) − 2).
+    let just_above = limit_junction_voltage(0.8 + 2.001 * vt, 0.8, vt, vcrit);
+    assert_rel(
+        just_above,
+        0.8 + vt * (2.0 + 1e-3f64.ln()),
+        1e-9,
+        "just above 2·vt",
+    );
+    assert!(just_above < 0.8);
+    // A falling step of Δ becomes vt·(2 + ln(2 + Δ/vt)), further than asked for Δ = 3·vt.
+    let falling = limit_junction_voltage(0.8, 0.8 + 3.0 * vt, vt, vcrit);
+    assert_rel(
+        falling,
+        0.8 + 3.0 * vt - vt * (2.0 + 5f64.ln()),
+        1e-12,
+        "falling",
+    );
+    assert!(falling < 0.8);
     // From a non-positive old voltage: vt·ln(vnew/vt).
     let limited = limit_junction_voltage(3.0, -0.2, vt, vcrit);
     assert_rel(limited, vt * (3.0 / vt).ln(), 1e-12, "from vold ≤ 0");
@@ -307,7 +324,7 @@ fn diode_limiting_mirrors_pnjlim_in_breakdown() {
     let limited = junction.limit(vnew, vold);
     assert!(limited < vold && limited > vnew, "limited to {limited}");
     let step = (vnew - vold).abs();
-    let expected = vold - vte * (2.0 + (step / vte - 1.0).ln());
+    let expected = vold - vte * (2.0 + (step / vte - 2.0).ln());
     assert_rel(limited, expected, 1e-12, "breakdown-limited voltage");
     // Away from breakdown the forward rule applies.
     assert_eq!(

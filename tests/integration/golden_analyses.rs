@@ -3,8 +3,8 @@
 //! version and deck sha256 that made them (`golden/regen.py`).
 //!
 //! - Every plot hemospice writes for a deck has ngspice's name and length, and every vector
-//!   both write agrees at every point within [`NEWTON`] ([`LIMITED_NEWTON`] for the bridge)
-//!   of the vector's largest magnitude (real and imaginary parts of `.ac` alike).
+//!   both write agrees at every point within [`NEWTON`] of the vector's largest magnitude
+//!   (real and imaginary parts of `.ac` alike).
 //! - Measures: hemospice's measure code on ngspice's own plot (the reference rawfile) gives
 //!   ngspice's printed values within 1e-6 relative or the half unit of the last printed digit
 //!   (both interpolate the same samples the same way), and prints as many decimals. On its
@@ -21,14 +21,11 @@ use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::process::Command;
 
-/// Agreement of two Newtons that stop on the same test at the same iterate (each point as
-/// ngspice's iteration ends it; measured to 1e-15 on the `.dc` and `.ac` decks).
+/// Agreement of two Newtons that take the same limited steps and stop on the same test at
+/// the same iterate (each point as ngspice's iteration ends it; measured: at most 1.2e-13,
+/// on the bridge). A Newton that stops at another iterate inside RELTOL is far outside it:
+/// 2e-7 to 5e-4 on the `.dc` decks through diodes with rs.
 const NEWTON: f64 = 1e-9;
-/// Agreement of an operating point whose Newton path was limited: hemospice compresses a
-/// junction step continuously, ngspice 39.3 with `2 + ln(step/Vt − 2)`
-/// (src/device/diode.rs), so the two stop at different iterates inside the convergence
-/// tolerance (measured on the bridge: 1.1e-8 relative).
-const LIMITED_NEWTON: f64 = 1e-7;
 /// Relative agreement of transient measures computed on different time points (measured
 /// worst: `q`, the integral of i(v1), 1.9e-3).
 const TRAN_MEASURE: f64 = 3e-3;
@@ -162,12 +159,26 @@ fn check_plots(name: &str, rel: f64) {
 
 #[test]
 fn op_of_a_diode_bridge_with_a_b_source_matches_the_golden() {
-    check_plots("an_op_bridge", LIMITED_NEWTON);
+    check_plots("an_op_bridge", NEWTON);
 }
 
 #[test]
 fn nested_dc_of_a_diode_matches_the_golden() {
     check_plots("an_dc_nested_diode", NEWTON);
+}
+
+/// Limiting acts along the sweep (large steps into forward conduction), and a second
+/// junction has n = 1.8.
+#[test]
+fn nested_dc_through_diodes_with_rs_matches_the_golden() {
+    check_plots("an_dc_nested_rs_diodes", NEWTON);
+}
+
+/// Each point of a resistor sweep starts from the last; each stepped source restarts from
+/// the critical voltage, so the operating point's own Newton decides every first point.
+#[test]
+fn dc_of_a_resistor_through_a_diode_with_rs_matches_the_golden() {
+    check_plots("an_dc_resistor_rs_diode", NEWTON);
 }
 
 #[test]
