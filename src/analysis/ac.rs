@@ -97,7 +97,7 @@ impl Sweep<'_> {
         if chunk.len() == LANES && self.solve_batch(chunk) {
             self.small.restore_series_nodes(&mut self.lane_x);
             for (i, &u) in self.unknowns.iter().enumerate() {
-                for (row, v) in self.rows.iter_mut().zip(self.lane_x[u].0) {
+                for (row, v) in self.rows.iter_mut().zip(self.lane_x[u].lanes()) {
                     row[2 + 2 * i] = v.re;
                     row[3 + 2 * i] = v.im;
                 }
@@ -146,13 +146,13 @@ impl Sweep<'_> {
         let (g, c) = (&self.small.conductance, &self.small.capacitance);
         let factored = super::wide::run(
             #[inline(always)]
-            || batch.factor(|k| Lanes(w.map(|w| Complex::new(g[k], w * c[k])))),
+            || batch.factor(|k| Lanes::from_fn(|lane| Complex::new(g[k], w[lane] * c[k]))),
         );
         if factored.is_err() {
             return false;
         }
         for (x, &b) in self.lane_x.iter_mut().zip(&self.b) {
-            *x = Lanes([b; LANES]);
+            *x = Lanes::splat(b);
         }
         let lane_x = &mut self.lane_x;
         super::wide::run(
@@ -193,7 +193,7 @@ pub fn ac(
         batch: None,
         values: vec![zero; small.conductance.len()],
         x: b.clone(),
-        lane_x: vec![Lanes([zero; LANES]); b.len()],
+        lane_x: vec![Lanes::splat(zero); b.len()],
         b,
         unknowns: plan.unknowns(),
         // The scale's imaginary part stays 0.

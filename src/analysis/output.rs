@@ -47,10 +47,11 @@ impl OutputPlan {
                 })
                 .collect()
         };
-        let mut variables = vec![Variable {
+        let mut variables = Vec::with_capacity(1 + chosen.len());
+        variables.push(Variable {
             name: "time".into(),
             kind: VarKind::Time,
-        }];
+        });
         let mut sources = Vec::with_capacity(chosen.len());
         for v in chosen {
             variables.push(v.variable());

@@ -22,7 +22,7 @@ use super::{
     analyses, checks, conditional, controlled, funcs, subckt, Circuit, SimOptions, TranSpec,
 };
 use crate::error::{ElabError, Warning};
-use crate::parse::ast::{Deck, Item, Span};
+use crate::parse::ast::{Deck, ElementKind, Item, Span};
 use std::borrow::Cow;
 use std::collections::HashSet;
 
@@ -66,6 +66,7 @@ pub fn elaborate(deck: &Deck) -> Result<(Circuit, Vec<Warning>), ElabError> {
         gmin: circuit.options.gmin,
         pending: Vec::new(),
     };
+    reserve_families(&flat.leaves, &mut circuit);
     for leaf in flat.leaves {
         builder.add(leaf, &mut circuit)?;
     }
@@ -118,6 +119,23 @@ pub fn elaborate(deck: &Deck) -> Result<(Circuit, Vec<Warning>), ElabError> {
     let locate = |name: &str| names.get(name).map(|s| deck.location(*s));
     warnings.extend(checks::check(&circuit, &locate)?);
     Ok((circuit, dedup(warnings)))
+}
+
+/// Room in the R, C and L families for the leaves of their kind (the bulk of a large deck),
+/// so those vectors are not copied and faulted in again at each doubling.
+fn reserve_families(leaves: &[subckt::Leaf<'_>], circuit: &mut Circuit) {
+    let (mut r, mut c, mut l) = (0, 0, 0);
+    for leaf in leaves {
+        match leaf.element.kind {
+            ElementKind::Resistor { .. } => r += 1,
+            ElementKind::Capacitor { .. } => c += 1,
+            ElementKind::Inductor { .. } => l += 1,
+            _ => {}
+        }
+    }
+    circuit.resistors.reserve_exact(r);
+    circuit.capacitors.reserve_exact(c);
+    circuit.inductors.reserve_exact(l);
 }
 
 /// The same warning from every instance of a subckt is reported once.

@@ -23,14 +23,48 @@ use super::factors::{Factors, PivotTooSmall, Structure};
 use super::scalar::{acceptable, Scalar};
 use super::Singular;
 
-/// Entry (i, j) of `K` complex matrices, or entry i of `K` vectors.
+/// Entry (i, j) of `K` complex matrices, or entry i of `K` vectors: the real parts of the
+/// `K` lanes side by side, then their imaginary parts, so that a complex product over the
+/// lanes is four vector multiplies and two adds with no shuffling of parts. Each lane's
+/// arithmetic is `c64`'s own, operation for operation (`re·re − im·im`, `re·im + im·re`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Lanes<const K: usize>(pub [c64; K]);
+pub struct Lanes<const K: usize> {
+    re: [f64; K],
+    im: [f64; K],
+}
 
 impl<const K: usize> Lanes<K> {
+    /// Lane k is `lane(k)`.
     #[inline(always)]
-    fn zip(self, other: Self, f: impl Fn(c64, c64) -> c64) -> Self {
-        Lanes(std::array::from_fn(|k| f(self.0[k], other.0[k])))
+    pub fn from_fn(lane: impl Fn(usize) -> c64) -> Self {
+        let values: [c64; K] = std::array::from_fn(lane);
+        Lanes {
+            re: values.map(|v| v.re),
+            im: values.map(|v| v.im),
+        }
+    }
+
+    /// Every lane `v`.
+    pub fn splat(v: c64) -> Self {
+        Lanes {
+            re: [v.re; K],
+            im: [v.im; K],
+        }
+    }
+
+    /// Lane k.
+    pub fn lane(&self, k: usize) -> c64 {
+        c64::new(self.re[k], self.im[k])
+    }
+
+    /// Each lane, in order.
+    pub fn lanes(&self) -> [c64; K] {
+        std::array::from_fn(|k| self.lane(k))
+    }
+
+    #[inline(always)]
+    fn each(a: [f64; K], b: [f64; K], f: impl Fn(f64, f64) -> f64) -> [f64; K] {
+        std::array::from_fn(|k| f(a[k], b[k]))
     }
 }
 
@@ -38,7 +72,10 @@ impl<const K: usize> Add for Lanes<K> {
     type Output = Self;
     #[inline(always)]
     fn add(self, other: Self) -> Self {
-        self.zip(other, |a, b| a + b)
+        Lanes {
+            re: Self::each(self.re, other.re, |a, b| a + b),
+            im: Self::each(self.im, other.im, |a, b| a + b),
+        }
     }
 }
 
@@ -46,7 +83,10 @@ impl<const K: usize> Sub for Lanes<K> {
     type Output = Self;
     #[inline(always)]
     fn sub(self, other: Self) -> Self {
-        self.zip(other, |a, b| a - b)
+        Lanes {
+            re: Self::each(self.re, other.re, |a, b| a - b),
+            im: Self::each(self.im, other.im, |a, b| a - b),
+        }
     }
 }
 
@@ -54,7 +94,11 @@ impl<const K: usize> Mul for Lanes<K> {
     type Output = Self;
     #[inline(always)]
     fn mul(self, other: Self) -> Self {
-        self.zip(other, |a, b| a * b)
+        let (a, b) = (self, other);
+        Lanes {
+            re: std::array::from_fn(|k| a.re[k] * b.re[k] - a.im[k] * b.im[k]),
+            im: std::array::from_fn(|k| a.re[k] * b.im[k] + a.im[k] * b.re[k]),
+        }
     }
 }
 
@@ -62,7 +106,10 @@ impl<const K: usize> Mul<f64> for Lanes<K> {
     type Output = Self;
     #[inline(always)]
     fn mul(self, scale: f64) -> Self {
-        Lanes(self.0.map(|v| v * scale))
+        Lanes {
+            re: self.re.map(|v| v * scale),
+            im: self.im.map(|v| v * scale),
+        }
     }
 }
 
@@ -81,23 +128,28 @@ impl<const K: usize> MulAssign for Lanes<K> {
 }
 
 impl<const K: usize> Scalar for Lanes<K> {
-    const ZERO: Self = Lanes([c64::new(0.0, 0.0); K]);
+    const ZERO: Self = Lanes {
+        re: [0.0; K],
+        im: [0.0; K],
+    };
     type Size = [f64; K];
     const NO_SIZE: [f64; K] = [0.0; K];
+    #[inline(always)]
     fn size(self) -> [f64; K] {
-        self.0.map(Scalar::size)
+        Self::each(self.re, self.im, |re, im| re.abs() + im.abs())
     }
+    #[inline(always)]
     fn larger(a: [f64; K], b: [f64; K]) -> [f64; K] {
-        std::array::from_fn(|k| a[k].max(b[k]))
+        Self::each(a, b, f64::max)
     }
     fn acceptable_pivot(self, largest: [f64; K]) -> bool {
-        (self.0.iter().zip(largest)).all(|(p, l)| acceptable(p.size(), l))
+        (self.size().iter().zip(largest)).all(|(&p, l)| acceptable(p, l))
     }
     fn finite(self) -> bool {
-        self.0.iter().all(|v| v.finite())
+        self.re.iter().chain(&self.im).all(|v| v.is_finite())
     }
     fn reciprocal(self) -> Self {
-        Lanes(self.0.map(Scalar::reciprocal))
+        Self::from_fn(|k| self.lane(k).reciprocal())
     }
 }
 

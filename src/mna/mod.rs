@@ -42,9 +42,14 @@ pub struct EntryId(usize);
 impl PatternBuilder {
     /// A builder for a `size`×`size` system (ground is index `size`).
     pub fn new(size: usize) -> Self {
+        Self::with_capacity(size, 0)
+    }
+
+    /// A builder with room for `requests` entry requests.
+    pub fn with_capacity(size: usize, requests: usize) -> Self {
         PatternBuilder {
             size,
-            requests: Vec::new(),
+            requests: Vec::with_capacity(requests),
         }
     }
 

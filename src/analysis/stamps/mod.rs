@@ -71,10 +71,12 @@ pub struct Setup {
 }
 
 impl Setup {
-    pub fn new(size: usize) -> Self {
+    /// A setup for a `size`×`size` system of `elements` elements, with room for the four
+    /// entries most of them reserve (one conductance or incidence stamp each).
+    pub fn new(size: usize, elements: usize) -> Self {
         Setup {
-            builder: PatternBuilder::new(size),
-            constants: Vec::new(),
+            builder: PatternBuilder::with_capacity(size, 4 * elements),
+            constants: Vec::with_capacity(4 * elements),
             size,
         }
     }

@@ -177,7 +177,7 @@ impl<'c> System<'c> {
             in_series[s.resistor] = Some(s.inductor);
             series_node[s.inductor] = Some(s);
         }
-        let mut setup = Setup::new(size);
+        let mut setup = Setup::new(size, topology.entries.len());
         let resistor_ids = resistor::reserve(circuit, &in_series, &mut setup);
         let capacitor_ids = reactive::reserve_capacitors(circuit, &mut setup);
         let sources = source::setup(circuit, unknowns.branch_base, &mut setup);
