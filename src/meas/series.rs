@@ -272,9 +272,14 @@ pub fn extremum(
     best.filter(|(v, _)| !v.is_nan())
 }
 
-/// The trapezoidal average of the samples inside the window, with the first and last
-/// sample's positions.
+/// The trapezoidal average of the samples inside the window, with the first sample's
+/// position and the one ngspice prints as `to`: where its scan of the samples stopped, the
+/// first sample past TO of a tran/ac window, else the last sample (a `.dc` scan reads every
+/// one).
 pub fn average(domain: Domain, x: &[f64], y: &[f64], window: Window) -> Option<(f64, f64, f64)> {
+    let scanned = &x[..x.len().min(y.len())];
+    let past_window = |&&xi: &&f64| domain != Domain::Dc && window.to != 0.0 && xi > window.to;
+    let stopped_at = *scanned.iter().find(past_window).or(scanned.last())?;
     let mut samples = windowed(domain, x, y, window);
     let (x0, y0) = samples.next()?;
     let (mut sum, mut span, mut prev_x, mut prev_y) = (0.0, 0.0, x0, y0);
@@ -285,7 +290,7 @@ pub fn average(domain: Domain, x: &[f64], y: &[f64], window: Window) -> Option<(
         prev_y = v;
     }
     let value = sum / span;
-    (!value.is_nan()).then_some((value, x0, prev_x))
+    (!value.is_nan()).then_some((value, x0, stopped_at))
 }
 
 /// ngspice's `AlmostEqualUlps`: equal, or within `max_ulps` representable doubles.
@@ -414,6 +419,18 @@ mod tests {
         let w = Window::default_for(d);
         let (avg, from, to) = average(d, &x, &y, w).unwrap();
         assert!((avg - 1.0).abs() < 1e-12 && from == 0.0 && to == 1.0);
+        // ngspice's `to`: the sample its scan stopped at, the first past TO (0.6), or the
+        // last one when a `.dc` scan reads them all.
+        let window = Window { to: 0.55, ..w };
+        let (avg, _, to) = average(d, &x, &y, window).unwrap();
+        assert!((avg - 0.5).abs() < 1e-12 && to == x[6], "{avg} {to}");
+        let dc = Window {
+            from: 0.2,
+            to: 0.55,
+            ..Window::default_for(Domain::Dc)
+        };
+        let (avg, _, to) = average(Domain::Dc, &x, &y, dc).unwrap();
+        assert!((avg - 0.7).abs() < 1e-12 && to == 1.0, "{avg} {to}");
         // ∫0..1 2t dt = 1. For (2t)² the ten equal steps go to three 3/8-rule panels, exact
         // for a quadratic (∫0..0.9 4t² = 0.972), and one trapezoid (0.1·(3.24 + 4)/2).
         assert!((integral(&x, &y, w, false).unwrap().0 - 1.0).abs() < 1e-12);

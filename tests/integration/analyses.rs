@@ -66,6 +66,50 @@ fn repeated_analyses_run_in_ngspice_order() {
     assert_plots_agree(&h, &n, 1e-9);
 }
 
+/// The numbers of a printed measure line `name = value [key= value]…`: the value, then each
+/// key's value by name.
+fn measure_line(stdout: &str, name: &str) -> Vec<(String, f64)> {
+    let line = (stdout.lines())
+        .find(|l| l.split_whitespace().next() == Some(name))
+        .unwrap_or_else(|| panic!("no measure {name} in:\n{stdout}"));
+    let (_, rest) = line.split_once('=').unwrap();
+    let mut words = rest.split_whitespace();
+    let mut fields = vec![("value".to_string(), words.next().unwrap().parse().unwrap())];
+    while let (Some(key), Some(v)) = (words.next(), words.next()) {
+        fields.push((key.trim_end_matches('=').to_string(), v.parse().unwrap()));
+    }
+    fields
+}
+
+/// `AVG` over a `.dc` sweep, windowed and whole: ngspice's value and the `from=`/`to=` it
+/// prints (`to=` is where its scan stopped, the sweep's last point), from the same sweep
+/// points.
+#[test]
+fn dc_average_prints_what_ngspice_prints() {
+    let deck = "avg\nV1 a 0 1\nR1 a b 1k\nD1 b 0 dd\n.model dd d is=1e-14\n.dc V1 0 2 0.1\n\
+                .meas dc win AVG i(v1) FROM=0.45 TO=1.23\n.meas dc whole AVG i(v1)\n.end\n";
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("d.cir"), deck).unwrap();
+    let ours = run(
+        dir.path(),
+        env!("CARGO_BIN_EXE_hemospice"),
+        &["run", "d.cir", "-o", "h.raw"],
+    );
+    let theirs = run(dir.path(), "ngspice", &["-n", "-b", "d.cir"]);
+    let (ours, theirs) = (
+        String::from_utf8_lossy(&ours.stdout),
+        String::from_utf8_lossy(&theirs.stdout),
+    );
+    for name in ["win", "whole"] {
+        let (h, n) = (measure_line(&ours, name), measure_line(&theirs, name));
+        assert_eq!(h.len(), n.len(), "{name}: {h:?} vs {n:?}");
+        for ((key, a), (their_key, b)) in h.iter().zip(&n) {
+            assert_eq!(key, their_key, "{name}");
+            assert!((a - b).abs() <= 1e-6 * b.abs(), "{name} {key}: {a} vs {b}");
+        }
+    }
+}
+
 /// `.dc` of a resistor's value (ngspice's `res-sweep` scale), alone and nested with a source
 /// sweep, through a diode with a series resistance: every point at ngspice's iterate.
 #[test]
