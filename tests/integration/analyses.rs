@@ -16,8 +16,9 @@ fn run(dir: &Path, program: &str, args: &[&str]) -> Output {
         .unwrap_or_else(|e| panic!("{program}: {e}"))
 }
 
-/// Every plot of `deck` from hemospice and from ngspice, and hemospice's stdout.
-fn both(deck: &str) -> (Vec<Waveforms>, Vec<Waveforms>, String) {
+/// `deck` as `d.cir` in a new directory, run there by hemospice (`-o h.raw`, which must
+/// succeed) and by ngspice with `ngspice_args` before the deck.
+fn run_both(deck: &str, ngspice_args: &[&str]) -> (tempfile::TempDir, Output, Output) {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("d.cir"), deck).unwrap();
     let ours = run(
@@ -30,7 +31,13 @@ fn both(deck: &str) -> (Vec<Waveforms>, Vec<Waveforms>, String) {
         "{}",
         String::from_utf8_lossy(&ours.stderr)
     );
-    let theirs = run(dir.path(), "ngspice", &["-n", "-b", "-r", "n.raw", "d.cir"]);
+    let theirs = run(dir.path(), "ngspice", &[ngspice_args, &["d.cir"]].concat());
+    (dir, ours, theirs)
+}
+
+/// Every plot of `deck` from hemospice and from ngspice, and hemospice's stdout.
+fn both(deck: &str) -> (Vec<Waveforms>, Vec<Waveforms>, String) {
+    let (dir, ours, theirs) = run_both(deck, &["-n", "-b", "-r", "n.raw"]);
     let n = read_rawfile(&dir.path().join("n.raw"))
         .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&theirs.stdout)));
     let h = read_rawfile(&dir.path().join("h.raw")).unwrap();
@@ -88,14 +95,7 @@ fn measure_line(stdout: &str, name: &str) -> Vec<(String, f64)> {
 fn dc_average_prints_what_ngspice_prints() {
     let deck = "avg\nV1 a 0 1\nR1 a b 1k\nD1 b 0 dd\n.model dd d is=1e-14\n.dc V1 0 2 0.1\n\
                 .meas dc win AVG i(v1) FROM=0.45 TO=1.23\n.meas dc whole AVG i(v1)\n.end\n";
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("d.cir"), deck).unwrap();
-    let ours = run(
-        dir.path(),
-        env!("CARGO_BIN_EXE_hemospice"),
-        &["run", "d.cir", "-o", "h.raw"],
-    );
-    let theirs = run(dir.path(), "ngspice", &["-n", "-b", "d.cir"]);
+    let (_dir, ours, theirs) = run_both(deck, &["-n", "-b"]);
     let (ours, theirs) = (
         String::from_utf8_lossy(&ours.stdout),
         String::from_utf8_lossy(&theirs.stdout),
