@@ -12,6 +12,9 @@
 //! A batch refactors over the pivots of the LU it was made from; when a pivot of any lane
 //! fails the threshold test the caller factors those matrices one by one with the LU,
 //! which pivots afresh, and makes a new batch over its new structure.
+//!
+//! The lanes' arithmetic, [`Batch::factor`] and [`Batch::solve`] are always inlined, so
+//! that the caller's `analysis::wide::run` compiles the whole elimination for AVX2.
 
 use std::ops::{Add, Mul, MulAssign, Sub, SubAssign};
 use std::sync::Arc;

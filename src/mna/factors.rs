@@ -350,6 +350,8 @@ impl<T: Scalar> Factors<T> {
     /// Values of the matrix whose value slot `k` (pattern order) is `value(k)`, factored
     /// over `s` with its pivots. `work` has `s.size()` zeros and is left zeroed;
     /// `l_by_columns` is scratch (L's values by columns, as the elimination reads them back).
+    /// Always inlined, so that a caller's `analysis::wide::run` compiles it for AVX2 (the
+    /// `.ac` sweep's batches).
     #[inline(always)]
     pub fn refactor(
         s: &Structure,
@@ -451,7 +453,8 @@ impl<T: Scalar> Factors<T> {
     /// entry lives at `rhs_row[k]` throughout; where an off-diagonal pivot makes the solved
     /// entry's home `rhs_col[k]` another one (26 of the arterial deck's 219), it moves
     /// there at the end, through `y`. The same operations in the same order as
-    /// [`Self::solve`]: the same result, bit for bit.
+    /// [`Self::solve`]: the same result, bit for bit. Always inlined, as
+    /// [`Self::refactor`] is.
     #[inline(always)]
     pub fn solve_dense(&self, s: &Structure, rhs: &mut [T], y: &mut [T]) {
         subtract_levels(&s.l_level_in_place, &self.l_val, rhs);
@@ -497,7 +500,7 @@ impl<T: Scalar> Factors<T> {
 }
 
 /// One triangle in level order: `y[i] −= v·y[j]` for each entry (i, j) of `pairs` and its
-/// value `v` (see the module docs).
+/// value `v` (see the module docs); inlined into its callers, as [`Factors::refactor`] is.
 #[inline(always)]
 fn subtract_levels<T: Scalar>(pairs: &[[u32; 2]], values: &[T], y: &mut [T]) {
     for (&[i, j], &v) in pairs.iter().zip(values) {
