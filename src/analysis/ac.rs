@@ -144,20 +144,14 @@ impl Sweep<'_> {
         };
         let w: [f64; LANES] = std::array::from_fn(|k| omega(chunk[k]));
         let (g, c) = (&self.small.conductance, &self.small.capacitance);
-        let factored = super::wide::run(
-            #[inline(always)]
-            || batch.factor(|k| Lanes::from_fn(|lane| Complex::new(g[k], w[lane] * c[k]))),
-        );
-        if factored.is_err() {
-            return false;
-        }
         for (x, &b) in self.lane_x.iter_mut().zip(&self.b) {
             *x = Lanes::splat(b);
         }
         let lane_x = &mut self.lane_x;
+        let value = |k: usize| Lanes::from_fn(|lane| Complex::new(g[k], w[lane] * c[k]));
         super::wide::run(
             #[inline(always)]
-            || batch.solve(lane_x),
+            || batch.factor_and_solve(value, lane_x),
         )
         .is_ok()
     }

@@ -13,8 +13,8 @@
 //! fails the threshold test the caller factors those matrices one by one with the LU,
 //! which pivots afresh, and makes a new batch over its new structure.
 //!
-//! The lanes' arithmetic, [`Batch::factor`] and [`Batch::solve`] are always inlined, so
-//! that the caller's `analysis::wide::run` compiles the whole elimination for AVX2.
+//! The lanes' arithmetic and [`Batch::factor_and_solve`] are always inlined, so that the
+//! caller's `analysis::wide::run` compiles the whole elimination for AVX2.
 
 use std::ops::{Add, Mul, MulAssign, Sub, SubAssign};
 use std::sync::Arc;
@@ -22,9 +22,8 @@ use std::sync::Arc;
 use faer::c64;
 
 use super::complex::ComplexLu;
-use super::factors::{Factors, PivotTooSmall, Structure};
+use super::factors::{PivotTooSmall, Structure, Upper};
 use super::scalar::{acceptable, Scalar};
-use super::Singular;
 
 /// Entry (i, j) of `K` complex matrices, or entry i of `K` vectors: the real parts of the
 /// `K` lanes side by side, then their imaginary parts, so that a complex product over the
@@ -156,10 +155,18 @@ impl<const K: usize> Scalar for Lanes<K> {
     }
 }
 
+/// Why a batch gave no solutions: a pivot of some lane failed the threshold test (its
+/// matrix needs pivoting afresh), or a solution is not finite.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BatchFailure {
+    PivotTooSmall,
+    NotFinite,
+}
+
 /// `K` matrices factored together over one elimination structure.
 pub struct Batch<const K: usize> {
     structure: Arc<Structure>,
-    factors: Option<Factors<Lanes<K>>>,
+    upper: Option<Upper<Lanes<K>>>,
     /// Workspace of the refactorisation (kept zeroed), its L values by columns, and the
     /// solve's workspace.
     work: Vec<Lanes<K>>,
@@ -184,7 +191,7 @@ impl<const K: usize> Batch<K> {
         let n = structure.size();
         Some(Batch {
             structure,
-            factors: None,
+            upper: None,
             work: vec![Lanes::ZERO; n],
             l_by_columns: Vec::new(),
             solve_work: vec![Lanes::ZERO; n],
@@ -198,38 +205,32 @@ impl<const K: usize> Batch<K> {
     }
 
     /// Factor the `K` matrices whose value slot `k` (pattern order) is `value(k)`, lane
-    /// by lane (computed as the elimination reads it: the matrices are never stored).
+    /// by lane (computed as the elimination reads it: the matrices are never stored), and
+    /// solve the `K` systems in place, lane k with matrix k. `rhs` has the pattern's size
+    /// plus the ground sink (left zero). L is applied to `rhs` during the elimination
+    /// ([`Upper::refactor_solving`]), each lane getting exactly the arithmetic of its own
+    /// [`ComplexLu`] refactorisation and dense solve.
     #[inline(always)]
-    pub fn factor(&mut self, value: impl Fn(usize) -> Lanes<K>) -> Result<(), PivotTooSmall> {
-        let reuse = self.factors.take();
-        let factors = Factors::refactor(
-            &self.structure,
-            value,
-            &mut self.work,
-            &mut self.l_by_columns,
-            reuse,
-        )?;
-        self.factors = Some(factors);
-        Ok(())
-    }
-
-    /// Solve the `K` systems in place, lane k with matrix k; `rhs` has the pattern's size
-    /// plus the ground sink (left zero). A solution with an entry that is not finite is
-    /// [`Singular`] there.
-    #[inline(always)]
-    pub fn solve(&mut self, rhs: &mut [Lanes<K>]) -> Result<(), Singular> {
-        let Some(factors) = &self.factors else {
-            return Err(Singular { unknown: None });
-        };
+    pub fn factor_and_solve(
+        &mut self,
+        value: impl Fn(usize) -> Lanes<K>,
+        rhs: &mut [Lanes<K>],
+    ) -> Result<(), BatchFailure> {
         let n = self.structure.size();
         if rhs.len() <= n {
-            return Err(Singular { unknown: None });
+            return Err(BatchFailure::NotFinite);
         }
-        factors.solve_dense(&self.structure, rhs, &mut self.solve_work);
+        let reuse = self.upper.take();
+        let s = &self.structure;
+        let upper =
+            Upper::refactor_solving(s, value, &mut self.work, &mut self.l_by_columns, reuse, rhs)
+                .map_err(|PivotTooSmall| BatchFailure::PivotTooSmall)?;
+        upper.back_solve_dense(s, rhs, &mut self.solve_work);
+        self.upper = Some(upper);
         rhs[n] = Lanes::ZERO;
-        match rhs.iter().position(|v| !v.finite()) {
-            Some(bad) => Err(Singular { unknown: Some(bad) }),
-            None => Ok(()),
+        match rhs.iter().all(|v| v.finite()) {
+            true => Ok(()),
+            false => Err(BatchFailure::NotFinite),
         }
     }
 }

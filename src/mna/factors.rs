@@ -156,8 +156,10 @@ impl Structure {
         structure.place_in_place();
         let factors = Factors {
             l_val: in_level_order(&l_val, &structure.l_pos),
-            u_val: in_level_order(&u_val, &structure.u_pos),
-            u_diagonal_recip: diagonal.iter().map(|d| d.reciprocal()).collect(),
+            upper: Upper {
+                u_val: in_level_order(&u_val, &structure.u_pos),
+                u_diagonal_recip: diagonal.iter().map(|d| d.reciprocal()).collect(),
+            },
         };
         Ok((structure, factors))
     }
@@ -335,6 +337,13 @@ fn strict_part<T: PivotScalar>(
 #[derive(Debug, Clone)]
 pub struct Factors<T> {
     l_val: Vec<T>,
+    upper: Upper<T>,
+}
+
+/// Ũ and D⁻¹ alone: what the back half of a dense solve reads. [`Upper::refactor_solving`]
+/// keeps only these, having applied L to its right-hand side during the elimination.
+#[derive(Debug, Clone)]
+pub struct Upper<T> {
     /// Ũ's strictly upper entries.
     u_val: Vec<T>,
     /// 1 / U's diagonal: the back substitution multiplies (a division would sit on its
@@ -345,6 +354,117 @@ pub struct Factors<T> {
 /// A refactorisation met a pivot below [`PIVOT_TOLERANCE`] (or zero, or not finite).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct PivotTooSmall;
+
+/// Left-looking elimination of the matrix whose value slot `k` is `value(k)` over `s`'s
+/// pivots, into `upper` and `l_by_columns` (L's values by columns); `column_done(j, rows,
+/// values)` sees each column of L as soon as it is final. `x` has `s.size()` zeros and is
+/// left zeroed.
+#[inline(always)]
+fn eliminate<T: Scalar>(
+    s: &Structure,
+    value: impl Fn(usize) -> T,
+    x: &mut [T],
+    l_by_columns: &mut Vec<T>,
+    upper: &mut Upper<T>,
+    mut column_done: impl FnMut(usize, &[u32], &[T]),
+) -> Result<(), PivotTooSmall> {
+    let n = s.size();
+    upper.u_val.resize(s.u_row.len(), T::ZERO);
+    upper.u_diagonal_recip.resize(n, T::ZERO);
+    l_by_columns.resize(s.l_row.len(), T::ZERO);
+    let l_val = l_by_columns;
+    for j in 0..n {
+        for e in range(&s.a_ptr, j) {
+            x[s.a_row[e] as usize] = value(s.a_slot[e] as usize);
+        }
+        for e in range(&s.u_ptr, j) {
+            let k = s.u_row[e] as usize;
+            let xk = x[k];
+            x[k] = T::ZERO;
+            // Ũ = D⁻¹·U: row k's pivot was found at column k < j.
+            upper.u_val[s.u_pos[e] as usize] = xk * upper.u_diagonal_recip[k];
+            let column = range(&s.l_ptr, k);
+            for (&i, &l) in s.l_row[column.clone()].iter().zip(&l_val[column]) {
+                x[i as usize] -= l * xk;
+            }
+        }
+        let pivot = x[j];
+        x[j] = T::ZERO;
+        let column = range(&s.l_ptr, j);
+        let rows = &s.l_row[column.clone()];
+        let largest = (rows.iter()).fold(T::NO_SIZE, |m, &i| T::larger(m, x[i as usize].size()));
+        if !pivot.acceptable_pivot(largest) {
+            x.fill(T::ZERO);
+            return Err(PivotTooSmall);
+        }
+        let recip = pivot.reciprocal();
+        upper.u_diagonal_recip[j] = recip;
+        let values = &mut l_val[column];
+        for (&i, l) in rows.iter().zip(values.iter_mut()) {
+            *l = x[i as usize] * recip;
+            x[i as usize] = T::ZERO;
+        }
+        column_done(j, rows, values);
+    }
+    Ok(())
+}
+
+impl<T: Scalar> Upper<T> {
+    fn empty() -> Self {
+        Upper {
+            u_val: Vec::new(),
+            u_diagonal_recip: Vec::new(),
+        }
+    }
+
+    /// [`Factors::refactor`] and the forward half of [`Factors::solve_dense`] of `rhs` in one
+    /// pass: each column of L is applied to `rhs` as soon as it is final, while it is still
+    /// in the caches, and never stored in level order. What remains of the solve is
+    /// [`Self::back_solve_dense`]. A column applied whole, in column order, gives every row
+    /// its updates in the order the level loop gives them: the same result, bit for bit.
+    /// Always inlined, as [`Factors::refactor`] is. On `Err`, `rhs` is partly reduced.
+    #[inline(always)]
+    pub fn refactor_solving(
+        s: &Structure,
+        value: impl Fn(usize) -> T,
+        work: &mut [T],
+        l_by_columns: &mut Vec<T>,
+        reuse: Option<Upper<T>>,
+        rhs: &mut [T],
+    ) -> Result<Upper<T>, PivotTooSmall> {
+        let mut upper = reuse.unwrap_or_else(Upper::empty);
+        eliminate(
+            s,
+            value,
+            work,
+            l_by_columns,
+            &mut upper,
+            |j, rows, values| {
+                let yj = rhs[s.rhs_row[j] as usize];
+                for (&i, &l) in rows.iter().zip(values) {
+                    rhs[s.rhs_row[i as usize] as usize] -= l * yj;
+                }
+            },
+        )?;
+        Ok(upper)
+    }
+
+    /// The back half of [`Factors::solve_dense`]: D⁻¹, then Ũ in level order, then the
+    /// moves of off-diagonal pivots' entries (through `y`).
+    #[inline(always)]
+    pub fn back_solve_dense(&self, s: &Structure, rhs: &mut [T], y: &mut [T]) {
+        for (&i, &d) in s.rhs_row.iter().zip(&self.u_diagonal_recip) {
+            rhs[i as usize] *= d;
+        }
+        subtract_levels(&s.u_level_in_place, &self.u_val, rhs);
+        for &[k, from, _] in &s.moves {
+            y[k as usize] = rhs[from as usize];
+        }
+        for &[k, _, to] in &s.moves {
+            rhs[to as usize] = y[k as usize];
+        }
+    }
+}
 
 impl<T: Scalar> Factors<T> {
     /// Values of the matrix whose value slot `k` (pattern order) is `value(k)`, factored
@@ -360,51 +480,13 @@ impl<T: Scalar> Factors<T> {
         l_by_columns: &mut Vec<T>,
         reuse: Option<Factors<T>>,
     ) -> Result<Factors<T>, PivotTooSmall> {
-        let n = s.size();
         let mut f = reuse.unwrap_or_else(|| Factors {
             l_val: Vec::new(),
-            u_val: Vec::new(),
-            u_diagonal_recip: Vec::new(),
+            upper: Upper::empty(),
         });
+        eliminate(s, value, work, l_by_columns, &mut f.upper, |_, _, _| {})?;
         f.l_val.resize(s.l_row.len(), T::ZERO);
-        f.u_val.resize(s.u_row.len(), T::ZERO);
-        f.u_diagonal_recip.resize(n, T::ZERO);
-        l_by_columns.resize(s.l_row.len(), T::ZERO);
-        let l_val = l_by_columns;
-        let x = work;
-        for j in 0..n {
-            for e in range(&s.a_ptr, j) {
-                x[s.a_row[e] as usize] = value(s.a_slot[e] as usize);
-            }
-            for e in range(&s.u_ptr, j) {
-                let k = s.u_row[e] as usize;
-                let xk = x[k];
-                x[k] = T::ZERO;
-                // Ũ = D⁻¹·U: row k's pivot was found at column k < j.
-                f.u_val[s.u_pos[e] as usize] = xk * f.u_diagonal_recip[k];
-                let column = range(&s.l_ptr, k);
-                for (&i, &l) in s.l_row[column.clone()].iter().zip(&l_val[column]) {
-                    x[i as usize] -= l * xk;
-                }
-            }
-            let pivot = x[j];
-            x[j] = T::ZERO;
-            let column = range(&s.l_ptr, j);
-            let rows = &s.l_row[column.clone()];
-            let largest =
-                (rows.iter()).fold(T::NO_SIZE, |m, &i| T::larger(m, x[i as usize].size()));
-            if !pivot.acceptable_pivot(largest) {
-                x.fill(T::ZERO);
-                return Err(PivotTooSmall);
-            }
-            let recip = pivot.reciprocal();
-            f.u_diagonal_recip[j] = recip;
-            for (&i, l) in rows.iter().zip(&mut l_val[column]) {
-                *l = x[i as usize] * recip;
-                x[i as usize] = T::ZERO;
-            }
-        }
-        for (&v, &p) in l_val.iter().zip(&s.l_pos) {
+        for (&v, &p) in l_by_columns.iter().zip(&s.l_pos) {
             f.l_val[p as usize] = v;
         }
         Ok(f)
@@ -412,7 +494,7 @@ impl<T: Scalar> Factors<T> {
 
     /// Stored values (memory accounting).
     pub fn value_count(&self) -> usize {
-        self.l_val.len() + self.u_val.len() + self.u_diagonal_recip.len()
+        self.l_val.len() + self.upper.u_val.len() + self.upper.u_diagonal_recip.len()
     }
 
     /// Solve `A·x = rhs` in place (`rhs[..n]`); `y` is an n-long workspace.
@@ -440,7 +522,7 @@ impl<T: Scalar> Factors<T> {
         // Forward substitution fills y in (an exact cancellation to zero aside), so a vector
         // that was mostly non-zero still is and is not counted again.
         if dense || mostly_nonzero(y) {
-            subtract_levels(&s.u_level, &self.u_val, y);
+            subtract_levels(&s.u_level, &self.upper.u_val, y);
         } else {
             self.back_columns(s, y);
         }
@@ -458,16 +540,7 @@ impl<T: Scalar> Factors<T> {
     #[inline(always)]
     pub fn solve_dense(&self, s: &Structure, rhs: &mut [T], y: &mut [T]) {
         subtract_levels(&s.l_level_in_place, &self.l_val, rhs);
-        for (&i, &d) in s.rhs_row.iter().zip(&self.u_diagonal_recip) {
-            rhs[i as usize] *= d;
-        }
-        subtract_levels(&s.u_level_in_place, &self.u_val, rhs);
-        for &[k, from, _] in &s.moves {
-            y[k as usize] = rhs[from as usize];
-        }
-        for &[k, _, to] in &s.moves {
-            rhs[to as usize] = y[k as usize];
-        }
+        self.upper.back_solve_dense(s, rhs, y);
     }
 
     fn forward_columns(&self, s: &Structure, y: &mut [T]) {
@@ -482,7 +555,7 @@ impl<T: Scalar> Factors<T> {
     }
 
     fn scale(&self, y: &mut [T]) {
-        for (yi, &d) in y.iter_mut().zip(&self.u_diagonal_recip) {
+        for (yi, &d) in y.iter_mut().zip(&self.upper.u_diagonal_recip) {
             *yi *= d;
         }
     }
@@ -492,7 +565,7 @@ impl<T: Scalar> Factors<T> {
             let (xj, entries) = (y[j], w[0] as usize..w[1] as usize);
             if xj != T::ZERO {
                 for (&i, &p) in s.u_row[entries.clone()].iter().zip(&s.u_pos[entries]) {
-                    y[i as usize] -= self.u_val[p as usize] * xj;
+                    y[i as usize] -= self.upper.u_val[p as usize] * xj;
                 }
             }
         }
