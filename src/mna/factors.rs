@@ -23,6 +23,10 @@
 //! subtract: the latency that bounds the arterial deck's solve). The values are kept in that
 //! order; the by-column view used by the refactorisation and the sparse-vector solve maps
 //! to them through a position array.
+//!
+//! A matrix factored to be solved once ([`Upper::refactor_solving`], the `.ac` batches)
+//! applies each column of L to its right-hand side during the elimination instead, and
+//! keeps only U: one pass over L instead of three (stored, permuted, read back).
 
 use super::scalar::{PivotScalar, Scalar};
 use super::Pattern;
