@@ -110,11 +110,8 @@ impl Sweep<'_> {
         }
         for &f in chunk {
             let w = omega(f);
-            for ((v, &g), &c) in (self.values.iter_mut())
-                .zip(&self.small.conductance)
-                .zip(&self.small.capacitance)
-            {
-                *v = Complex::new(g, w * c);
+            for (k, v) in self.values.iter_mut().enumerate() {
+                *v = self.small.admittance(k, w);
             }
             self.x.copy_from_slice(&self.b);
             let lu = &mut self.lu;
@@ -143,12 +140,12 @@ impl Sweep<'_> {
             return false;
         };
         let w: [f64; LANES] = std::array::from_fn(|k| omega(chunk[k]));
-        let (g, c) = (&self.small.conductance, &self.small.capacitance);
         for (x, &b) in self.lane_x.iter_mut().zip(&self.b) {
             *x = Lanes::splat(b);
         }
         let lane_x = &mut self.lane_x;
-        let value = |k: usize| Lanes::from_fn(|lane| Complex::new(g[k], w[lane] * c[k]));
+        let small = self.small;
+        let value = |k: usize| Lanes::from_fn(|lane| small.admittance(k, w[lane]));
         super::wide::run(
             #[inline(always)]
             || batch.factor_and_solve(value, lane_x),

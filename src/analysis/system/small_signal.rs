@@ -17,7 +17,7 @@
 
 use super::{JunctionState, System};
 use crate::analysis::stamps::behavioural::EvalFault;
-use crate::mna::complex::ComplexLu;
+use crate::mna::complex::{Complex, ComplexLu};
 
 /// `G` and `C` of the linearised system, in the pattern's slot order.
 #[derive(Debug)]
@@ -31,6 +31,12 @@ pub struct SmallSignal {
 }
 
 impl SmallSignal {
+    /// Value slot `k` of `Y(ω) = G + jω·C` at angular frequency `w`.
+    #[inline(always)]
+    pub fn admittance(&self, k: usize, w: f64) -> Complex {
+        Complex::new(self.conductance[k], w * self.capacitance[k])
+    }
+
     /// Complete a solution (complex, or lanes of several): the voltages of the eliminated
     /// series nodes.
     pub fn restore_series_nodes<T>(&self, x: &mut [T])
